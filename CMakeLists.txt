@@ -1,0 +1,44 @@
+# SAGE — language-conditioned drone exploration. One superbuild for every component.
+cmake_minimum_required(VERSION 3.25)
+project(sage VERSION 0.1.0 DESCRIPTION "Semantic-Aware Guided Exploration" LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(SAGE_WERROR "Treat warnings in project code as errors" ON)
+option(SAGE_SANITIZE "Build with AddressSanitizer + LeakSanitizer + UBSan" OFF)
+option(SAGE_BUILD_SIM "Build the simulator (needs Embree)" ON)
+
+set(SAGE_ROOT_DIR "${PROJECT_SOURCE_DIR}")
+list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
+include(SageHelpers)
+
+find_package(CycloneDDS REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(Threads REQUIRED)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+enable_testing()
+include(GoogleTest)
+
+# Data nobody on the team wrote lives beside the repository (never copied in).
+set(SAGE_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Reference data (TSPLIB, ProcTHOR, CLIP vocab); tests skip when absent")
+
+add_subdirectory(idl)
+add_subdirectory(components)
+if(SAGE_BUILD_SIM)
+  add_subdirectory(sim)
+endif()
+add_subdirectory(tests)
