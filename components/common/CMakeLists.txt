@@ -1,0 +1,30 @@
+# sage_common: the core library every component uses (no DDS).
+sage_library(NAME sage_common CORE
+  SOURCES
+    bench_report.cc
+    clock.cc
+    config.cc
+    frames.cc
+    geometry.cc
+    image.cc
+    log.cc
+    time.cc
+  DEPS
+    Eigen3::Eigen
+    yaml-cpp
+    spdlog::spdlog
+    nlohmann_json::nlohmann_json
+    Threads::Threads)
+
+sage_test(NAME common_test
+  SOURCES
+    bench_report_test.cc
+    clock_test.cc
+    config_test.cc
+    frames_test.cc
+    geometry_test.cc
+    image_test.cc
+    log_test.cc
+    result_test.cc
+    time_test.cc
+  DEPS sage_common)
