@@ -1,0 +1,11 @@
+# Transport: the only library (with component adapters) that sees DDS.
+sage_library(NAME sage_transport
+  SOURCES dds.cc participant.cc qos.cc topics.cc endpoint.cc waitset.cc convert.cc
+  DEPS sage_msgs sage_common CycloneDDS::ddsc)
+
+sage_test(NAME transport_test
+  SOURCES transport_test.cc convert_test.cc
+  DEPS sage_transport)
+
+sage_executable(NAME sage-bench-transport SOURCES bench/bench_transport_main.cc
+  DEPS sage_transport sage_testing nlohmann_json::nlohmann_json)

@@ -1,0 +1,143 @@
+#include "components/transport/convert.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "components/transport/sequence.h"
+
+namespace sage::transport {
+
+builtin_interfaces_msg_dds__Time_ to_msg(common::Time t) {
+  auto [sec, nanosec] = t.to_sec_nanosec();
+  builtin_interfaces_msg_dds__Time_ m;
+  m.sec = sec;
+  m.nanosec = nanosec;
+  return m;
+}
+
+common::Time from_msg(const builtin_interfaces_msg_dds__Time_& t) {
+  return common::Time::from_sec_nanosec(t.sec, t.nanosec);
+}
+
+Checked<common::Image> from_msg(const sensor_msgs_msg_dds__Image_& m) {
+  using R = Checked<common::Image>;
+  const std::string_view enc = view_string(m.encoding);
+  const auto encoding = common::parse_encoding(enc);
+  if (!encoding) return R::reject("unknown encoding", "unknown encoding '" + std::string(enc) + "'");
+  const uint32_t bpp = common::bytes_per_pixel(*encoding);
+  if (m.is_bigendian && bpp / common::channels(*encoding) > 1) {
+    return R::reject("big-endian", "big-endian " + std::string(enc) + " is not supported");
+  }
+  const auto data = view(m.data);
+  common::Status s = common::validate_image(m.width, m.height, m.step, enc, data.size());
+  if (!s.ok()) {
+    const std::string& msg = s.error().message;
+    std::string reason = "bad geometry";
+    if (msg.find("data length") != std::string::npos) reason = "data length";
+    return R::reject(reason, msg);
+  }
+  common::Image img;
+  img.stamp = from_msg(m.header.stamp);
+  img.frame_id = view_string(m.header.frame_id);
+  img.width = m.width;
+  img.height = m.height;
+  img.step = m.step;
+  img.encoding = *encoding;
+  img.data.assign(data.begin(), data.end());
+  return R{std::move(img), {}};
+}
+
+sensor_msgs_msg_dds__Image_ borrow_msg(const common::Image& img) {
+  sensor_msgs_msg_dds__Image_ m;
+  std::memset(&m, 0, sizeof(m));
+  m.header.stamp = to_msg(img.stamp);
+  m.header.frame_id = borrow(img.frame_id);
+  m.height = img.height;
+  m.width = img.width;
+  // Encoding names are static strings.
+  m.encoding = const_cast<char*>(common::to_string(img.encoding).data());
+  m.is_bigendian = 0;
+  m.step = img.step;
+  borrow(m.data, img.data.data(), img.data.size());
+  return m;
+}
+
+namespace {
+bool finite3(double a, double b, double c) {
+  return std::isfinite(a) && std::isfinite(b) && std::isfinite(c);
+}
+}  // namespace
+
+Checked<common::Odometry> from_msg(const nav_msgs_msg_dds__Odometry_& m) {
+  using R = Checked<common::Odometry>;
+  const auto& p = m.pose.pose.position;
+  const auto& q = m.pose.pose.orientation;
+  const auto& v = m.twist.twist.linear;
+  const auto& w = m.twist.twist.angular;
+  if (!finite3(p.x, p.y, p.z)) return R::reject("non-finite position", "position is not finite");
+  auto quat = common::checked_quaternion(q.x, q.y, q.z, q.w);
+  if (!quat.ok()) return R::reject("bad quaternion", quat.error().message);
+  if (!finite3(v.x, v.y, v.z) || !finite3(w.x, w.y, w.z)) {
+    return R::reject("non-finite twist", "twist is not finite");
+  }
+  common::Odometry o;
+  o.stamp = from_msg(m.header.stamp);
+  o.frame_id = view_string(m.header.frame_id);
+  o.child_frame_id = view_string(m.child_frame_id);
+  if (o.frame_id.empty() || o.child_frame_id.empty()) {
+    return R::reject("missing frame id", "frame_id and child_frame_id must be set");
+  }
+  o.T_world_body.position = common::Vec3(p.x, p.y, p.z);
+  o.T_world_body.orientation = quat.value();
+  o.linear_velocity_body = common::Vec3(v.x, v.y, v.z);
+  o.angular_velocity_body = common::Vec3(w.x, w.y, w.z);
+  return R{std::move(o), {}};
+}
+
+nav_msgs_msg_dds__Odometry_ borrow_msg(const common::Odometry& o) {
+  nav_msgs_msg_dds__Odometry_ m;
+  std::memset(&m, 0, sizeof(m));
+  m.header.stamp = to_msg(o.stamp);
+  m.header.frame_id = borrow(o.frame_id);
+  m.child_frame_id = borrow(o.child_frame_id);
+  const auto& p = o.T_world_body.position;
+  const auto& q = o.T_world_body.orientation;
+  m.pose.pose.position = {p.x(), p.y(), p.z()};
+  m.pose.pose.orientation = {q.x(), q.y(), q.z(), q.w()};
+  const auto& v = o.linear_velocity_body;
+  const auto& w = o.angular_velocity_body;
+  m.twist.twist.linear = {v.x(), v.y(), v.z()};
+  m.twist.twist.angular = {w.x(), w.y(), w.z()};
+  return m;
+}
+
+std::optional<Rejection> validate(const sage_msgs_msg_dds__PatchEmbeddings_& m) {
+  const uint64_t rows = m.grid_rows, cols = m.grid_cols, dim = m.dim;
+  if (rows == 0 || cols == 0 || dim == 0) {
+    return Rejection{"empty grid", "embedding grid " + std::to_string(rows) + "x" +
+                                       std::to_string(cols) + "x" + std::to_string(dim) +
+                                       " is empty"};
+  }
+  const auto patches = view(m.patches);
+  if (patches.size() != rows * cols * dim) {
+    return Rejection{"patch length", "patches length " + std::to_string(patches.size()) +
+                                         " != rows*cols*dim " + std::to_string(rows * cols * dim)};
+  }
+  const auto global = view(m.global_embedding);
+  if (!global.empty() && global.size() != dim) {
+    return Rejection{"global length", "global embedding length " + std::to_string(global.size()) +
+                                          " != dim " + std::to_string(dim)};
+  }
+  for (float f : patches) {
+    if (!std::isfinite(f)) return Rejection{"non-finite embedding", "patch embedding has NaN/Inf"};
+  }
+  for (float f : global) {
+    if (!std::isfinite(f)) return Rejection{"non-finite embedding", "global embedding has NaN/Inf"};
+  }
+  if (!(m.crop_width > 0.0F) || !(m.crop_height > 0.0F)) {
+    return Rejection{"bad crop", "crop region must have positive size"};
+  }
+  return std::nullopt;
+}
+
+}  // namespace sage::transport

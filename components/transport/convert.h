@@ -1,0 +1,58 @@
+// Conversions between DDS messages and core types, with validation at the
+// boundary. A rejected message yields a Rejection: a short stable `reason`
+// (the counter key, logged once) and a specific `detail`. Adapters count them
+// with common::RejectCounter and keep running.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "components/common/image.h"
+#include "components/common/odometry.h"
+#include "components/common/time.h"
+#include "sage_msgs/builtin_interfaces.h"
+#include "sage_msgs/nav_msgs.h"
+#include "sage_msgs/sage_msgs.h"
+#include "sage_msgs/sensor_msgs.h"
+
+namespace sage::transport {
+
+struct Rejection {
+  std::string reason;  // stable category, e.g. "data length", "unknown encoding"
+  std::string detail;  // this occurrence, e.g. "data length 614399 != height*step 614400"
+};
+
+template <class T>
+struct Checked {
+  std::optional<T> value;
+  Rejection rejection;
+  bool ok() const { return value.has_value(); }
+  static Checked reject(std::string reason, std::string detail) {
+    return Checked{std::nullopt, {std::move(reason), std::move(detail)}};
+  }
+};
+
+// ---- time ----
+builtin_interfaces_msg_dds__Time_ to_msg(common::Time t);
+common::Time from_msg(const builtin_interfaces_msg_dds__Time_& t);
+
+// ---- images ----
+// Rejects: unknown encoding, big-endian multi-byte pixels, zero size, step < width*bpp,
+// data length != height*step.
+Checked<common::Image> from_msg(const sensor_msgs_msg_dds__Image_& m);
+// A message that BORROWS img's buffers (no copy); valid while img lives and is unchanged.
+sensor_msgs_msg_dds__Image_ borrow_msg(const common::Image& img);
+
+// ---- odometry ----
+// Rejects: non-finite position/velocity, NaN / non-unit quaternion (normalised
+// within 1e-3), empty frame ids.
+Checked<common::Odometry> from_msg(const nav_msgs_msg_dds__Odometry_& m);
+// Borrows the frame id strings of `o`.
+nav_msgs_msg_dds__Odometry_ borrow_msg(const common::Odometry& o);
+
+// ---- patch embeddings ----
+// Rejects: empty grid (rows, cols or dim zero), patches length != rows*cols*dim,
+// global length not 0 or dim, non-finite values, degenerate crop.
+std::optional<Rejection> validate(const sage_msgs_msg_dds__PatchEmbeddings_& m);
+
+}  // namespace sage::transport

@@ -1,0 +1,156 @@
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "components/transport/convert.h"
+#include "components/transport/sequence.h"
+
+namespace sage::transport {
+namespace {
+
+sensor_msgs_msg_dds__Image_ image_msg(uint32_t w, uint32_t h, uint32_t step, const char* enc,
+                                      std::vector<uint8_t>& data) {
+  sensor_msgs_msg_dds__Image_ m;
+  std::memset(&m, 0, sizeof(m));
+  static char frame[] = "depth_optical";
+  m.header.frame_id = frame;
+  m.header.stamp.sec = 3;
+  m.header.stamp.nanosec = 500;
+  m.width = w;
+  m.height = h;
+  m.step = step;
+  m.encoding = const_cast<char*>(enc);
+  borrow(m.data, data.data(), data.size());
+  return m;
+}
+
+TEST(ImageConversion, AcceptsAWellFormedDepthImage) {
+  std::vector<uint8_t> data(640 * 480 * 2, 7);
+  auto c = from_msg(image_msg(640, 480, 1280, "16UC1", data));
+  ASSERT_TRUE(c.ok()) << c.rejection.detail;
+  EXPECT_EQ(c.value->encoding, common::Encoding::kDepth16UC1);
+  EXPECT_EQ(c.value->stamp, common::Time::from_sec_nanosec(3, 500));
+  EXPECT_EQ(c.value->data, data);
+}
+
+TEST(ImageConversion, RejectsDataLengthMismatch) {
+  std::vector<uint8_t> data(640 * 480 * 2 - 1);
+  auto c = from_msg(image_msg(640, 480, 1280, "16UC1", data));
+  ASSERT_FALSE(c.ok());
+  EXPECT_EQ(c.rejection.reason, "data length");
+  EXPECT_NE(c.rejection.detail.find("614399"), std::string::npos) << c.rejection.detail;
+}
+
+TEST(ImageConversion, RejectsUnknownEncoding) {
+  std::vector<uint8_t> data(4 * 4);
+  auto c = from_msg(image_msg(4, 4, 4, "yuv_weird", data));
+  ASSERT_FALSE(c.ok());
+  EXPECT_EQ(c.rejection.reason, "unknown encoding");
+  EXPECT_NE(c.rejection.detail.find("yuv_weird"), std::string::npos);
+}
+
+TEST(ImageConversion, RejectsShortStepZeroSizeAndBigEndian) {
+  std::vector<uint8_t> data(4 * 4 * 2);
+  EXPECT_FALSE(from_msg(image_msg(4, 4, 4, "16UC1", data)).ok());  // step < width*2
+  std::vector<uint8_t> empty;
+  EXPECT_FALSE(from_msg(image_msg(0, 480, 0, "16UC1", empty)).ok());
+  auto m = image_msg(4, 4, 8, "16UC1", data);
+  m.is_bigendian = 1;
+  auto c = from_msg(m);
+  ASSERT_FALSE(c.ok());
+  EXPECT_EQ(c.rejection.reason, "big-endian");
+  auto rgb = image_msg(4, 4, 12, "rgb8", data);  // 32 bytes for a 48-byte image
+  EXPECT_FALSE(from_msg(rgb).ok());
+}
+
+TEST(ImageConversion, BorrowedMessageRoundTrips) {
+  auto img = common::Image::create(8, 2, common::Encoding::kDepth32FC1,
+                                   common::Time::from_nanoseconds(123456789012), "cam");
+  img.set<float>(3, 1, 2.5F);
+  auto m = borrow_msg(img);
+  EXPECT_EQ(m.data._buffer, img.data.data());  // no copy
+  EXPECT_FALSE(m.data._release);
+  auto back = from_msg(m);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back.value->at<float>(3, 1), 2.5F);
+  EXPECT_EQ(back.value->stamp, img.stamp);
+}
+
+nav_msgs_msg_dds__Odometry_ odom_msg(double qx, double qy, double qz, double qw) {
+  nav_msgs_msg_dds__Odometry_ m;
+  std::memset(&m, 0, sizeof(m));
+  static char world[] = "world", body[] = "body";
+  m.header.frame_id = world;
+  m.child_frame_id = body;
+  m.pose.pose.position = {1, 2, 3};
+  m.pose.pose.orientation = {qx, qy, qz, qw};
+  return m;
+}
+
+TEST(OdometryConversion, AcceptsUnitAndNearlyUnitQuaternions) {
+  auto c = from_msg(odom_msg(0, 0, 0, 1));
+  ASSERT_TRUE(c.ok()) << c.rejection.detail;
+  EXPECT_DOUBLE_EQ(c.value->T_world_body.position.y(), 2.0);
+  auto near = from_msg(odom_msg(0, 0, 0, 1.0005));
+  ASSERT_TRUE(near.ok());
+  EXPECT_NEAR(near.value->T_world_body.orientation.norm(), 1.0, 1e-12);
+}
+
+TEST(OdometryConversion, RejectsNaNAndNonNormalisedQuaternions) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto a = from_msg(odom_msg(nan, 0, 0, 1));
+  ASSERT_FALSE(a.ok());
+  EXPECT_EQ(a.rejection.reason, "bad quaternion");
+  auto b = from_msg(odom_msg(0, 0, 0, 2));
+  ASSERT_FALSE(b.ok());
+  EXPECT_EQ(b.rejection.reason, "bad quaternion");
+  auto m = odom_msg(0, 0, 0, 1);
+  m.pose.pose.position.x = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(from_msg(m).rejection.reason, "non-finite position");
+  auto n = odom_msg(0, 0, 0, 1);
+  n.twist.twist.angular.z = nan;
+  EXPECT_EQ(from_msg(n).rejection.reason, "non-finite twist");
+}
+
+TEST(OdometryConversion, RoundTrip) {
+  common::Odometry o;
+  o.stamp = common::Time::from_seconds(12.25);
+  o.T_world_body.position = common::Vec3(1, -2, 1.5);
+  o.T_world_body.orientation = common::quaternion_from_yaw(0.7);
+  o.linear_velocity_body = common::Vec3(0.5, 0, 0);
+  auto back = from_msg(borrow_msg(o));
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back.value->stamp, o.stamp);
+  EXPECT_TRUE(back.value->T_world_body.position.isApprox(o.T_world_body.position));
+  EXPECT_NEAR(common::yaw_from_quaternion(back.value->T_world_body.orientation), 0.7, 1e-12);
+}
+
+TEST(PatchValidation, RejectsEmptyGridsAndBadLengths) {
+  sage_msgs_msg_dds__PatchEmbeddings_ m;
+  std::memset(&m, 0, sizeof(m));
+  m.crop_width = 480;
+  m.crop_height = 480;
+  auto r = validate(m);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->reason, "empty grid");
+  std::vector<float> patches(7 * 7 * 512, 0.1F), global(512, 0.1F);
+  m.grid_rows = 7;
+  m.grid_cols = 7;
+  m.dim = 512;
+  borrow(m.patches, patches.data(), patches.size() - 1);
+  EXPECT_EQ(validate(m)->reason, "patch length");
+  borrow(m.patches, patches.data(), patches.size());
+  borrow(m.global_embedding, global.data(), 100);
+  EXPECT_EQ(validate(m)->reason, "global length");
+  borrow(m.global_embedding, global.data(), global.size());
+  EXPECT_FALSE(validate(m).has_value());
+  patches[77] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_EQ(validate(m)->reason, "non-finite embedding");
+}
+
+}  // namespace
+}  // namespace sage::transport

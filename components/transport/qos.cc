@@ -1,0 +1,60 @@
+#include "components/transport/qos.h"
+
+namespace sage::transport {
+
+std::string_view to_string(QosProfile p) {
+  switch (p) {
+    case QosProfile::kSensor:
+      return "sensor";
+    case QosProfile::kStream:
+      return "stream";
+    case QosProfile::kLatched:
+      return "latched";
+    case QosProfile::kCommand:
+      return "command";
+  }
+  return "?";
+}
+
+std::string_view describe(QosProfile p) {
+  switch (p) {
+    case QosProfile::kSensor:
+      return "reliable, volatile, keep-last 2, write timeout 20 ms = dropped frame";
+    case QosProfile::kStream:
+      return "reliable, volatile, keep-last 10";
+    case QosProfile::kLatched:
+      return "reliable, transient-local, keep-last 1";
+    case QosProfile::kCommand:
+      return "reliable, volatile, keep-last 32";
+  }
+  return "?";
+}
+
+Qos make_qos(QosProfile p) {
+  Qos q;
+  switch (p) {
+    case QosProfile::kSensor:
+      dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(20));
+      dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
+      dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 2);
+      break;
+    case QosProfile::kStream:
+      dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+      dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
+      dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 10);
+      break;
+    case QosProfile::kLatched:
+      dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(500));
+      dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+      dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
+      break;
+    case QosProfile::kCommand:
+      dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+      dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
+      dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 32);
+      break;
+  }
+  return q;
+}
+
+}  // namespace sage::transport
