@@ -1,0 +1,246 @@
+#!/usr/bin/env bash
+# SAGE — the one entry point. `./sage --help` lists the verbs.
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+BUILD="${SAGE_BUILD_DIR:-$ROOT/build}"
+BIN="$BUILD/bin"
+PACKAGES_FILE="$ROOT/deploy/packages.txt"
+JOBS="${SAGE_JOBS:-$(nproc 2>/dev/null || echo 2)}"
+
+# Every process started from here uses the loopback profile unless told otherwise.
+export SAGE_DDS_CONFIG="${SAGE_DDS_CONFIG:-file://$ROOT/deploy/dds/localhost.xml}"
+
+die() { printf 'sage: %s\n' "$*" >&2; exit 1; }
+say() { printf '\033[1msage:\033[0m %s\n' "$*" >&2; }
+
+usage() {
+  cat <<EOF
+SAGE — Semantic-Aware Guided Exploration (language-conditioned drone exploration).
+
+usage: ./sage <verb> [options]        ./sage <verb> --help for details
+
+  demo       run the most complete pipeline that exists (builds first)
+  test       install, build and run every test (what CI runs)
+  eval       batch evaluation of missions                 [not yet built: issue 2/7]
+  bench      performance benchmarks: transport, render
+  topic      list the project's DDS topics, echo one (like 'ros2 topic echo')
+  setup      install missing Debian packages, configure and build into build/
+  build      configure and build only (no package install)
+  help       this text
+
+Environment:
+  SAGE_DDS_DOMAIN   DDS domain id (default 0)
+  SAGE_DDS_TAG      Cyclone discovery tag (default none)
+  SAGE_DDS_CONFIG   Cyclone XML profile (default file://$ROOT/deploy/dds/localhost.xml)
+  SAGE_BUILD_DIR    build directory (default $ROOT/build)
+  SAGE_JOBS         parallel build/test jobs (default: number of cores)
+  SAGE_LOG_LEVEL    trace|debug|info|warn|error (default info)
+See README.md and docs/.
+EOF
+}
+
+# ---------------------------------------------------------------- setup/build
+read_packages() { sed -e 's/#.*//' -e 's/[[:space:]]//g' "$PACKAGES_FILE" | grep -v '^$'; }
+
+missing_packages() {
+  local p
+  for p in $(read_packages); do
+    dpkg-query -W -f='${Status}\n' "$p" 2>/dev/null | grep -q '^install ok installed$' \
+      || echo "$p"
+  done
+}
+
+install_packages() {
+  local missing
+  missing="$(missing_packages | tr '\n' ' ')"
+  [ -z "${missing// /}" ] && return 0
+  say "installing missing Debian packages: $missing"
+  local sudo=""
+  if [ "$(id -u)" != 0 ]; then
+    command -v sudo >/dev/null || die "not root and no sudo: install these yourself: $missing"
+    sudo="sudo"
+  fi
+  # apt-get update when the package lists are missing or older than a day.
+  if [ -z "$(find /var/lib/apt/lists -maxdepth 1 -name '*_Packages*' -mmin -1440 2>/dev/null | head -1)" ]; then
+    $sudo apt-get update -qq || die "apt-get update failed"
+  fi
+  # shellcheck disable=SC2086
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends $missing \
+    >/tmp/sage-apt.log 2>&1 || { tail -20 /tmp/sage-apt.log >&2; die "apt-get install failed (log: /tmp/sage-apt.log)"; }
+  missing="$(missing_packages | tr '\n' ' ')"
+  [ -z "${missing// /}" ] || die "still missing after install: $missing"
+}
+
+configure() {
+  if [ ! -f "$BUILD/CMakeCache.txt" ]; then
+    local gen=()
+    command -v ninja >/dev/null && gen=(-G Ninja)
+    say "configuring into $BUILD (RelWithDebInfo)"
+    cmake -S "$ROOT" -B "$BUILD" "${gen[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null \
+      || die "cmake configure failed"
+  fi
+}
+
+build() {
+  configure "$@"
+  say "building ($JOBS jobs)"
+  cmake --build "$BUILD" -j "$JOBS" || die "build failed (see the errors above)"
+}
+
+setup() { install_packages; build "$@"; }
+
+# Run a project binary from the build, building first when it is missing.
+need_bin() {
+  [ -x "$BIN/$1" ] || setup
+  [ -x "$BIN/$1" ] || die "$1 was not built"
+}
+
+# ---------------------------------------------------------------- verbs
+cmd_setup() {
+  case "${1:-}" in -h|--help)
+    echo "usage: ./sage setup   install missing packages from deploy/packages.txt (apt-get update"
+    echo "                      only when needed), configure (RelWithDebInfo) and build into build/"
+    return;;
+  esac
+  setup "$@"
+}
+
+cmd_build() {
+  case "${1:-}" in -h|--help)
+    echo "usage: ./sage build [cmake -D options]   configure (first time) and build; no apt"
+    echo "       (cross-building with --target aarch64 arrives with issue 7/7)"
+    return;;
+  esac
+  [ "${1:-}" = "--target" ] && die "--target: cross-building is not implemented yet (issue 7/7)"
+  build "$@"
+}
+
+cmd_test() {
+  case "${1:-}" in -h|--help)
+    cat <<EOF
+usage: ./sage test [ctest options]
+Installs missing packages, builds, and runs every test with CTest in parallel
+($JOBS jobs). Extra options go to ctest, e.g. './sage test -R transport' or '-L unit'.
+Exits non-zero when any test fails. .ci/run calls exactly './sage test'.
+EOF
+    return;;
+  esac
+  setup
+  say "running tests"
+  ctest --test-dir "$BUILD" -j "$JOBS" --output-on-failure --timeout 600 "$@"
+}
+
+cmd_demo() {
+  case "${1:-}" in -h|--help)
+    cat <<EOF
+usage: ./sage demo [--seconds S]
+Builds if needed, then runs the most complete pipeline that exists today, as
+separate processes over DDS on a private domain: a synthetic 640x480 16UC1
+depth + odometry publisher, a subscriber that checks every frame bit-exact and
+rejects malformed input, and 'sage topic echo' of the live depth stream.
+(The simulator, planner and CLIP server replace this with a full mission as
+issues 2/7..6/7 land.)
+EOF
+    return;;
+  esac
+  local seconds=4
+  while [ $# -gt 0 ]; do
+    case "$1" in
+      --seconds) seconds="${2:?--seconds needs a value}"; shift 2;;
+      *) die "demo: unknown option '$1' (see ./sage demo --help)";;
+    esac
+  done
+  need_bin sage-test-publisher; need_bin sage-topic; need_bin sage-test-subscriber
+  export SAGE_DDS_DOMAIN="${SAGE_DDS_DOMAIN:-$(( 100 + $$ % 100 ))}"
+  export SAGE_DDS_TAG="${SAGE_DDS_TAG:-sage-demo-$$}"
+  say "demo: the simulator and planner are not built yet (issues 2/7 and 4/7);"
+  say "demo: running the transport pipeline: publisher -> DDS -> checking subscriber + topic echo"
+  say "demo: domain $SAGE_DDS_DOMAIN, tag $SAGE_DDS_TAG"
+  local count=$(( seconds * 15 ))
+  "$BIN/sage-test-subscriber" --expect "$count" --malformed --timeout-s $(( seconds + 20 )) &
+  local sub=$!
+  "$BIN/sage-test-publisher" --rate-hz 15 --count "$count" --malformed --wait-readers 1 \
+    --linger-s 3 &
+  local pub=$!
+  trap 'kill $pub $sub 2>/dev/null || true' EXIT
+  sleep 1.5
+  say "demo: sage topic echo rt/sage/camera/depth --count 2"
+  "$BIN/sage-topic" echo rt/sage/camera/depth --count 2 --timeout-s 10
+  say "demo: sage topic echo rt/sage/odometry --count 1"
+  "$BIN/sage-topic" echo rt/sage/odometry --count 1 --timeout-s 10
+  local rc=0
+  wait $sub || rc=$?
+  wait $pub || true
+  trap - EXIT
+  [ $rc = 0 ] && say "demo: OK" || die "demo: subscriber reported a failure (exit $rc)"
+}
+
+cmd_eval() {
+  case "${1:-}" in -h|--help)
+    echo "usage: ./sage eval --scene S --query Q --planner P --trials N --seed K --out run.json"
+    echo "Not built yet: the evaluator arrives with the simulator (issue 2/7)."
+    return;;
+  esac
+  die "eval: not built yet — the evaluator arrives with the simulator (issue 2/7)"
+}
+
+cmd_bench() {
+  local suite="${1:-}"
+  case "$suite" in
+    ""|-h|--help)
+      cat <<EOF
+usage: ./sage bench <suite> [options]
+Suites (each writes build/bench/<suite>.json and prints a table; 'ratio' > 1 means
+SAGE beats the baseline measured in the same run):
+  transport   640x480 depth and RGB latency/throughput through SAGE's transport
+              vs ddsperf (cyclonedds-tools) on the same machine
+  render      Embree RGB-D rendering frames/s vs a brute-force caster
+Suites of later issues: mapping, planning, tsp, sop, clip.
+EOF
+      return;;
+  esac
+  shift
+  case "$suite" in
+    transport)
+      need_bin sage-bench-transport
+      command -v ddsperf >/dev/null || install_packages
+      "$BIN/sage-bench-transport" --out "$BUILD/bench/transport.json" "$@";;
+    render)
+      need_bin sage-bench-render
+      "$BIN/sage-bench-render" --out "$BUILD/bench/render.json" "$@";;
+    mapping|planning|tsp|sop|clip)
+      die "bench $suite: not built yet (a later issue adds it)";;
+    *) die "bench: unknown suite '$suite' (see ./sage bench --help)";;
+  esac
+}
+
+cmd_topic() {
+  case "${1:-}" in ""|-h|--help)
+    cat <<EOF
+usage: ./sage topic list [--markdown]
+       ./sage topic echo <topic> [--count N] [--json] [--timeout-s S] [--max-array N]
+'list' prints every SAGE topic with its type, QoS, rate, producers and consumers.
+'echo' subscribes and prints samples type-aware (like 'ros2 topic echo'); large
+arrays (image data, embeddings) print as a summary with their size, not bytes.
+Uses SAGE_DDS_DOMAIN / SAGE_DDS_TAG / SAGE_DDS_CONFIG, or --domain/--tag/--dds-config.
+EOF
+    return;;
+  esac
+  need_bin sage-topic
+  exec "$BIN/sage-topic" "$@"
+}
+
+verb="${1:-help}"
+[ $# -gt 0 ] && shift
+case "$verb" in
+  -h|--help|help) usage;;
+  setup) cmd_setup "$@";;
+  build) cmd_build "$@";;
+  test) cmd_test "$@";;
+  demo) cmd_demo "$@";;
+  eval) cmd_eval "$@";;
+  bench) cmd_bench "$@";;
+  topic) cmd_topic "$@";;
+  *) usage >&2; die "unknown verb '$verb'";;
+esac

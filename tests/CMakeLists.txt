@@ -1,0 +1,26 @@
+# Multi-process tests, their tools and repository checks.
+sage_library(NAME sage_testing SOURCES harness/process_group.cc DEPS Threads::Threads)
+target_compile_definitions(sage_testing PRIVATE
+  SAGE_SOURCE_DIR="${SAGE_ROOT_DIR}" SAGE_BINARY_DIR="${PROJECT_BINARY_DIR}")
+
+sage_executable(NAME sage-test-publisher SOURCES tools/test_publisher_main.cc DEPS sage_transport)
+sage_executable(NAME sage-test-subscriber SOURCES tools/test_subscriber_main.cc
+  DEPS sage_transport nlohmann_json::nlohmann_json)
+
+sage_test(NAME transport_multiprocess_test
+  SOURCES integration/transport_multiprocess_test.cc
+  DEPS sage_testing sage_transport nlohmann_json::nlohmann_json
+  LABELS integration)
+add_dependencies(transport_multiprocess_test sage-test-publisher sage-test-subscriber sage-topic)
+
+# Architecture rule: core libraries never include DDS or generated message headers.
+get_property(core_dirs GLOBAL PROPERTY SAGE_CORE_DIRS)
+add_test(NAME core_libraries_have_no_dds
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/check_core_includes.sh ${core_dirs})
+set_tests_properties(core_libraries_have_no_dds PROPERTIES LABELS lint)
+
+# docs/messages.md must list exactly the topic table of the code.
+add_test(NAME messages_doc_matches_topic_table
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/check_messages_doc.sh
+          $<TARGET_FILE:sage-topic> ${SAGE_ROOT_DIR}/docs/messages.md)
+set_tests_properties(messages_doc_matches_topic_table PROPERTIES LABELS lint)

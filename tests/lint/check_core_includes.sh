@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Fails when a core library (registered with `sage_library(... CORE)`) includes a
+# DDS header or a generated message header, or links Cyclone DDS by name.
+# Usage: check_core_includes.sh DIR...
+set -u
+[ $# -gt 0 ] || { echo "check_core_includes: no core directories registered" >&2; exit 1; }
+bad=0
+for dir in "$@"; do
+  [ -d "$dir" ] || { echo "missing core dir: $dir" >&2; bad=1; continue; }
+  hits=$(grep -rnE '^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"](dds/|sage_msgs/|components/transport/|[a-z_]+_msgs\.h|builtin_interfaces\.h)' \
+           --include='*.h' --include='*.hpp' --include='*.cc' --include='*.cpp' "$dir")
+  if [ -n "$hits" ]; then
+    echo "core library in $dir includes DDS / generated headers:" >&2
+    echo "$hits" >&2
+    bad=1
+  fi
+  if grep -qE 'CycloneDDS::|sage_msgs|sage_transport' "$dir/CMakeLists.txt" 2>/dev/null; then
+    echo "core library $dir/CMakeLists.txt links DDS, sage_msgs or sage_transport" >&2
+    bad=1
+  fi
+done
+[ $bad = 0 ] && echo "checked $# core libraries: no DDS includes"
+exit $bad
