@@ -153,8 +153,9 @@ int main(int argc, char** argv) {
       next_time += std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
       std::this_thread::sleep_until(next_time);
     }
-    log->info("published {} frames, {} dropped (write timeouts)", depth.raw().written(),
-              depth.raw().dropped());
+    const uint64_t bad = malformed ? 2 : 0;  // malformed depth messages among the writes
+    log->info("published {} depth frames (+{} malformed), {} dropped by write timeouts",
+              depth.raw().written() - bad, bad, depth.raw().dropped());
     std::this_thread::sleep_for(std::chrono::duration<double>(linger_s));
     return 0;
   } catch (const std::exception& e) {

@@ -145,6 +145,11 @@ int main(int argc, char** argv) {
                           {"odom_wrong", odom_wrong},    {"got_last", got_last},
                           {"rejected", rejected}};
     std::cout << out.dump() << std::endl;
+    std::string why;
+    for (const auto& [reason, n] : rejected.items()) why += " " + reason + " x" + n.dump() + ";";
+    log->info("received {}/{} depth frames bit-exact ({} corrupt, {} foreign), {} odometry "
+              "bit-exact; rejected:{}",
+              seen.size(), expect, corrupt, foreign, odom_ok, why.empty() ? " none" : why);
 
     bool ok = corrupt == 0 && foreign == 0 && odom_wrong == 0 && got_last &&
               static_cast<double>(seen.size()) >= min_fraction * static_cast<double>(expect);
