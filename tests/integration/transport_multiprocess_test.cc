@@ -58,8 +58,8 @@ TEST(TransportMultiprocess, DepthAndOdometryBitExactWithMalformedInputs) {
   EXPECT_EQ(j["rejected"]["empty grid"], 1);
   // One log line per reason, not one per occurrence.
   size_t quaternion_lines = 0;
-  for (size_t p = sub_err.find("bad quaternion"); p != std::string::npos;
-       p = sub_err.find("bad quaternion", p + 1)) {
+  const std::string needle = "rejected odometry: bad quaternion";
+  for (size_t p = sub_err.find(needle); p != std::string::npos; p = sub_err.find(needle, p + 1)) {
     ++quaternion_lines;
   }
   EXPECT_EQ(quaternion_lines, 1u) << sub_err;
