@@ -1,0 +1,90 @@
+// Lockstep simulation protocol (no DDS): the simulator owns time and advances only
+// after every registered consumer acknowledged the current frame, so a mission is
+// deterministic for a seed and runs as fast as the slowest consumer allows.
+//
+// Wire protocol (topics in components/transport/topics.h):
+//   consumers -> rt/sage/lockstep/heartbeat  Heartbeat{node, lockstep=true}   (register, 2 Hz)
+//   sim       -> rt/sage/lockstep/heartbeat  Heartbeat{node="sage-sim", sequence=N,
+//                                            stamp=t_N}  after frame N's messages
+//   consumers -> rt/sage/lockstep/ack        Ack{node, frame=N}  once frame N's inputs are
+//                                            consumed and their outputs published
+// A consumer that stays silent longer than the ack timeout is dropped (reported once)
+// and the mission goes on; the run then records that it was not fully lockstep.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "components/common/config.h"
+#include "components/common/time.h"
+
+namespace sage::sim {
+
+struct LockstepConfig {
+  // Consumers that must register before the first frame (e.g. "sage-explorer").
+  std::vector<std::string> required_consumers;
+  // Wall time to wait for the required consumers before giving up.
+  double registration_timeout_s = 30.0;
+  // Wall time a registered consumer may take to acknowledge one frame.
+  double ack_timeout_s = 30.0;
+};
+void declare_config(LockstepConfig& c, common::ConfigDeclarer& d);
+
+class LockstepCoordinator {
+ public:
+  explicit LockstepCoordinator(LockstepConfig config);
+
+  // A node announced itself as a lockstep consumer. Registrations after the first
+  // frame take part from the next frame on.
+  void on_heartbeat(const std::string& node, common::Time wall_now);
+  // A consumer acknowledged a frame (older or unknown frames are ignored).
+  void on_ack(const std::string& node, uint64_t frame);
+
+  // True once every required consumer has registered. Throws std::runtime_error
+  // when the registration timeout passed (names the missing consumers).
+  bool consumers_ready(common::Time wall_now);
+  // The simulator published frame `frame`; acks are now awaited from all consumers.
+  void begin_frame(uint64_t frame, common::Time wall_now);
+  // True when every active consumer acknowledged the current frame. Consumers past
+  // the ack timeout are dropped here (see dropped()).
+  bool may_advance(common::Time wall_now);
+
+  const std::set<std::string>& consumers() const { return consumers_; }
+  const std::vector<std::string>& dropped() const { return dropped_; }
+  std::optional<uint64_t> current_frame() const { return frame_; }
+  // Names of consumers that have not acknowledged the current frame yet.
+  std::vector<std::string> waiting_for() const;
+
+ private:
+  LockstepConfig config_;
+  std::set<std::string> consumers_;
+  std::set<std::string> pending_registrations_;
+  std::map<std::string, uint64_t> last_ack_;
+  std::vector<std::string> dropped_;
+  std::optional<uint64_t> frame_;
+  common::Time first_seen_{};
+  bool started_registration_ = false;
+  common::Time frame_started_{};
+};
+
+// The consumer's side: ack frame N once the inputs it needs for N were consumed.
+class LockstepClient {
+ public:
+  // The simulator announced frame `frame` at sim time `stamp`.
+  void on_frame(uint64_t frame, common::Time stamp);
+  // The consumer finished processing inputs stamped up to `stamp`.
+  void on_processed(common::Time stamp);
+  // The newest announced frame whose inputs are all processed and not acked yet.
+  std::optional<uint64_t> frame_to_ack();
+
+ private:
+  std::map<uint64_t, common::Time> announced_;
+  std::optional<common::Time> processed_;
+  std::optional<uint64_t> acked_;
+};
+
+}  // namespace sage::sim
