@@ -1,0 +1,118 @@
+// Results of evaluation runs: one RunResult per (scene, query, planner, trial), the
+// per-group summary of the paper's Table "full" (§4.1), their JSON document and a Markdown
+// table with the paper's columns.
+//
+// JSON document (keys in this order; thresholds keyed "1.0", "1.5"):
+//   {"runs": [{"scene", "query", "planner", "trial", "seed", "completed", "collisions",
+//              "duration_s", "path_m", "explored_m3", "explored_gt_m3", "reachable_m3",
+//              "wall_s", "t_first_s": {"1.0": x|null, ...}, "t_first_at_start": {"1.0": b},
+//              "reached": {"1.0": n, ...}, "total": T,
+//              "replan_ms": {"mean": x|null, "p95": x|null, "max": x|null}}],
+//    "summary": [{"scene", "query", "planner", "runs", "completed", "collisions",
+//                 "duration_s", "path_m", "explored_m3", "explored_gt_m3", "reachable_m3",
+//                 "wall_s", "t_first_s": {..: mean|null}, "t_first_n": {..: runs with a
+//                 value}, "t_first_at_start": {..: runs within the threshold at start},
+//                 "reached": {..: mean}, "total": mean, "p_over_pf": x|null,
+//                 "all": {..: trials with every relevant instance reached}}]}
+// Determinism: every real is rounded to 1e-3 before serialisation (printed as the shortest
+// decimal that round-trips), groups appear in first-appearance order, so identical runs give
+// byte-identical text.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "components/common/result.h"
+#include "sim/eval/metrics.h"
+
+namespace sage::sim::eval {
+
+struct ThresholdOutcome {
+  double threshold_m = 0.0;
+  std::optional<double> t_first_s;  // null: no relevant object reached
+  bool within_at_start = false;     // t_first_s == 0 because a target was within at start
+  int32_t reached = 0;
+};
+
+struct RunResult {
+  std::string scene;  // scene spec or map name
+  std::string query;
+  std::string planner;  // "SAGE", "FALCON", "Semantics", ...
+  int32_t trial = 0;
+  uint64_t seed = 0;
+  bool completed = false;
+  int32_t collisions = 0;
+  double duration_s = 0.0;
+  double path_m = 0.0;
+  double explored_m3 = 0.0;     // planner's figure
+  double explored_gt_m3 = 0.0;  // ground truth (ObservedVolume)
+  double reachable_m3 = 0.0;
+  double wall_s = 0.0;
+  std::vector<ThresholdOutcome> thresholds;  // increasing threshold_m
+  int32_t total = 0;                         // relevant instances
+  SampleStats replan_ms;
+};
+
+RunResult make_run_result(std::string scene, std::string query, std::string planner, int32_t trial,
+                          uint64_t seed, const MissionMetrics& metrics);
+
+struct ThresholdSummary {
+  double threshold_m = 0.0;
+  std::optional<double> t_first_s;  // mean over runs with a value (at-start runs count as 0)
+  int32_t t_first_n = 0;            // runs with a value
+  int32_t at_start_n = 0;           // runs within the threshold at start
+  double reached = 0.0;             // mean
+  int32_t all = 0;                  // runs with reached == total (and total > 0)
+};
+
+struct SummaryRow {
+  std::string scene, query, planner;
+  int32_t runs = 0;
+  int32_t completed = 0;    // runs
+  double collisions = 0.0;  // mean
+  double duration_s = 0.0, path_m = 0.0, explored_m3 = 0.0, explored_gt_m3 = 0.0;
+  double reachable_m3 = 0.0, wall_s = 0.0;  // means
+  std::vector<ThresholdSummary> thresholds;
+  double total = 0.0;  // mean
+  // Mean path / the reference planner's mean path on the same scene: its group with the same
+  // query if there is one, else all its runs on the scene (FALCON is query-agnostic); null
+  // without reference runs on the scene.
+  std::optional<double> p_over_pf;
+};
+
+struct SummaryOptions {
+  std::string reference_planner = "FALCON";  // compared case-insensitively
+};
+
+// Groups by (scene, query, planner) in first-appearance order. Thresholds: the union over the
+// group's runs (a run without a threshold contributes nothing to it).
+std::vector<SummaryRow> summarize(const std::vector<RunResult>& runs,
+                                  const SummaryOptions& options = {});
+
+// "1.0", "1.5", "1.25": at least one decimal, no trailing zeros beyond it.
+std::string threshold_key(double threshold_m);
+
+nlohmann::ordered_json to_json(const RunResult& run);
+nlohmann::ordered_json to_json(const SummaryRow& row);
+// The whole document (runs + summary), 2-space indented, trailing newline.
+std::string results_json(const std::vector<RunResult>& runs, const SummaryOptions& options = {});
+// Parses the "runs" of a document written by results_json (the summary is recomputed by
+// callers). Errors name the run index and key.
+common::Result<std::vector<RunResult>> parse_runs_json(std::string_view text);
+// Writes results_json to `path` (parent directories created).
+common::Status write_results_json(const std::string& path, const std::vector<RunResult>& runs,
+                                  const SummaryOptions& options = {});
+
+// The paper's Table "full" columns: Map | Query | Method | Dur. | Path (m) | P/P_F | Vol. |
+// then per threshold T_1st | R/T | All. Vol. is the planner's explored_m3. T_1st prints "--"
+// when some run of the group started within the threshold (as the paper does), "n/a" when no
+// run reached a relevant object. R/T = mean reached (1 decimal) / total. Two decimals
+// elsewhere.
+std::string markdown_table(const std::vector<SummaryRow>& rows);
+
+}  // namespace sage::sim::eval

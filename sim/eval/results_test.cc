@@ -1,0 +1,143 @@
+#include "sim/eval/results.h"
+
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace sage::sim::eval {
+namespace {
+
+RunResult run(std::string scene, std::string query, std::string planner, int trial, double path,
+              int reached1, int reached15, int total) {
+  RunResult r;
+  r.scene = std::move(scene);
+  r.query = std::move(query);
+  r.planner = std::move(planner);
+  r.trial = trial;
+  r.seed = 1000 + static_cast<uint64_t>(trial);
+  r.completed = true;
+  r.duration_s = path * 0.8;
+  r.path_m = path;
+  r.explored_m3 = 250.0 + trial;
+  r.explored_gt_m3 = 255.0;
+  r.reachable_m3 = 280.0;
+  r.wall_s = 12.25;
+  r.total = total;
+  r.thresholds = {
+      {1.0, reached1 > 0 ? std::optional<double>(5.0 + trial) : std::nullopt, false, reached1},
+      {1.5, reached15 > 0 ? std::optional<double>(3.0) : std::nullopt, false, reached15}};
+  r.replan_ms.mean = 12.3456;
+  r.replan_ms.p95 = 20.0;
+  r.replan_ms.max = 31.0;
+  return r;
+}
+
+std::vector<RunResult> hand_made_runs() {
+  return {run("map1", "chair", "SAGE", 0, 90.0, 11, 11, 11),
+          run("map1", "chair", "SAGE", 1, 100.0, 8, 11, 11),
+          run("map1", "chair", "FALCON", 0, 70.0, 6, 9, 11),
+          run("map1", "chair", "FALCON", 1, 80.0, 7, 9, 11),
+          run("map1", "bed", "SAGE", 0, 60.0, 4, 4, 4),
+          run("map2", "picture", "SAGE", 0, 50.0, 0, 3, 20)};
+}
+
+TEST(EvalSummary, GroupsMeansAllCountsAndPathRatio) {
+  const std::vector<SummaryRow> rows = summarize(hand_made_runs());
+  ASSERT_EQ(rows.size(), 4u);
+  const SummaryRow& sage = rows[0];
+  EXPECT_EQ(sage.planner, "SAGE");
+  EXPECT_EQ(sage.runs, 2);
+  EXPECT_DOUBLE_EQ(sage.path_m, 95.0);
+  ASSERT_TRUE(sage.p_over_pf.has_value());
+  EXPECT_NEAR(*sage.p_over_pf, 95.0 / 75.0, 1e-12);
+  ASSERT_EQ(sage.thresholds.size(), 2u);
+  EXPECT_DOUBLE_EQ(sage.thresholds[0].reached, 9.5);
+  EXPECT_EQ(sage.thresholds[0].all, 1);
+  EXPECT_EQ(sage.thresholds[1].all, 2);
+  EXPECT_DOUBLE_EQ(*sage.thresholds[0].t_first_s, 5.5);
+  EXPECT_EQ(sage.thresholds[0].t_first_n, 2);
+  const SummaryRow& falcon = rows[1];
+  EXPECT_NEAR(*falcon.p_over_pf, 1.0, 1e-12);
+  EXPECT_EQ(falcon.thresholds[0].all, 0);
+  // No FALCON "bed" runs: FALCON is query-agnostic, its map1 runs are the reference.
+  const SummaryRow& bed = rows[2];
+  EXPECT_EQ(bed.query, "bed");
+  EXPECT_NEAR(*bed.p_over_pf, 60.0 / 75.0, 1e-12);
+  EXPECT_EQ(bed.thresholds[0].all, 1);
+  // No FALCON on map2.
+  EXPECT_FALSE(rows[3].p_over_pf.has_value());
+  EXPECT_FALSE(rows[3].thresholds[0].t_first_s.has_value());
+  EXPECT_EQ(rows[3].thresholds[0].t_first_n, 0);
+}
+
+TEST(EvalResultsJson, ShapeAndKeyOrder) {
+  const nlohmann::ordered_json doc = nlohmann::ordered_json::parse(results_json(hand_made_runs()));
+  std::vector<std::string> top;
+  for (auto it = doc.begin(); it != doc.end(); ++it) top.push_back(it.key());
+  EXPECT_EQ(top, (std::vector<std::string>{"runs", "summary"}));
+  const auto& r = doc["runs"][0];
+  std::vector<std::string> keys;
+  for (auto it = r.begin(); it != r.end(); ++it) keys.push_back(it.key());
+  EXPECT_EQ(keys, (std::vector<std::string>{
+                      "scene", "query", "planner", "trial", "seed", "completed", "collisions",
+                      "duration_s", "path_m", "explored_m3", "explored_gt_m3", "reachable_m3",
+                      "wall_s", "t_first_s", "t_first_at_start", "reached", "total", "replan_ms"}));
+  EXPECT_EQ(r["t_first_s"]["1.0"], 5.0);
+  EXPECT_EQ(r["t_first_s"]["1.5"], 3.0);
+  EXPECT_EQ(r["reached"]["1.0"], 11);
+  EXPECT_TRUE(doc["runs"][5]["t_first_s"]["1.0"].is_null());
+  EXPECT_EQ(r["replan_ms"]["mean"], 12.346);  // rounded to 1e-3
+  const auto& s = doc["summary"][0];
+  for (const char* k : {"scene", "query", "planner", "runs", "duration_s", "path_m", "explored_m3",
+                        "explored_gt_m3", "reachable_m3", "t_first_s", "t_first_n", "reached",
+                        "total", "p_over_pf", "all"}) {
+    EXPECT_TRUE(s.contains(k)) << k;
+  }
+  EXPECT_EQ(s["all"]["1.0"], 1);
+  EXPECT_EQ(s["all"]["1.5"], 2);
+  EXPECT_DOUBLE_EQ(s["p_over_pf"].get<double>(), 1.267);
+  EXPECT_TRUE(doc["summary"][3]["p_over_pf"].is_null());
+}
+
+TEST(EvalResultsJson, ByteIdenticalAndRoundTrips) {
+  const std::string a = results_json(hand_made_runs());
+  const std::string b = results_json(hand_made_runs());
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a.find("\"path_m\": 90.0"), std::string::npos) << a.substr(0, 600);
+  auto parsed = parse_runs_json(a);
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message;
+  ASSERT_EQ(parsed->size(), 6u);
+  // Re-serialising what was parsed gives the same text (values are already rounded).
+  EXPECT_EQ(results_json(*parsed), a);
+  EXPECT_FALSE(parse_runs_json("{\"runs\": [{\"scene\": 1}]}").ok());
+  EXPECT_FALSE(parse_runs_json("not json").ok());
+}
+
+TEST(EvalResultsJson, ThresholdKeys) {
+  EXPECT_EQ(threshold_key(1.0), "1.0");
+  EXPECT_EQ(threshold_key(1.5), "1.5");
+  EXPECT_EQ(threshold_key(1.25), "1.25");
+  EXPECT_EQ(threshold_key(2.0), "2.0");
+}
+
+TEST(EvalMarkdownTable, PaperColumns) {
+  std::vector<RunResult> runs = hand_made_runs();
+  runs[5].thresholds[1].within_at_start = true;  // map2 picture: target within 1.5 m at start
+  runs[5].thresholds[1].t_first_s = 0.0;
+  const std::string md = markdown_table(summarize(runs));
+  EXPECT_EQ(md.substr(0, md.find('\n')),
+            "| Map | Query | Method | Dur. | Path (m) | P/P_F | Vol. | T_1st 1.0 m | R/T 1.0 m | "
+            "All 1.0 m | T_1st 1.5 m | R/T 1.5 m | All 1.5 m |");
+  EXPECT_NE(md.find("| map1 | chair | SAGE | 76.00 | 95.00 | 1.27 | 250.50 | 5.50 | 9.5/11 | 1 | "
+                    "3.00 | 11.0/11 | 2 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| map2 | picture | SAGE | 40.00 | 50.00 | -- | 250.00 | n/a | 0.0/20 | 0 | "
+                    "-- | 3.0/20 | 0 |"),
+            std::string::npos)
+      << md;
+}
+
+}  // namespace
+}  // namespace sage::sim::eval
