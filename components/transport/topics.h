@@ -67,7 +67,7 @@ struct TopicInfo {
     "on demand", "sage mission (CLI), sage eval", "sage-explorer", "Start / stop / change query")  \
   X(kMissionStatus, "rt/sage/mission/status", sage_msgs_msg_dds__MissionStatus_, kLatched, "2 Hz and on change", \
     "sage-explorer", "sage-sim, sage (CLI), sage eval", "State machine, explored volume, replan timings") \
-  X(kTrajectory, "rt/sage/planner/trajectory", sage_msgs_msg_dds__PolyTrajectory_, kLatched, "per replan", \
+  X(kTrajectory, "rt/sage/planner/trajectory", sage_msgs_msg_dds__PolyTrajectory_, kCommand, "per replan", \
     "sage-explorer", "sage-sim, sage-voxl-bridge", "Piecewise-polynomial trajectory, world ENU")   \
   X(kSetpoint, "rt/sage/planner/setpoint", sage_msgs_msg_dds__Setpoint_, kStream, "50 Hz",          \
     "sage-explorer", "sage-sim, sage-voxl-bridge", "Sampled trajectory setpoint, world ENU")       \

@@ -1,0 +1,125 @@
+#include "sim/core/simulator.h"
+
+#include "sim/core/scripted_tour.h"
+
+#include <gtest/gtest.h>
+
+namespace sage::sim {
+namespace {
+
+std::unique_ptr<Simulator> make(uint64_t seed, SimConfig config = {}) {
+  auto scene = load_scene("builtin:apartment");
+  EXPECT_TRUE(scene.ok()) << scene.error().message;
+  auto start = seeded_start(scene.value(), seed, config.start_height_m);
+  EXPECT_TRUE(start.ok());
+  auto sim = Simulator::create(std::move(scene).value(), start.value(), config, seed);
+  EXPECT_TRUE(sim.ok()) << sim.error().message;
+  return std::move(sim).value();
+}
+
+TEST(Simulator, FirstStepIsTheStartStateAndCameraRunsAtHalfTheTickRate) {
+  auto sim = make(3);
+  const SimFrame f0 = sim->step();  // a copy: step() reuses its frame
+  EXPECT_EQ(f0.tick, 0u);
+  EXPECT_EQ(f0.stamp, Simulator::epoch());
+  EXPECT_TRUE(f0.has_camera);
+  EXPECT_EQ(f0.images.depth.depth_mm.width, 640);
+  EXPECT_EQ(f0.images.depth.depth_mm.encoding, "16UC1");
+  EXPECT_EQ(f0.images.color.instance.encoding, "32SC1");
+  const auto p0 = f0.odometry.T_world_body.position;
+  EXPECT_NEAR(p0.z(), 1.2, 1e-12);
+  const SimFrame& f1 = sim->step();
+  EXPECT_EQ(f1.tick, 1u);
+  EXPECT_FALSE(f1.has_camera);
+  EXPECT_NEAR((f1.stamp - f0.stamp).seconds(), 1.0 / 30.0, 1e-9);
+  // No command: the vehicle hovers where it started.
+  EXPECT_TRUE(f1.odometry.T_world_body.position.isApprox(p0, 1e-12));
+  EXPECT_GT(sim->explored_gt_m3(), 1.0);
+  EXPECT_GT(sim->reachable_m3(), 100.0);
+}
+
+TEST(Simulator, SameSeedSameFramesAndTrajectory) {
+  SimConfig c;
+  c.depth_noise_sigma_m_at_1m = 0.01;
+  c.depth_dropout_probability = 0.01;
+  auto a = make(7, c), b = make(7, c);
+  for (int i = 0; i < 6; ++i) {
+    const SimFrame& fa = a->step();
+    const SimFrame& fb = b->step();
+    ASSERT_EQ(fa.odometry.T_world_body.position, fb.odometry.T_world_body.position);
+    if (fa.has_camera) {
+      ASSERT_EQ(fa.images.depth.depth_mm.data, fb.images.depth.depth_mm.data);
+      ASSERT_EQ(fa.images.color.rgb.data, fb.images.color.rgb.data);
+    }
+  }
+  EXPECT_EQ(a->explored_gt_m3(), b->explored_gt_m3());
+  auto c2 = make(8, c);
+  EXPECT_NE(c2->step().odometry.T_world_body.position, make(7, c)->step().odometry.T_world_body.position);
+}
+
+TEST(Simulator, FollowsACommandedTrajectoryAndCoverageGrows) {
+  auto sim = make(1);
+  const SimFrame& f0 = sim->step();
+  const double before = sim->explored_gt_m3();
+  const auto p0 = f0.odometry.T_world_body.position;
+  const double yaw = common::yaw_from_quaternion(f0.odometry.T_world_body.orientation);
+  // Hover in place but turn 180 degrees over 3 s (yaw rate 60 deg/s < 90 deg/s).
+  PolyTrajectory t;
+  t.t0 = f0.stamp;
+  t.id = 1;
+  PolySegment s;
+  s.duration_s = 3.0;
+  s.cx = {p0.x()};
+  s.cy = {p0.y()};
+  s.cz = {p0.z()};
+  s.cyaw = {yaw, common::kPi / 3.0};
+  t.segments.push_back(s);
+  ASSERT_TRUE(sim->command(t).ok());
+  for (int i = 0; i < 90; ++i) sim->step();
+  EXPECT_EQ(sim->collisions(), 0);
+  EXPECT_NEAR(std::abs(common::wrap_angle(
+                  common::yaw_from_quaternion(sim->step().odometry.T_world_body.orientation) -
+                  yaw)),
+              common::kPi, 0.05);
+  EXPECT_GT(sim->explored_gt_m3(), before * 1.3);
+  EXPECT_EQ(sim->trajectory().size(), 92u);
+}
+
+}  // namespace
+}  // namespace sage::sim
+
+namespace sage::sim {
+namespace {
+
+// The scripted tour, chunked as the scripted planner sends it, flies every room of a
+// built-in house without a collision, within the vehicle limits, and ends where planned.
+TEST(ScriptedTour, FliesTheHouseWithoutCollision) {
+  SimConfig config;
+  config.camera_every_n_ticks = 30;  // coverage is not under test: render rarely
+  auto sim = make(1, config);
+  const SimFrame f0 = sim->step();
+  auto tour = plan_tour(sim->scene(), f0.odometry.T_world_body.position, 1, TourConfig{});
+  ASSERT_TRUE(tour.ok()) << tour.error().message;
+  EXPECT_GE(tour->size(), sim->scene().rooms.size());
+  const auto chunks = tour_trajectories(
+      tour.value(), common::yaw_from_quaternion(f0.odometry.T_world_body.orientation), f0.stamp,
+      1, TourConfig{});
+  ASSERT_GE(chunks.size(), 1u);
+  size_t next = 0;
+  double max_speed = 0;
+  while (sim->now() < chunks.back().end_time() + common::Duration::from_seconds(0.5)) {
+    while (next < chunks.size() && (next == 0 || sim->now() >= chunks[next - 1].t0)) {
+      ASSERT_TRUE(sim->command(chunks[next++]).ok());
+    }
+    const SimFrame& f = sim->step();
+    max_speed = std::max(max_speed, sim->vehicle().state().velocity.norm());
+    ASSERT_EQ(sim->collisions(), 0) << "at t = " << f.stamp.seconds() << " position "
+                                    << f.odometry.T_world_body.position.transpose();
+  }
+  EXPECT_LE(max_speed, 1.0 + 1e-6);
+  EXPECT_LT((sim->vehicle().state().position - tour->back()).norm(), 1e-3);
+  EXPECT_GT(sim->vehicle().path_length_m(), 10.0);
+}
+
+}  // namespace
+}  // namespace sage::sim

@@ -1,0 +1,198 @@
+// sage-scripted-planner: flies a seeded tour of every room (sim/core/scripted_tour.h)
+// so that the simulator and evaluator run end to end without the exploration
+// planner; a lockstep consumer like the real planner. It reads the scene itself:
+// it is the evaluator's test driver, not an explorer.
+#include <chrono>
+#include <cstring>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "components/common/log.h"
+#include "components/transport/convert.h"
+#include "components/transport/endpoint.h"
+#include "components/transport/sequence.h"
+#include "components/transport/waitset.h"
+#include "sim/core/scripted_tour.h"
+#include "sim/lockstep/lockstep.h"
+
+namespace {
+constexpr const char* kHelp = R"(usage: sage-scripted-planner --scene SPEC [--seed N] [--lockstep]
+Publishes a seeded waypoint tour through every room as PolyTrajectory chunks
+(<= 20 segments each), then MissionStatus FINISHED when the vehicle is at the
+last waypoint. With --lockstep it registers with the simulator and acks each frame.
+  --domain/--tag/--dds-config   DDS settings (else SAGE_DDS_* environment)
+)";
+const std::string kNode = "sage-scripted-planner";
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace sage;  // NOLINT: a short main
+  std::vector<std::string> args(argv + 1, argv + argc);
+  auto log = common::logger(kNode);
+  std::string spec = "builtin:apartment";
+  uint64_t seed = 0;
+  bool lockstep = false;
+  try {
+    auto dds = transport::DomainOptions::from_environment();
+    dds.consume_flags(args);
+    for (size_t i = 0; i < args.size(); ++i) {
+      auto next = [&]() -> std::string {
+        if (i + 1 >= args.size()) throw std::invalid_argument(args[i] + " needs a value");
+        return args[++i];
+      };
+      if (args[i] == "-h" || args[i] == "--help") {
+        std::cout << kHelp;
+        return 0;
+      } else if (args[i] == "--scene") {
+        spec = next();
+      } else if (args[i] == "--seed") {
+        seed = std::stoull(next());
+      } else if (args[i] == "--lockstep") {
+        lockstep = true;
+      } else {
+        throw std::invalid_argument("unknown option '" + args[i] + "' (see --help)");
+      }
+    }
+    auto scene = sim::load_scene(spec);
+    if (!scene.ok()) throw std::invalid_argument(scene.error().message);
+
+    transport::Participant p(dds);
+    namespace t = transport::topics;
+    transport::Reader<nav_msgs_msg_dds__Odometry_> odom_r(p, t::kOdometry);
+    transport::Reader<sage_msgs_msg_dds__Heartbeat_> hb_r(p, t::kLockstepHeartbeat);
+    transport::Writer<sage_msgs_msg_dds__Heartbeat_> hb_w(p, t::kLockstepHeartbeat);
+    transport::Writer<sage_msgs_msg_dds__Ack_> ack_w(p, t::kLockstepAck);
+    transport::Writer<sage_msgs_msg_dds__PolyTrajectory_> traj_w(p, t::kTrajectory);
+    transport::Writer<sage_msgs_msg_dds__MissionStatus_> status_w(p, t::kMissionStatus);
+    transport::WaitSet ws(p);
+    ws.attach(odom_r.raw(), 1);
+    ws.attach(hb_r.raw(), 2);
+    common::RejectCounter odom_rejects(log, "odometry");
+    sim::LockstepClient client;
+
+    sim::TourConfig tour_config;
+    std::vector<sim::PolyTrajectory> chunks;
+    size_t next_chunk = 0;
+    uint32_t last_id = 0;
+    bool finished = false;
+    common::Time last_hb_wall = common::Time::from_nanoseconds(0);
+    uint64_t hb_seq = 0;
+    const auto wall0 = std::chrono::steady_clock::now();
+
+    auto publish_status = [&](uint8_t state, common::Time stamp, const std::string& message) {
+      sage_msgs_msg_dds__MissionStatus_ st;
+      std::memset(&st, 0, sizeof(st));
+      const std::string id = "scripted", planner = "scripted", query = "";
+      st.header.stamp = transport::to_msg(stamp);
+      st.header.frame_id = transport::borrow(id);
+      st.mission_id = transport::borrow(id);
+      st.planner = transport::borrow(planner);
+      st.query = transport::borrow(query);
+      st.message = transport::borrow(message);
+      st.state = state;
+      status_w.write(st);
+    };
+    auto publish_chunk = [&](const sim::PolyTrajectory& tr) {
+      sage_msgs_msg_dds__PolyTrajectory_ m;
+      std::memset(&m, 0, sizeof(m));
+      const std::string world = "world";
+      m.header.stamp = transport::to_msg(tr.t0);
+      m.header.frame_id = transport::borrow(world);
+      m.trajectory_id = tr.id;
+      std::vector<sage_msgs_msg_dds__PolySegment_> segs(tr.segments.size());
+      for (size_t i = 0; i < segs.size(); ++i) {
+        const auto& s = tr.segments[i];
+        segs[i].duration_s = s.duration_s;
+        transport::borrow(segs[i].coef_x, s.cx.data(), s.cx.size());
+        transport::borrow(segs[i].coef_y, s.cy.data(), s.cy.size());
+        transport::borrow(segs[i].coef_z, s.cz.data(), s.cz.size());
+        transport::borrow(segs[i].coef_yaw, s.cyaw.data(), s.cyaw.size());
+      }
+      transport::borrow(m.segments, segs.data(), segs.size());
+      traj_w.write(m);
+      last_id = tr.id;
+    };
+
+    log->info("scene {}, seed {}, lockstep {}", spec, seed, lockstep);
+    while (!finished || lockstep) {
+      const auto wall_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+          std::chrono::steady_clock::now() - wall0).count();
+      const auto wall = common::Time::from_nanoseconds(wall_ns);
+      // Register only once the inputs are matched: a volatile frame published before
+      // matching would be lost and never acknowledged.
+      const bool inputs_matched =
+          odom_r.raw().matched_writers() > 0 && hb_r.raw().matched_writers() > 0;
+      if (lockstep && inputs_matched && (wall - last_hb_wall).seconds() > 0.5) {
+        sage_msgs_msg_dds__Heartbeat_ hb;
+        std::memset(&hb, 0, sizeof(hb));
+        hb.node = transport::borrow(kNode);
+        hb.sequence = ++hb_seq;
+        hb.lockstep = true;
+        hb_w.write(hb);
+        last_hb_wall = wall;
+      }
+      ws.wait(std::chrono::milliseconds(100));
+      bool sim_gone = false;
+      hb_r.take([&](const sage_msgs_msg_dds__Heartbeat_& m, const dds_sample_info_t&) {
+        if (transport::view_string(m.node) == "sage-sim") {
+          client.on_frame(m.sequence, transport::from_msg(m.header.stamp));
+        }
+      });
+      odom_r.take([&](const nav_msgs_msg_dds__Odometry_& m, const dds_sample_info_t&) {
+        auto c = transport::from_msg(m);
+        if (!c.ok()) {
+          odom_rejects.reject(c.rejection.reason, c.rejection.detail);
+          return;
+        }
+        const common::Odometry& o = *c.value;
+        if (chunks.empty()) {  // first odometry: plan from where the vehicle is
+          auto tour = sim::plan_tour(scene.value(), o.T_world_body.position, seed, tour_config);
+          if (!tour.ok()) {
+            log->error("{}", tour.error().message);
+            publish_status(sage_msgs_msg_dds__MissionStatus_Constants_FAILED, o.stamp,
+                           tour.error().message);
+            finished = true;
+            return;
+          }
+          chunks = sim::tour_trajectories(tour.value(),
+                                          common::yaw_from_quaternion(o.T_world_body.orientation),
+                                          o.stamp, 1, tour_config);
+          log->info("tour: {} waypoints, {} trajectories", tour->size(), chunks.size());
+          publish_status(sage_msgs_msg_dds__MissionStatus_Constants_EXEC_TRAJ, o.stamp, "touring");
+        }
+        // Keep one chunk ahead: chunk k is sent once chunk k-1 has started.
+        while (next_chunk < chunks.size() &&
+               (next_chunk == 0 || o.stamp >= chunks[next_chunk - 1].t0)) {
+          publish_chunk(chunks[next_chunk++]);
+        }
+        if (!finished && !chunks.empty() && next_chunk == chunks.size() &&
+            o.stamp >= chunks.back().end_time()) {
+          publish_status(sage_msgs_msg_dds__MissionStatus_Constants_FINISHED, o.stamp,
+                         "scripted tour complete");
+          finished = true;
+          log->info("tour complete at sim t = {:.2f} s", o.stamp.seconds());
+        }
+        client.on_processed(o.stamp);
+      });
+      if (lockstep) {
+        if (auto frame = client.frame_to_ack()) {
+          sage_msgs_msg_dds__Ack_ ack;
+          std::memset(&ack, 0, sizeof(ack));
+          ack.node = transport::borrow(kNode);
+          ack.frame = *frame;
+          ack.last_command_id = last_id;
+          ack_w.write(ack);
+        }
+        // The simulator ends the mission after FINISHED; stop when it is gone.
+        if (finished && hb_w.raw().matched_readers() == 0) sim_gone = true;
+      }
+      if (sim_gone) break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    return 0;
+  } catch (const std::exception& e) {
+    log->error("{}", e.what());
+    return 1;
+  }
+}

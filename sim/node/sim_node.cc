@@ -1,0 +1,408 @@
+#include "sim/node/sim_node.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <thread>
+
+#include "components/common/clock.h"
+#include "components/common/log.h"
+#include "components/transport/convert.h"
+#include "components/transport/endpoint.h"
+#include "components/transport/sequence.h"
+#include "components/transport/waitset.h"
+#include "sim/eval/results.h"
+#include "sim/eval/topdown.h"
+#include "sim/scene/categories.h"
+
+namespace sage::sim {
+namespace {
+
+using transport::borrow;
+using transport::view;
+using transport::view_string;
+
+const std::string kDepthFrame = "sage_depth_optical";
+const std::string kColorFrame = "sage_color_optical";
+
+// A message borrowing a rendered image's buffers (valid while `img` lives).
+sensor_msgs_msg_dds__Image_ image_msg(const render::Image& img, common::Time stamp,
+                                      const std::string& frame_id) {
+  sensor_msgs_msg_dds__Image_ m;
+  std::memset(&m, 0, sizeof(m));
+  m.header.stamp = transport::to_msg(stamp);
+  m.header.frame_id = borrow(frame_id);
+  m.width = static_cast<uint32_t>(img.width);
+  m.height = static_cast<uint32_t>(img.height);
+  m.step = static_cast<uint32_t>(img.step);
+  m.encoding = borrow(img.encoding);
+  borrow(m.data, img.data.data(), img.data.size());
+  return m;
+}
+
+sensor_msgs_msg_dds__CameraInfo_ camera_info(const render::PinholeCamera& c,
+                                             const std::string& frame_id,
+                                             const std::string& model) {
+  sensor_msgs_msg_dds__CameraInfo_ m;
+  std::memset(&m, 0, sizeof(m));
+  m.header.frame_id = borrow(frame_id);
+  m.width = static_cast<uint32_t>(c.width);
+  m.height = static_cast<uint32_t>(c.height);
+  m.distortion_model = borrow(model);
+  const double k[9] = {c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1};
+  std::memcpy(m.k, k, sizeof(k));
+  m.r[0] = m.r[4] = m.r[8] = 1;
+  m.p[0] = c.fx;
+  m.p[2] = c.cx;
+  m.p[5] = c.fy;
+  m.p[6] = c.cy;
+  m.p[10] = 1;
+  return m;
+}
+
+std::optional<PolyTrajectory> from_msg(const sage_msgs_msg_dds__PolyTrajectory_& m) {
+  PolyTrajectory t;
+  t.t0 = transport::from_msg(m.header.stamp);
+  t.id = m.trajectory_id;
+  for (const auto& s : view(m.segments)) {
+    PolySegment seg;
+    seg.duration_s = s.duration_s;
+    auto copy = [](const auto& seq) {
+      auto v = view(seq);
+      return std::vector<double>(v.begin(), v.end());
+    };
+    seg.cx = copy(s.coef_x);
+    seg.cy = copy(s.coef_y);
+    seg.cz = copy(s.coef_z);
+    seg.cyaw = copy(s.coef_yaw);
+    t.segments.push_back(std::move(seg));
+  }
+  return t;
+}
+
+Setpoint from_msg(const sage_msgs_msg_dds__Setpoint_& m) {
+  Setpoint s;
+  s.stamp = transport::from_msg(m.header.stamp);
+  s.position = {m.position.x, m.position.y, m.position.z};
+  s.velocity = {m.velocity.x, m.velocity.y, m.velocity.z};
+  s.acceleration = {m.acceleration.x, m.acceleration.y, m.acceleration.z};
+  s.yaw_rad = m.yaw_rad;
+  s.yaw_rate_rad_s = m.yaw_rate_rad_s;
+  return s;
+}
+
+bool finite(const Setpoint& s) {
+  return common::is_finite(s.position) && common::is_finite(s.velocity) &&
+         common::is_finite(s.acceleration) && std::isfinite(s.yaw_rad) &&
+         std::isfinite(s.yaw_rate_rad_s);
+}
+
+struct MissionEnd {
+  bool ended = false;
+  bool completed = false;
+  common::Time at;
+  std::string why;
+};
+
+}  // namespace
+
+int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
+  auto log = common::logger("sage-sim");
+  const auto wall_start = std::chrono::steady_clock::now();
+  auto wall_now = [&] {
+    return common::Time::from_nanoseconds(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                              std::chrono::steady_clock::now() - wall_start)
+                                              .count());
+  };
+
+  auto scene = load_scene(o.scene_spec);
+  if (!scene.ok()) {
+    log->error("{}", scene.error().message);
+    return 2;
+  }
+  std::set<std::string> categories;
+  if (o.targets.empty()) {
+    categories = CategoryTable::default_table().relevant_categories(o.query);
+  } else {
+    auto r = CategoryTable::default_table().relevant_categories(
+        o.query, std::vector<std::string>(o.targets.begin(), o.targets.end()));
+    if (!r.ok()) {
+      log->error("{}", r.error().message);
+      return 2;
+    }
+    categories = r.value();
+  }
+  const auto targets = eval::relevant_targets(scene.value(), categories);
+  auto start = seeded_start(scene.value(), o.seed, o.sim.start_height_m);
+  if (!start.ok()) {
+    log->error("{}", start.error().message);
+    return 2;
+  }
+  log->info("scene {}: {} objects, {} relevant to '{}'; start ({:.2f}, {:.2f}, {:.2f}) yaw {:.1f} deg",
+            o.scene_spec, scene->objects.size(), targets.size(), o.query,
+            start->position.x(), start->position.y(), start->position.z(),
+            start->yaw * 180.0 / common::kPi);
+  log->info("config:\n{}", common::describe_config(o.sim));
+  auto created = Simulator::create(scene.value(), start.value(), o.sim, o.seed);
+  if (!created.ok()) {
+    log->error("{}", created.error().message);
+    return 2;
+  }
+  Simulator& sim = *created.value();
+
+  transport::Participant p(dds);
+  namespace t = transport::topics;
+  transport::Writer<rosgraph_msgs_msg_dds__Clock_> clock_w(p, t::kClock);
+  transport::Writer<nav_msgs_msg_dds__Odometry_> odom_w(p, t::kOdometry);
+  transport::Writer<sensor_msgs_msg_dds__Image_> depth_w(p, t::kDepth);
+  transport::Writer<sensor_msgs_msg_dds__CameraInfo_> depth_info_w(p, t::kDepthInfo);
+  transport::Writer<sensor_msgs_msg_dds__Image_> color_w(p, t::kColor);
+  transport::Writer<sensor_msgs_msg_dds__CameraInfo_> color_info_w(p, t::kColorInfo);
+  transport::Writer<sensor_msgs_msg_dds__Image_> instance_w(p, t::kSimInstance);
+  transport::Writer<sage_msgs_msg_dds__SimGroundTruth_> gt_w(p, t::kSimGroundTruth);
+  transport::Writer<sage_msgs_msg_dds__Heartbeat_> hb_w(p, t::kLockstepHeartbeat);
+  transport::Reader<sage_msgs_msg_dds__PolyTrajectory_> traj_r(p, t::kTrajectory);
+  transport::Reader<sage_msgs_msg_dds__Setpoint_> setpoint_r(p, t::kSetpoint);
+  transport::Reader<sage_msgs_msg_dds__MissionStatus_> status_r(p, t::kMissionStatus);
+  transport::Reader<sage_msgs_msg_dds__Heartbeat_> hb_r(p, t::kLockstepHeartbeat);
+  transport::Reader<sage_msgs_msg_dds__Ack_> ack_r(p, t::kLockstepAck);
+  transport::WaitSet ws(p);
+  for (auto* r : {&traj_r.raw(), &setpoint_r.raw(), &status_r.raw(), &hb_r.raw(), &ack_r.raw()}) {
+    ws.attach(*r, 0);
+  }
+  common::RejectCounter traj_rejects(log, "trajectory");
+  common::RejectCounter setpoint_rejects(log, "setpoint");
+
+  // Latched: camera info and ground truth.
+  const std::string model = "plumb_bob";
+  depth_info_w.write(camera_info(sim.rig().depth, kDepthFrame, model));
+  color_info_w.write(camera_info(sim.rig().color, kColorFrame, model));
+  {
+    sage_msgs_msg_dds__SimGroundTruth_ gt;
+    std::memset(&gt, 0, sizeof(gt));
+    const std::string world = "world";
+    gt.header.frame_id = borrow(world);
+    gt.header.stamp = transport::to_msg(Simulator::epoch());
+    gt.scene = borrow(o.scene_spec);
+    gt.task_box_min = {scene->task_box.min.x(), scene->task_box.min.y(), scene->task_box.min.z()};
+    gt.task_box_max = {scene->task_box.max.x(), scene->task_box.max.y(), scene->task_box.max.z()};
+    gt.reachable_free_m3 = sim.reachable_m3();
+    std::vector<sage_msgs_msg_dds__SimObject_> objs(scene->objects.size());
+    for (size_t i = 0; i < objs.size(); ++i) {
+      const auto& so = scene->objects[i];
+      auto& m = objs[i];
+      std::memset(&m, 0, sizeof(m));
+      m.instance_id = so.instance_id;
+      m.category = borrow(so.category);
+      m.asset_id = borrow(so.asset_id);
+      m.pose.position = {so.bounds.center.x(), so.bounds.center.y(), so.bounds.center.z()};
+      const Eigen::Quaterniond q(so.bounds.R_world_box);
+      m.pose.orientation = {q.x(), q.y(), q.z(), q.w()};
+      const Eigen::Vector3d size = 2.0 * so.bounds.half_extents;
+      m.size = {size.x(), size.y(), size.z()};
+    }
+    borrow(gt.objects, objs.data(), objs.size());
+    gt_w.write(gt);
+  }
+
+  LockstepCoordinator coordinator(o.lockstep_config);
+  std::map<std::string, uint32_t> acked_command_id;
+  uint32_t newest_command_id = 0;
+  MissionEnd end;
+  double explored_m3 = 0;
+  uint32_t replan_count = 0;
+  std::vector<double> replan_ms;
+  uint64_t hb_seq = 0;
+
+  auto drain = [&] {
+    hb_r.take([&](const sage_msgs_msg_dds__Heartbeat_& m, const dds_sample_info_t&) {
+      const std::string node(view_string(m.node));
+      if (node != "sage-sim" && m.lockstep) coordinator.on_heartbeat(node, wall_now());
+    });
+    ack_r.take([&](const sage_msgs_msg_dds__Ack_& m, const dds_sample_info_t&) {
+      const std::string node(view_string(m.node));
+      coordinator.on_ack(node, m.frame);
+      auto& id = acked_command_id[node];
+      id = std::max(id, m.last_command_id);
+    });
+    traj_r.take([&](const sage_msgs_msg_dds__PolyTrajectory_& m, const dds_sample_info_t&) {
+      newest_command_id = std::max(newest_command_id, m.trajectory_id);
+      auto traj = from_msg(m);
+      log->debug("trajectory {}: t0 {:.3f} s, {} segments, {:.3f} s, applied at {:.3f} s",
+                 traj->id, traj->t0.seconds(), traj->segments.size(), traj->duration_s(),
+                 sim.now().seconds());
+      if (auto s = sim.command(*traj); !s.ok()) {
+        traj_rejects.reject("invalid trajectory", s.error().message);
+      }
+    });
+    setpoint_r.take([&](const sage_msgs_msg_dds__Setpoint_& m, const dds_sample_info_t&) {
+      newest_command_id = std::max(newest_command_id, m.trajectory_id);
+      Setpoint sp = from_msg(m);
+      if (!finite(sp)) {
+        setpoint_rejects.reject("non-finite setpoint", "setpoint has NaN/Inf");
+      } else if (auto s = sim.command(sp); !s.ok()) {
+        setpoint_rejects.reject("invalid setpoint", s.error().message);
+      }
+    });
+    status_r.take([&](const sage_msgs_msg_dds__MissionStatus_& m, const dds_sample_info_t&) {
+      explored_m3 = m.explored_m3;
+      if (m.replan_count > replan_count) {
+        replan_count = m.replan_count;
+        replan_ms.push_back(m.last_replan_ms);
+      }
+      if (end.ended) return;
+      const auto state = m.state;
+      if (state == sage_msgs_msg_dds__MissionStatus_Constants_FINISHED ||
+          state == sage_msgs_msg_dds__MissionStatus_Constants_STOPPED ||
+          state == sage_msgs_msg_dds__MissionStatus_Constants_FAILED) {
+        end.ended = true;
+        end.completed = state == sage_msgs_msg_dds__MissionStatus_Constants_FINISHED;
+        end.at = transport::from_msg(m.header.stamp);
+        end.why = "planner reported state " + std::to_string(state) + ": " +
+                  std::string(view_string(m.message));
+      }
+    });
+  };
+
+  if (o.lockstep) {
+    log->info("lockstep: waiting for consumers ({} required)",
+              o.lockstep_config.required_consumers.size());
+    try {
+      while (!coordinator.consumers_ready(wall_now())) {
+        ws.wait(std::chrono::milliseconds(50));
+        drain();
+      }
+    } catch (const std::exception& e) {
+      log->error("{}", e.what());
+      return 3;
+    }
+    // Every consumer reads the frame announcements: wait until this side has matched
+    // their readers too (+1: our own reader), then let discovery settle, so that no
+    // volatile sample of frame 0 is published before a consumer can receive it.
+    const auto match_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (hb_w.raw().matched_readers() < coordinator.consumers().size() + 1 &&
+           std::chrono::steady_clock::now() < match_deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    std::string names;
+    for (const auto& c : coordinator.consumers()) names += " " + c;
+    log->info("lockstep consumers:{}", names);
+  }
+
+  const double tick_s = sim.tick_s();
+  size_t dropped_reported = 0;
+  while (true) {
+    const SimFrame& f = sim.step();
+    rosgraph_msgs_msg_dds__Clock_ clk;
+    clk.clock = transport::to_msg(f.stamp);
+    clock_w.write(clk);
+    odom_w.write(transport::borrow_msg(f.odometry));
+    if (f.has_camera) {
+      depth_w.write(image_msg(f.images.depth.depth_mm, f.stamp, kDepthFrame));
+      color_w.write(image_msg(f.images.color.rgb, f.stamp, kColorFrame));
+      instance_w.write(image_msg(f.images.color.instance, f.stamp, kColorFrame));
+    }
+    sage_msgs_msg_dds__Heartbeat_ hb;
+    std::memset(&hb, 0, sizeof(hb));
+    const std::string me = "sage-sim";
+    hb.header.stamp = transport::to_msg(f.stamp);
+    hb.node = borrow(me);
+    hb.sequence = f.tick;
+    hb.lockstep = false;
+    hb_w.write(hb);
+    ++hb_seq;
+
+    if (o.lockstep) {
+      coordinator.begin_frame(f.tick, wall_now());
+      while (true) {
+        drain();
+        bool commands_in = true;
+        for (const auto& [node, id] : acked_command_id) {
+          if (id > newest_command_id) commands_in = false;
+        }
+        if (coordinator.may_advance(wall_now()) && commands_in) break;
+        ws.wait(std::chrono::milliseconds(20));
+      }
+      if (coordinator.dropped().size() > dropped_reported) {
+        for (size_t i = dropped_reported; i < coordinator.dropped().size(); ++i) {
+          log->warn("lockstep: consumer '{}' did not ack within {} s; continuing without it",
+                    coordinator.dropped()[i], o.lockstep_config.ack_timeout_s);
+        }
+        dropped_reported = coordinator.dropped().size();
+      }
+    } else {
+      const auto target = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                           std::chrono::duration<double>(
+                                               static_cast<double>(f.tick + 1) * tick_s /
+                                               o.realtime_factor));
+      while (std::chrono::steady_clock::now() < target) {
+        ws.wait(std::min<std::chrono::nanoseconds>(
+            std::chrono::milliseconds(5),
+            std::chrono::duration_cast<std::chrono::nanoseconds>(
+                target - std::chrono::steady_clock::now())));
+        drain();
+      }
+      drain();
+    }
+    if (end.ended) break;
+    if (sim.timed_out()) {
+      end = {true, false, sim.now(), "time limit " + std::to_string(o.sim.max_mission_s) + " s"};
+      break;
+    }
+    if (f.tick % 300 == 0) {
+      log->info("t = {:.1f} s, explored (gt) {:.1f} m^3, path {:.1f} m, collisions {}",
+                (f.stamp - Simulator::epoch()).seconds(), sim.explored_gt_m3(),
+                sim.vehicle().path_length_m(), sim.collisions());
+    }
+  }
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  log->info("mission ended: {} (sim {:.2f} s, wall {:.2f} s)", end.why,
+            (end.at - Simulator::epoch()).seconds(), wall_s);
+
+  // Score the mission up to the instant it ended (lockstep may have run a tick past it).
+  eval::MissionInputs in;
+  for (const auto& s : sim.trajectory()) {
+    if (s.stamp <= end.at) in.trajectory.push_back(s);
+  }
+  in.targets = targets;
+  in.end = end.at;
+  in.collisions = sim.collisions();
+  in.completed = end.completed;
+  in.wall_s = wall_s;
+  in.explored_m3 = explored_m3;
+  in.explored_gt_m3 = sim.explored_gt_m3();
+  in.reachable_m3 = sim.reachable_m3();
+  in.replan_ms = replan_ms;
+  auto metrics = eval::compute_mission_metrics(in);
+  if (!metrics.ok()) {
+    log->error("metrics: {}", metrics.error().message);
+    return 4;
+  }
+  for (const auto& c : sim.vehicle().collisions()) log->warn("collision: {}", to_string(c));
+  auto run = eval::make_run_result(o.scene_spec, o.query, o.planner, o.trial, o.seed,
+                                   metrics.value());
+  if (!o.result_out.empty()) {
+    if (auto s = eval::write_results_json(o.result_out, {run}); !s.ok()) {
+      log->error("{}", s.error().message);
+      return 4;
+    }
+    log->info("wrote {}", o.result_out);
+  }
+  if (!o.picture_out.empty()) {
+    if (auto s = eval::write_top_down_png(o.picture_out, scene.value(), targets, in.trajectory,
+                                          metrics->thresholds);
+        !s.ok()) {
+      log->error("{}", s.error().message);
+      return 4;
+    }
+    log->info("wrote {}", o.picture_out);
+  }
+  traj_rejects.log_summary();
+  setpoint_rejects.log_summary();
+  return 0;
+}
+
+}  // namespace sage::sim

@@ -1,0 +1,35 @@
+// DDS adapter of the simulator: publishes clock, odometry, depth / colour /
+// instance images, camera info and ground truth; applies trajectories and
+// setpoints; runs in real time or in lockstep; ends on the planner's status or
+// the time limit, then writes the evaluator's run result and picture.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "components/transport/participant.h"
+#include "sim/core/simulator.h"
+#include "sim/lockstep/lockstep.h"
+
+namespace sage::sim {
+
+struct SimNodeOptions {
+  std::string scene_spec = "builtin:apartment";
+  uint64_t seed = 0;
+  int32_t trial = 0;
+  std::string query = "chair";
+  std::vector<std::string> targets;  // explicit target categories (override the query)
+  std::string planner = "scripted";  // recorded in the result
+  bool lockstep = false;
+  double realtime_factor = 1.0;      // real-time mode: sim seconds per wall second
+  std::string result_out;            // run JSON (empty = none)
+  std::string picture_out;           // top-down PNG (empty = none)
+  SimConfig sim;
+  LockstepConfig lockstep_config;
+};
+
+// Runs one mission to its end. Returns the process exit code.
+int run_sim_node(const SimNodeOptions& options, const transport::DomainOptions& dds);
+
+}  // namespace sage::sim
