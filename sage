@@ -20,9 +20,9 @@ SAGE — Semantic-Aware Guided Exploration (language-conditioned drone explorati
 
 usage: ./sage <verb> [options]        ./sage <verb> --help for details
 
-  demo       run the most complete pipeline that exists (builds first)
+  demo       one simulated mission over DDS: metrics table + top-down picture (builds first)
   test       install, build and run every test (what CI runs)
-  eval       batch evaluation of missions                 [not yet built: issue 2/7]
+  eval       batch evaluation: scenes x queries x planners x trials (lockstep, JSON + table)
   bench      performance benchmarks: transport, render
   topic      list the project's DDS topics, echo one (like 'ros2 topic echo')
   setup      install missing Debian packages, configure and build into build/
@@ -134,28 +134,49 @@ EOF
 cmd_demo() {
   case "${1:-}" in -h|--help)
     cat <<EOF
-usage: ./sage demo [--seconds S]
-Builds if needed, then runs the most complete pipeline that exists today, as
-separate processes over DDS on a private domain: a synthetic 640x480 16UC1
-depth + odometry publisher, a subscriber that checks every frame bit-exact and
-rejects malformed input, and 'sage topic echo' of the live depth stream.
-(The simulator, planner and CLIP server replace this with a full mission as
-issues 2/7..6/7 land.)
+usage: ./sage demo [--scene SPEC] [--query Q] [--seed K] [--transport]
+Builds if needed, then runs one simulated mission as separate processes over
+DDS on a private domain, in lockstep: sage-sim renders the house and flies the
+vehicle, the planner commands it, and the evaluator prints the paper's metrics
+table and writes a top-down picture (build/demo/run_pictures/*.png).
+The planner is the seeded scripted tour until the exploration planner lands
+(issue 4/7); the query scores the relevant objects (default chair).
+  --scene SPEC   builtin:apartment (default) | builtin:house | builtin:office | gen:<seed> |
+                 procthor:<house.json>[,assets=<db.json>]
+  --transport    instead, the transport demo: synthetic depth + odometry between
+                 processes, checked bit-exact, malformed inputs rejected, topic echo
 EOF
     return;;
   esac
-  local seconds=4
+  local scene="builtin:apartment" query="chair" seed=1 transport=0
   while [ $# -gt 0 ]; do
     case "$1" in
-      --seconds) seconds="${2:?--seconds needs a value}"; shift 2;;
+      --scene) scene="${2:?--scene needs a value}"; shift 2;;
+      --query) query="${2:?--query needs a value}"; shift 2;;
+      --seed) seed="${2:?--seed needs a value}"; shift 2;;
+      --transport) transport=1; shift;;
       *) die "demo: unknown option '$1' (see ./sage demo --help)";;
     esac
   done
+  if [ $transport = 1 ]; then demo_transport; return; fi
+  need_bin sage-eval
+  say "demo: one lockstep mission on $scene, query '$query', scripted planner (the exploration"
+  say "demo: planner arrives with issue 4/7); sim + planner run as separate processes over DDS"
+  rm -rf "$BUILD/demo"
+  "$BIN/sage-eval" --scene "$scene" --query "$query" --planner scripted --trials 1 --seed "$seed" \
+    --out "$BUILD/demo/run.json"
+  local pic
+  pic="$(ls "$BUILD"/demo/run_pictures/*.png 2>/dev/null | head -1)"
+  say "demo: results $BUILD/demo/run.json, table $BUILD/demo/run.md"
+  [ -n "$pic" ] && say "demo: top-down picture $pic"
+}
+
+demo_transport() {
   need_bin sage-test-publisher; need_bin sage-topic; need_bin sage-test-subscriber
+  local seconds=4
   export SAGE_DDS_DOMAIN="${SAGE_DDS_DOMAIN:-$(( 100 + $$ % 100 ))}"
   export SAGE_DDS_TAG="${SAGE_DDS_TAG:-sage-demo-$$}"
-  say "demo: the simulator and planner are not built yet (issues 2/7 and 4/7);"
-  say "demo: running the transport pipeline: publisher -> DDS -> checking subscriber + topic echo"
+  say "demo: transport pipeline: publisher -> DDS -> checking subscriber + topic echo"
   say "demo: domain $SAGE_DDS_DOMAIN, tag $SAGE_DDS_TAG"
   local count=$(( seconds * 15 ))
   "$BIN/sage-test-subscriber" --expect "$count" --malformed --timeout-s $(( seconds + 20 )) &
@@ -178,11 +199,16 @@ EOF
 
 cmd_eval() {
   case "${1:-}" in -h|--help)
-    echo "usage: ./sage eval --scene S --query Q --planner P --trials N --seed K --out run.json"
-    echo "Not built yet: the evaluator arrives with the simulator (issue 2/7)."
+    need_bin sage-eval
+    "$BIN/sage-eval" --help
+    echo "(./sage eval writes to build/eval/run.json unless --out is given)"
     return;;
   esac
-  die "eval: not built yet — the evaluator arrives with the simulator (issue 2/7)"
+  need_bin sage-eval
+  local has_out=0 a
+  for a in "$@"; do [ "$a" = "--out" ] && has_out=1; done
+  if [ $has_out = 0 ]; then set -- "$@" --out "$BUILD/eval/run.json"; fi
+  "$BIN/sage-eval" "$@"
 }
 
 cmd_bench() {

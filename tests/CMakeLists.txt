@@ -24,3 +24,11 @@ add_test(NAME messages_doc_matches_topic_table
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/check_messages_doc.sh
           $<TARGET_FILE:sage-topic> ${SAGE_ROOT_DIR}/docs/messages.md)
 set_tests_properties(messages_doc_matches_topic_table PROPERTIES LABELS lint)
+
+if(SAGE_BUILD_SIM)
+  sage_test(NAME sim_eval_multiprocess_test
+    SOURCES integration/sim_eval_test.cc
+    DEPS sage_testing nlohmann_json::nlohmann_json
+    LABELS integration)
+  add_dependencies(sim_eval_multiprocess_test sage-eval sage-sim sage-scripted-planner)
+endif()

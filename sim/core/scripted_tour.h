@@ -19,7 +19,7 @@ struct TourConfig {
   double speed_m_s = 1.0;          // peak speed of a segment
   double acceleration_m_s2 = 1.5;  // peak acceleration of a segment
   double yaw_rate_deg_s = 60.0;    // peak yaw rate of a turn
-  double clearance_m = 0.45;       // distance of the path from any surface
+  double clearance_m = 0.3;        // distance of the path from any surface (radius 0.15 + 0.15)
   double grid_m = 0.1;             // A* grid cell
   double flight_height_m = 1.2;    // m above the floor
 };

@@ -1,0 +1,90 @@
+// End to end: sage-eval runs lockstep missions through the real processes
+// (sage-sim + sage-scripted-planner over DDS) and writes the paper's metrics.
+// The same arguments must give the same JSON, apart from wall-clock fields.
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/harness/process_group.h"
+
+namespace sage::testing {
+namespace {
+
+std::string test_name() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  return std::string(info->test_suite_name()) + "_" + info->name();
+}
+
+nlohmann::json run_eval(ProcessGroup& g, const std::string& scene, const std::string& out) {
+  auto& p = g.start("sage-eval", {"--scene", scene, "--query", "chair", "--planner", "scripted",
+                                  "--trials", "1", "--seed", "4", "--out", out});
+  auto r = p.wait(std::chrono::minutes(10));
+  EXPECT_TRUE(r.has_value());
+  EXPECT_EQ(r ? r->exit_code : -1, 0) << p.stderr_text();
+  std::ifstream f(out);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return nlohmann::json::parse(ss.str());
+}
+
+// Wall-clock fields differ between runs by nature; everything else must not.
+nlohmann::json without_wall_clock(nlohmann::json j) {
+  for (auto& r : j["runs"]) {
+    r.erase("wall_s");
+    r.erase("replan_ms");
+  }
+  for (auto& s : j["summary"]) s.erase("wall_s");
+  return j;
+}
+
+void check_twice(const std::string& scene) {
+  ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
+  std::filesystem::create_directories(dir);
+  const auto a = run_eval(g, scene, (dir / "a.json").string());
+  const auto b = run_eval(g, scene, (dir / "b.json").string());
+  ASSERT_EQ(a["runs"].size(), 1u) << a.dump(2);
+  const auto& run = a["runs"][0];
+  EXPECT_TRUE(run["completed"].get<bool>()) << run.dump();
+  EXPECT_EQ(run["collisions"], 0) << run.dump();
+  EXPECT_GT(run["path_m"].get<double>(), 10.0);
+  EXPECT_GT(run["total"].get<int>(), 0);
+  EXPECT_LE(run["reached"]["1.0"].get<int>(), run["reached"]["1.5"].get<int>());
+  EXPECT_LE(run["reached"]["1.5"].get<int>(), run["total"].get<int>());
+  // The tour visits every room: most of the reachable volume is observed.
+  EXPECT_GT(run["explored_gt_m3"].get<double>(), 0.6 * run["reachable_m3"].get<double>());
+  EXPECT_EQ(without_wall_clock(a), without_wall_clock(b))
+      << a.dump(2) << "\n---\n" << b.dump(2);
+  EXPECT_TRUE(std::filesystem::exists(dir / "a_pictures"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SimEval, ScriptedMissionOnABuiltinHouseIsDeterministic) { check_twice("builtin:apartment"); }
+
+TEST(SimEval, ScriptedMissionOnAProcthorHouseIsDeterministic) {
+  const std::string data = SAGE_SHARED_DATA_DIR;
+  const std::string house = data + "/procthor/houses/mq_temp_4room.json";
+  if (!std::filesystem::exists(house)) GTEST_SKIP() << "no ProcTHOR data at " << data;
+  check_twice("procthor:" + house + ",assets=" + data + "/procthor/asset-database.json");
+}
+
+TEST(SimEval, UnknownPlannerAndSceneAreClearErrors) {
+  ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  auto& p = g.start("sage-eval", {"--planner", "falcon", "--out", "/tmp/never.json"});
+  auto r = p.wait(std::chrono::seconds(20));
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->exit_code, 2);
+  EXPECT_NE(p.stderr_text().find("not built yet"), std::string::npos) << p.stderr_text();
+  auto& s = g.start("sage-sim", {"--scene", "builtin:nowhere"});
+  r = s.wait(std::chrono::seconds(20));
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->exit_code, 2);
+  EXPECT_NE(s.stderr_text().find("nowhere"), std::string::npos) << s.stderr_text();
+}
+
+}  // namespace
+}  // namespace sage::testing
