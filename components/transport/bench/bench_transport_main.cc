@@ -119,7 +119,8 @@ Latency sage_latency(testing::ProcessGroup& g, const transport::DomainOptions& d
     throw std::runtime_error("pong process did not match: " + pong.stderr_text());
   }
   auto img = make_image(payload);
-  std::vector<double> half_rtt_ms;
+  std::vector<double> half_rtt_ms, window, window_p99;
+  auto window_start = Clock::now();
   const auto warmup_end = Clock::now() + std::chrono::milliseconds(500);
   const auto end = warmup_end + std::chrono::duration<double>(seconds);
   int64_t seq = 0;
@@ -136,14 +137,27 @@ Latency sage_latency(testing::ProcessGroup& g, const transport::DomainOptions& d
     }
     const auto t1 = Clock::now();
     if (got && t0 > warmup_end) {
-      half_rtt_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count() / 2);
+      const double v = std::chrono::duration<double, std::milli>(t1 - t0).count() / 2;
+      half_rtt_ms.push_back(v);
+      window.push_back(v);
+    }
+    // ddsperf prints percentiles per 1 s window; report the median of those, as it does.
+    if (t1 - window_start >= std::chrono::seconds(1)) {
+      if (!window.empty()) window_p99.push_back(percentile(window, 0.99));
+      window.clear();
+      window_start = t1;
     }
   }
   pong.terminate();
-  return {median(half_rtt_ms), percentile(half_rtt_ms, 0.99), half_rtt_ms.size()};
+  return {median(half_rtt_ms), median(window_p99), half_rtt_ms.size()};
 }
 
-double sage_throughput(testing::ProcessGroup& g, const transport::DomainOptions& dds,
+struct Throughput {
+  double rate_hz = 0;
+  uint64_t dropped = 0, written = 0;
+};
+
+Throughput sage_throughput(testing::ProcessGroup& g, const transport::DomainOptions& dds,
                        const Payload& payload, double seconds) {
   auto& sink = g.start("sage-bench-transport", {"--role", "sink", "--seconds",
                                                 std::to_string(seconds + 2)});
@@ -155,6 +169,7 @@ double sage_throughput(testing::ProcessGroup& g, const transport::DomainOptions&
   auto img = make_image(payload);
   const auto end = Clock::now() + std::chrono::duration<double>(seconds);
   while (Clock::now() < end) w.write(transport::borrow_msg(img));
+  Throughput out{0, w.raw().dropped(), w.raw().written()};
   auto r = sink.wait(std::chrono::seconds(static_cast<int>(seconds) + 20));
   if (!r) throw std::runtime_error("sink did not finish");
   std::istringstream in(sink.stdout_text());
@@ -163,7 +178,8 @@ double sage_throughput(testing::ProcessGroup& g, const transport::DomainOptions&
   while (std::getline(in, line)) {
     if (!line.empty() && line[0] == '{') rate = nlohmann::json::parse(line)["rate_hz"];
   }
-  return rate;
+  out.rate_hz = rate;
+  return out;
 }
 
 std::string run_capture(const std::string& cmd) {
@@ -276,7 +292,7 @@ int main(int argc, char** argv) {
       testing::ProcessGroup g(env);
       Latency lat = sage_latency(g, private_dds, payload, seconds);
       log->info("{}: SAGE throughput", payload.name);
-      const double thr = sage_throughput(g, private_dds, payload, seconds);
+      const Throughput thr = sage_throughput(g, private_dds, payload, seconds);
       std::optional<Latency> dlat;
       std::optional<double> dthr;
       if (with_ddsperf) {
@@ -304,8 +320,10 @@ int main(int argc, char** argv) {
           "half round trip, " + std::to_string(lat.samples) + " round trips");
       add("latency_p99", lat.p99_ms, "ms", common::Better::kLower,
           dlat ? std::optional(dlat->p99_ms) : std::nullopt, "half round trip");
-      add("throughput", thr, "samples/s", common::Better::kHigher, dthr,
-          std::to_string(static_cast<int>(thr * payload.bytes() * 8 / 1e6)) + " Mb/s");
+      add("throughput", thr.rate_hz, "samples/s", common::Better::kHigher, dthr,
+          std::to_string(static_cast<int>(thr.rate_hz * payload.bytes() * 8 / 1e6)) +
+              " Mb/s; writer " + std::to_string(thr.written) + " written, " +
+              std::to_string(thr.dropped) + " timed out");
     }
     report.print_table(std::cout);
     if (!out_path.empty()) {
