@@ -1,6 +1,6 @@
 # Transport: the only library (with component adapters) that sees DDS.
 sage_library(NAME sage_transport
-  SOURCES dds.cc participant.cc qos.cc topics.cc endpoint.cc waitset.cc convert.cc
+  SOURCES dds.cc participant.cc qos.cc topics.cc endpoint.cc waitset.cc convert.cc clock_feed.cc
   DEPS sage_msgs sage_common CycloneDDS::ddsc)
 
 sage_test(NAME transport_test

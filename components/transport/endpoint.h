@@ -102,6 +102,7 @@ class Reader {
   }
   bool wait(std::chrono::nanoseconds timeout) const { return raw_.wait(timeout); }
   RawReader& raw() { return raw_; }
+  const RawReader& raw_const() const { return raw_; }
   bool wait_for_writers(uint32_t n, std::chrono::milliseconds timeout) const {
     return raw_.wait_for_writers(n, timeout);
   }

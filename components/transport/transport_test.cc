@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "components/transport/clock_feed.h"
 #include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
 #include "components/transport/participant.h"
@@ -200,6 +201,32 @@ TEST(Endpoints, ADomainCannotBeReconfiguredInOneProcess) {
   Participant pa(a);
   Participant pb(a);  // same configuration: shares the domain
   EXPECT_THROW({ Participant pc(b); }, std::invalid_argument);
+}
+
+TEST(SimClockFeed, SimulationTimeComesFromRtClockAndNeverGoesBack) {
+  Participant pub(private_domain("clockfeed"));
+  Participant sub(private_domain("clockfeed"));
+  Writer<rosgraph_msgs_msg_dds__Clock_> w(pub, topics::kClock);
+  common::SimClock clock;
+  SimClockFeed feed(sub, clock);
+  ASSERT_TRUE(w.wait_for_readers(1, std::chrono::seconds(10)));
+  auto send = [&](double s) {
+    rosgraph_msgs_msg_dds__Clock_ c;
+    c.clock = to_msg(common::Time::from_seconds(s));
+    w.write(c);
+  };
+  send(5.0);
+  send(5.5);
+  send(4.0);  // backwards: rejected
+  size_t applied = 0;
+  for (int i = 0; i < 100 && applied + feed.rejected() < 3; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    applied += feed.pump();
+  }
+  EXPECT_EQ(applied, 2u);
+  EXPECT_EQ(feed.rejected(), 1u);
+  EXPECT_EQ(clock.now(), common::Time::from_seconds(5.5));
+  EXPECT_TRUE(clock.is_simulated());
 }
 
 }  // namespace
