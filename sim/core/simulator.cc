@@ -35,7 +35,23 @@ render::TriangleScene triangle_scene(const Scene& scene) {
   for (const auto& b : scene.structure) t.add_box(b.center, b.R_world_box, b.half_extents, 0, 0);
   for (const auto& o : scene.objects) {
     const uint16_t c = category_index(o.category);
-    for (const auto& p : o.parts) t.add_box(p.center, p.R_world_box, p.half_extents, o.instance_id, c);
+    for (const auto& p : o.parts)
+      t.add_box(p.center, p.R_world_box, p.half_extents, o.instance_id, c);
+  }
+  // Mesh scenes: triangles as they are, with their object's instance id and category.
+  for (const auto& m : scene.meshes) {
+    uint16_t c = render::kStructureCategory;
+    if (m.instance_id != render::kStructureInstance) {
+      const SceneObject* o = scene.find_object(m.instance_id);
+      c = o != nullptr ? category_index(o->category) : static_cast<uint16_t>(table.size() + 1);
+    }
+    const int32_t base = static_cast<int32_t>(t.vertices.size());
+    for (const auto& v : m.vertices) t.vertices.push_back(v.cast<float>());
+    for (const auto& tri : m.triangles) {
+      t.triangles.push_back(tri + Eigen::Vector3i::Constant(base));
+      t.triangle_instance.push_back(m.instance_id);
+      t.triangle_category.push_back(c);
+    }
   }
   return t;
 }
@@ -63,8 +79,8 @@ common::Result<std::unique_ptr<Simulator>> Simulator::create(Scene scene, const 
                                                              const SimConfig& config,
                                                              uint64_t noise_seed) {
   if (auto s = common::validate(config); !s.ok()) return s.error();
-  render::CameraRig rig = config.camera_rig == "starling2" ? render::starling2_rig()
-                                                           : render::epee_rig();
+  render::CameraRig rig =
+      config.camera_rig == "starling2" ? render::starling2_rig() : render::epee_rig();
   auto grid = eval::GroundTruthGrid::build(scene, start.position, config.coverage);
   if (!grid.ok()) return common::Error{"ground-truth grid: " + grid.error().message};
   std::unique_ptr<Simulator> sim(
@@ -113,7 +129,8 @@ const SimFrame& Simulator::step() {
     ++frame_.tick;
   }
   started_ = true;
-  frame_.stamp = epoch() + common::Duration::from_seconds(static_cast<double>(frame_.tick) * tick_s());
+  frame_.stamp =
+      epoch() + common::Duration::from_seconds(static_cast<double>(frame_.tick) * tick_s());
   sense();
   return frame_;
 }

@@ -1,8 +1,10 @@
 #include "sim/core/simulator.h"
 
-#include "sim/core/scripted_tour.h"
-
 #include <gtest/gtest.h>
+
+#include "sim/core/scripted_tour.h"
+#include "sim/render/renderer.h"
+#include "sim/scene/mesh_loader.h"
 
 namespace sage::sim {
 namespace {
@@ -54,7 +56,8 @@ TEST(Simulator, SameSeedSameFramesAndTrajectory) {
   }
   EXPECT_EQ(a->explored_gt_m3(), b->explored_gt_m3());
   auto c2 = make(8, c);
-  EXPECT_NE(c2->step().odometry.T_world_body.position, make(7, c)->step().odometry.T_world_body.position);
+  EXPECT_NE(c2->step().odometry.T_world_body.position,
+            make(7, c)->step().odometry.T_world_body.position);
 }
 
 TEST(Simulator, FollowsACommandedTrajectoryAndCoverageGrows) {
@@ -77,10 +80,10 @@ TEST(Simulator, FollowsACommandedTrajectoryAndCoverageGrows) {
   ASSERT_TRUE(sim->command(t).ok());
   for (int i = 0; i < 90; ++i) sim->step();
   EXPECT_EQ(sim->collisions(), 0);
-  EXPECT_NEAR(std::abs(common::wrap_angle(
-                  common::yaw_from_quaternion(sim->step().odometry.T_world_body.orientation) -
-                  yaw)),
-              common::kPi, 0.05);
+  EXPECT_NEAR(
+      std::abs(common::wrap_angle(
+          common::yaw_from_quaternion(sim->step().odometry.T_world_body.orientation) - yaw)),
+      common::kPi, 0.05);
   EXPECT_GT(sim->explored_gt_m3(), before * 1.3);
   EXPECT_EQ(sim->trajectory().size(), 92u);
 }
@@ -102,8 +105,8 @@ TEST(ScriptedTour, FliesTheHouseWithoutCollision) {
   ASSERT_TRUE(tour.ok()) << tour.error().message;
   EXPECT_GE(tour->size(), sim->scene().rooms.size());
   const auto chunks = tour_trajectories(
-      tour.value(), common::yaw_from_quaternion(f0.odometry.T_world_body.orientation), f0.stamp,
-      1, TourConfig{});
+      tour.value(), common::yaw_from_quaternion(f0.odometry.T_world_body.orientation), f0.stamp, 1,
+      TourConfig{});
   ASSERT_GE(chunks.size(), 1u);
   size_t next = 0;
   double max_speed = 0;
@@ -119,6 +122,55 @@ TEST(ScriptedTour, FliesTheHouseWithoutCollision) {
   EXPECT_LE(max_speed, 1.0 + 1e-6);
   EXPECT_LT((sim->vehicle().state().position - tour->back()).norm(), 1e-3);
   EXPECT_GT(sim->vehicle().path_length_m(), 10.0);
+}
+
+TEST(Simulator, MeshSceneRendersCollidesAndIsScored) {
+  // A zero-thickness mesh room [0, 4]^2 x [0, 2.5] with a mesh chair, written as OBJ + sidecar
+  // and loaded through the scene spec like a user's scan.
+  Scene src;
+  src.meshes.push_back(box_surface_mesh({OrientedBox::FromMinMax({0, 0, 0}, {4, 4, 2.5})}));
+  src.meshes.push_back(box_surface_mesh({OrientedBox::FromMinMax({0.5, 2.5, 0}, {1.0, 3.0, 0.9})},
+                                        3, SurfaceKind::kObject));
+  SceneObject chair;
+  chair.instance_id = 3;
+  chair.category = "Chair";
+  src.objects.push_back(chair);
+  const std::string dir = ::testing::TempDir();
+  ASSERT_TRUE(write_mesh_scene(src, dir + "/sim_room.obj", dir + "/sim_room.json").ok());
+  auto scene = load_scene("mesh:" + dir + "/sim_room.obj,labels=" + dir + "/sim_room.json");
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  ASSERT_EQ(scene->objects.size(), 1u);
+
+  // Renderer input: mesh triangles with instance ids and the chair's category index.
+  const render::TriangleScene tris = triangle_scene(*scene);
+  EXPECT_EQ(tris.num_triangles(), 24u);
+  EXPECT_EQ(tris.validation_error(), "");
+  EXPECT_EQ(std::count(tris.triangle_instance.begin(), tris.triangle_instance.end(), 3), 12);
+  // Depth of the wall x = 4 seen from x = 2: 2000 mm at the centre pixel.
+  const render::Renderer r(tris, render::RendererConfig{});
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(2.0, 1.5, 1.2);
+  const render::DepthImages d = r.render_depth(render::epee_camera(), T, 0);
+  EXPECT_EQ(d.depth_mm.at<uint16_t>(320, 240), 2000);
+  // Looking north (+y) at the chair (x 0.5..1, y 2.5..3) from (0.75, 1).
+  T.linear() = Eigen::AngleAxisd(common::kPi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.75, 1.0, 0.5);
+  const render::ColorImages c = r.render_color(render::epee_camera(), T);
+  EXPECT_EQ(c.instance.at<int32_t>(c.instance.width / 2, c.instance.height / 2), 3);
+
+  // Full simulator: ground truth, vehicle and renderer on the mesh scene.
+  SimConfig config;
+  auto start = seeded_start(*scene, 1, config.start_height_m);
+  ASSERT_TRUE(start.ok()) << start.error().message;
+  auto sim = Simulator::create(std::move(scene).value(), start.value(), config, 1);
+  ASSERT_TRUE(sim.ok()) << sim.error().message;
+  const SimFrame& f = (*sim)->step();
+  EXPECT_TRUE(f.has_camera);
+  EXPECT_GT((*sim)->explored_gt_m3(), 1.0);
+  // Reachable: the eroded interior minus the grown chair. The grid origin is the mesh corner,
+  // so the centres 0.15 m from the walls are exactly at the radius and count as clear:
+  // 3.8^2 x 2.3 m^3.
+  EXPECT_NEAR((*sim)->reachable_m3(), 3.8 * 3.8 * 2.3 - 0.8 * 0.8 * 1.05, 0.5);
 }
 
 }  // namespace

@@ -53,10 +53,18 @@ common::Result<GroundTruthGrid> GroundTruthGrid::build(const Scene& scene,
   std::vector<OrientedBox> solids = scene.structure;
   for (const SceneObject& o : scene.objects)
     solids.insert(solids.end(), o.parts.begin(), o.parts.end());
-  return build(solids, scene.task_box, start_m, config);
+  return build(solids, scene.meshes, scene.task_box, start_m, config);
 }
 
 common::Result<GroundTruthGrid> GroundTruthGrid::build(std::span<const OrientedBox> solids,
+                                                       const AxisAlignedBox& task_box,
+                                                       const Eigen::Vector3d& start_m,
+                                                       const CoverageGridConfig& config) {
+  return build(solids, std::span<const MeshSurface>(), task_box, start_m, config);
+}
+
+common::Result<GroundTruthGrid> GroundTruthGrid::build(std::span<const OrientedBox> solids,
+                                                       std::span<const MeshSurface> meshes,
                                                        const AxisAlignedBox& task_box,
                                                        const Eigen::Vector3d& start_m,
                                                        const CoverageGridConfig& config) {
@@ -110,6 +118,36 @@ common::Result<GroundTruthGrid> GroundTruthGrid::build(std::span<const OrientedB
             ++g.occupied_count_;
           } else if (d < r - 1e-9) {
             f |= kBlocked;
+          }
+        }
+      }
+    }
+  }
+  // Triangles: one pass per triangle over the voxels of its bounds grown by the radius.
+  const Eigen::Vector3d half = Eigen::Vector3d::Constant(0.5 * res);
+  for (const MeshSurface& mesh : meshes) {
+    for (const Eigen::Vector3i& t : mesh.triangles) {
+      const Eigen::Vector3d& a = mesh.vertices[static_cast<size_t>(t[0])];
+      const Eigen::Vector3d& b = mesh.vertices[static_cast<size_t>(t[1])];
+      const Eigen::Vector3d& c = mesh.vertices[static_cast<size_t>(t[2])];
+      const Eigen::Vector3d grow = Eigen::Vector3d::Constant(r + 1e-9);
+      const Eigen::Vector3i lo = geo.voxel_of(a.cwiseMin(b).cwiseMin(c) - grow).cwiseMax(0);
+      const Eigen::Vector3i hi = geo.voxel_of(a.cwiseMax(b).cwiseMax(c) + grow).cwiseMin(last);
+      for (int k = lo.z(); k <= hi.z(); ++k) {
+        for (int j = lo.y(); j <= hi.y(); ++j) {
+          for (int i = lo.x(); i <= hi.x(); ++i) {
+            const Eigen::Vector3i v(i, j, k);
+            uint8_t& f = g.flags_[g.index(v)];
+            if (f & kOccupied) continue;
+            const Eigen::Vector3d center = geo.center_of(v);
+            const double d = distance_to_triangle(center, a, b, c);
+            if (d > 0.87 * res && d >= r - 1e-9) continue;  // beyond the cube and the radius
+            if (triangle_overlaps_box(a, b, c, center, half, 1e-9)) {
+              f |= kOccupied | kBlocked;
+              ++g.occupied_count_;
+            } else if (d < r - 1e-9) {
+              f |= kBlocked;
+            }
           }
         }
       }

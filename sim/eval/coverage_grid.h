@@ -11,9 +11,14 @@
 // its axes (window panes, 1 cm ProcTHOR walls) overlaps the voxel cube (separating-axis
 // test). Centre sampling keeps volumes unbiased; the thin-box rule keeps panes and thin walls
 // from being stepped through. Any box at least one voxel thick leaves no 6-connected tunnel.
+// Mesh triangles (Scene::meshes; surfaces without an inside): a voxel is occupied if a
+// triangle meets the voxel cube (exact triangle-box separating-axis test, closed cube, 1e-9 m
+// slack), so a closed mesh leaves no 6-connected tunnel; the inside of a closed mesh object
+// is not occupied but cannot be reached from outside.
 //
 // Clearance: a voxel is clear if the exact Euclidean distance from its centre to every solid
-// (inside or outside the task box) is at least drone_radius_m (inclusive, 1e-9 m slack).
+// box and every triangle (inside or outside the task box) is at least drone_radius_m
+// (inclusive, 1e-9 m slack).
 //
 // Reachable: clear voxels inside the task box connected (6-neighbourhood, through clear
 // voxels) to the start voxel. reachable_m3 = count * res^3: the denominator of coverage.
@@ -64,13 +69,19 @@ struct GridGeometry {
 // Move-only (a house at 0.1 m is a few hundred thousand voxels).
 class GroundTruthGrid {
  public:
-  // From a scene: solids = every structure box and every object part; the task box is
-  // scene.task_box. Errors: invalid config, empty task box, start outside the task box, or no
-  // clear voxel at the start (searched within one voxel of the start's voxel).
+  // From a scene: solids = every structure box, every object part and every mesh triangle;
+  // the task box is scene.task_box. Errors: invalid config, empty task box, start outside the
+  // task box, or no clear voxel at the start (searched within one voxel of the start's voxel).
   static common::Result<GroundTruthGrid> build(const Scene& scene, const Eigen::Vector3d& start_m,
                                                const CoverageGridConfig& config);
   // Same from explicit solids (tests, other scene sources).
   static common::Result<GroundTruthGrid> build(std::span<const OrientedBox> solids,
+                                               const AxisAlignedBox& task_box,
+                                               const Eigen::Vector3d& start_m,
+                                               const CoverageGridConfig& config);
+  // Same with triangle meshes in addition to the boxes.
+  static common::Result<GroundTruthGrid> build(std::span<const OrientedBox> solids,
+                                               std::span<const MeshSurface> meshes,
                                                const AxisAlignedBox& task_box,
                                                const Eigen::Vector3d& start_m,
                                                const CoverageGridConfig& config);

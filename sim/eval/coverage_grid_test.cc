@@ -10,6 +10,7 @@
 
 #include "sim/eval/metrics.h"
 #include "sim/eval/topdown.h"
+#include "sim/scene/mesh_loader.h"
 
 namespace sage::sim::eval {
 namespace {
@@ -126,6 +127,104 @@ TEST(EvalGroundTruthGrid, BuildsFromAScene) {
   ASSERT_TRUE(g.ok()) << g.error().message;
   EXPECT_TRUE(g->occupied(g->geometry().voxel_of({1.5, 1.5, 0.4})));
   EXPECT_LT(g->reachable_m3(), 3.7 * 3.7 * 2.2 - 0.9);  // the table (grown) is not reachable
+}
+
+// ---- Mesh scenes. ----
+
+TEST(EvalGroundTruthGrid, MeshRoomReachableIsTheErodedInterior) {
+  // Zero-thickness triangle room [0, 4]^2 x [0, 2.5]: same analytic value as the box room
+  // (clearance is the distance to the inner surfaces either way).
+  Scene scene;
+  scene.meshes.push_back(box_surface_mesh({OrientedBox::FromMinMax({0, 0, 0}, {4, 4, 2.5})}));
+  scene.task_box = task_box(Vector3d::Constant(-0.52), {4.5, 4.5, 3.0});
+  auto g = GroundTruthGrid::build(scene, {2.0, 2.0, 1.2}, CoverageGridConfig{});
+  ASSERT_TRUE(g.ok()) << g.error().message;
+  EXPECT_NEAR(g->reachable_m3(), 3.7 * 3.7 * 2.2, 1e-6);
+  EXPECT_TRUE(g->occupied(g->geometry().voxel_of({0.0, 2.0, 1.2})));   // wall triangles
+  EXPECT_TRUE(g->occupied(g->geometry().voxel_of({2.0, 2.0, 0.01})));  // floor triangles
+  EXPECT_FALSE(g->occupied(g->geometry().voxel_of({0.2, 2.0, 1.2})));
+  EXPECT_FALSE(g->reachable(g->geometry().voxel_of({-0.3, 2.0, 1.2})));  // outside
+  // Any alignment: within the voxel tolerance of the box-room test.
+  const double surface = 2.0 * (3.7 * 3.7 + 2.0 * 3.7 * 2.2);
+  for (double offset : {0.0, 0.013, 0.05, 0.094}) {
+    const Vector3d o = Vector3d::Constant(offset);
+    Scene shifted;
+    shifted.meshes.push_back(
+        box_surface_mesh({OrientedBox::FromMinMax(o, o + Vector3d(4, 4, 2.5))}));
+    shifted.task_box = task_box(o - Vector3d::Constant(0.5), o + Vector3d(4.5, 4.5, 3.0));
+    auto h = GroundTruthGrid::build(shifted, o + Vector3d(2.0, 2.0, 1.2), CoverageGridConfig{});
+    ASSERT_TRUE(h.ok()) << h.error().message;
+    EXPECT_NEAR(h->reachable_m3(), 3.7 * 3.7 * 2.2, 0.5 * surface * 0.1 + 0.2) << offset;
+  }
+}
+
+TEST(EvalGroundTruthGrid, MeshThinWallIsWatertightWithZeroRadius) {
+  // A single vertical quad splitting a closed mesh room; drone radius 0: the triangles alone
+  // must seal it at any alignment.
+  for (double x : {2.0, 2.03, 2.05, 2.0999}) {
+    Scene scene;
+    scene.meshes.push_back(box_surface_mesh({OrientedBox::FromMinMax({0, 0, 0}, {4, 4, 2.5})}));
+    MeshSurface pane;
+    pane.vertices = {{x, -0.5, -0.5}, {x + 0.3, 4.5, -0.5}, {x + 0.3, 4.5, 3.0}, {x, -0.5, 3.0}};
+    pane.triangles = {{0, 1, 2}, {0, 2, 3}};
+    scene.meshes.push_back(pane);
+    scene.task_box = task_box({0.0, 0.0, 0.0}, {4.0, 4.0, 2.5});
+    CoverageGridConfig c;
+    c.drone_radius_m = 0.0;
+    auto g = GroundTruthGrid::build(scene, {0.5, 2.0, 1.2}, c);
+    ASSERT_TRUE(g.ok()) << g.error().message;
+    EXPECT_FALSE(g->reachable(g->geometry().voxel_of({3.8, 2.0, 1.2}))) << x;
+    EXPECT_LT(g->reachable_m3(), 0.6 * 4.0 * 4.0 * 2.5) << x;
+  }
+}
+
+TEST(EvalGroundTruthGrid, MeshSceneMatchesTheEquivalentBoxScene) {
+  // The box room with a table, exported as triangles and reloaded as a mesh: the same
+  // reachable volume within a voxel tolerance (float vertices flip a few boundary voxels).
+  Scene box;
+  box.name = "box room";
+  box.structure = closed_room(Vector3d::Zero(), 4.0, 4.0, 2.5);
+  box.structure_kind.assign(box.structure.size(), SurfaceKind::kWall);
+  SceneObject table;
+  table.instance_id = 1;
+  table.category = "DiningTable";
+  table.parts = {OrientedBox::FromMinMax({1.0, 1.0, 0.0}, {2.0, 2.0, 0.8})};
+  table.bounds = table.parts[0];
+  box.objects.push_back(table);
+  box.task_box = task_box(Vector3d::Constant(-0.52), {4.5, 4.5, 3.0});
+  const std::string dir = ::testing::TempDir();
+  ASSERT_TRUE(write_mesh_scene(box, dir + "/eval_box_room.obj", dir + "/eval_box_room.json").ok());
+  auto mesh =
+      load_scene("mesh:" + dir + "/eval_box_room.obj,labels=" + dir + "/eval_box_room.json");
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  ASSERT_EQ(mesh->objects.size(), 1u);
+  EXPECT_TRUE(mesh->objects[0].bounds.center.isApprox(table.bounds.center, 1e-6));
+  auto gb = GroundTruthGrid::build(box, {3.0, 3.0, 1.2}, CoverageGridConfig{});
+  auto gm = GroundTruthGrid::build(*mesh, {3.0, 3.0, 1.2}, CoverageGridConfig{});
+  ASSERT_TRUE(gb.ok() && gm.ok());
+  EXPECT_NEAR(gm->reachable_m3(), gb->reachable_m3(), 0.01);
+  RecordProperty("box_reachable_m3", std::to_string(gb->reachable_m3()));
+  RecordProperty("mesh_reachable_m3", std::to_string(gm->reachable_m3()));
+
+  // Same for a whole built-in house.
+  auto house = load_scene("builtin:apartment");
+  ASSERT_TRUE(house.ok());
+  ASSERT_TRUE(
+      write_mesh_scene(*house, dir + "/eval_apartment.obj", dir + "/eval_apartment.json").ok());
+  auto house_mesh = load_mesh_file(dir + "/eval_apartment.obj", dir + "/eval_apartment.json");
+  ASSERT_TRUE(house_mesh.ok()) << house_mesh.error().message;
+  const Vector3d start = house->start_candidates.front().position;
+  // The built-in house is on a 0.05 m lattice, so many voxel centres lie exactly at the
+  // drone radius from a wall; the mesh's float vertices would flip whole layers of them.
+  // A generic grid origin avoids such ties (the geometry itself is unchanged).
+  for (Scene* s : {&*house, &*house_mesh}) s->task_box.min += Vector3d(0.013, 0.027, 0.011);
+  auto hb = GroundTruthGrid::build(*house, start, CoverageGridConfig{});
+  auto hm = GroundTruthGrid::build(*house_mesh, start, CoverageGridConfig{});
+  ASSERT_TRUE(hb.ok() && hm.ok());
+  const double tol = 0.001 * hb->reachable_m3();
+  EXPECT_NEAR(hm->reachable_m3(), hb->reachable_m3(), tol);
+  RecordProperty("apartment_box_reachable_m3", std::to_string(hb->reachable_m3()));
+  RecordProperty("apartment_mesh_reachable_m3", std::to_string(hm->reachable_m3()));
 }
 
 // ---- Observed volume. ----

@@ -123,6 +123,26 @@ common::Result<TopDownPicture> render_top_down(const Scene& scene,
     for (const OrientedBox& part : o.parts)
       fill_polygon(img, footprint_px(part, view), col::kObject);
   }
+  // Mesh scenes: the projected footprint of every triangle. Structure: only steep triangles
+  // (walls; floors and ceilings, |n_z| >= 0.7, would cover everything); objects: all. Edges
+  // are stroked 1 px wide so that vertical (zero-area footprint) triangles show.
+  for (const MeshSurface& m : scene.meshes) {
+    const bool object = m.instance_id != 0;
+    const Rgb c = object ? col::kObject : col::kWall;
+    for (const Eigen::Vector3i& t : m.triangles) {
+      const Eigen::Vector3d& a = m.vertices[static_cast<size_t>(t[0])];
+      const Eigen::Vector3d& b = m.vertices[static_cast<size_t>(t[1])];
+      const Eigen::Vector3d& d = m.vertices[static_cast<size_t>(t[2])];
+      const Eigen::Vector3d n = (b - a).cross(d - a);
+      if (!object && std::abs(n.z()) >= 0.7 * n.norm()) continue;
+      const std::vector<Eigen::Vector2d> px = {view.to_px(a.head<2>()), view.to_px(b.head<2>()),
+                                               view.to_px(d.head<2>())};
+      fill_polygon(img, px, c);
+      for (size_t e = 0; e < 3; ++e) {
+        fill_capsule(img, px[e], px[(e + 1) % 3], 0.5, [c](double) { return c; });
+      }
+    }
+  }
   std::vector<double> rings = config.ring_thresholds_m;
   std::sort(rings.begin(), rings.end());
   for (const TargetObject& t : targets) {

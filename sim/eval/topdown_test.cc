@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "sim/scene/mesh_loader.h"
+
 namespace sage::sim::eval {
 namespace {
 
@@ -119,6 +121,25 @@ TEST(EvalTopDown, BoundedSize) {
   EXPECT_LE(pic->image.height, 1000);
   config.meters_per_pixel = 0.0;
   EXPECT_FALSE(render_top_down(scene, {}, {}, {}, config).ok());
+}
+
+TEST(TopDown, DrawsMeshWallsAndObjects) {
+  namespace col = topdown_colors;
+  Scene scene;
+  scene.meshes.push_back(box_surface_mesh({OrientedBox::FromMinMax({0, 0, 0}, {4, 4, 2.5})}));
+  scene.meshes.push_back(
+      box_surface_mesh({OrientedBox::FromMinMax({1, 1, 0}, {2, 2, 0.8})}, 1, SurfaceKind::kObject));
+  scene.task_box.max = Vector3d(4, 4, 2.5);
+  auto pic = render_top_down(scene, {}, {}, {});
+  ASSERT_TRUE(pic.ok()) << pic.error().message;
+  auto px = [&](double x, double y) {
+    const Vector2d p = pic->view.to_px({x, y});
+    return pic->image.at(static_cast<int>(p.x()), static_cast<int>(p.y()));
+  };
+  EXPECT_EQ(px(1.5, 1.5), col::kObject);
+  EXPECT_EQ(px(3.0, 3.0), col::kTaskBox);  // floor and ceiling triangles are not drawn
+  EXPECT_EQ(px(0.0, 2.0), col::kWall);     // zero-thickness wall, stroked
+  EXPECT_EQ(px(2.0, 4.0), col::kWall);
 }
 
 }  // namespace

@@ -123,6 +123,105 @@ bool overlaps(const OrientedBox& a, const OrientedBox& b, double tolerance) {
   return true;
 }
 
+Eigen::Vector3d closest_point_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                          const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0.0 && d2 <= 0.0) return a;
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0.0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
+    const double den = d1 - d3;
+    return den > 0.0 ? Eigen::Vector3d(a + (d1 / den) * ab) : a;
+  }
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0.0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
+    const double den = d2 - d6;
+    return den > 0.0 ? Eigen::Vector3d(a + (d2 / den) * ac) : a;
+  }
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
+    const double den = (d4 - d3) + (d5 - d6);
+    return den > 0.0 ? Eigen::Vector3d(b + ((d4 - d3) / den) * (c - b)) : b;
+  }
+  const double sum = va + vb + vc;
+  if (!(sum > 0.0)) {
+    // Degenerate (collinear) triangle: nearest of the three edges.
+    auto seg = [&p](const Eigen::Vector3d& s0, const Eigen::Vector3d& s1) -> Eigen::Vector3d {
+      const Eigen::Vector3d d = s1 - s0;
+      const double l2 = d.squaredNorm();
+      const double t = l2 > 0.0 ? std::clamp((p - s0).dot(d) / l2, 0.0, 1.0) : 0.0;
+      return s0 + t * d;
+    };
+    Eigen::Vector3d best = seg(a, b);
+    for (const Eigen::Vector3d& q : {seg(b, c), seg(c, a)}) {
+      if ((q - p).squaredNorm() < (best - p).squaredNorm()) best = q;
+    }
+    return best;
+  }
+  const double v = vb / sum, w = vc / sum;
+  return a + v * ab + w * ac;
+}
+
+double distance_to_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                            const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  return (closest_point_on_triangle(p, a, b, c) - p).norm();
+}
+
+bool triangle_overlaps_box(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                           const Eigen::Vector3d& c, const Eigen::Vector3d& box_center,
+                           const Eigen::Vector3d& box_half, double tolerance) {
+  const Eigen::Vector3d h = box_half.array() + tolerance;
+  const Eigen::Vector3d v[3] = {a - box_center, b - box_center, c - box_center};
+  // Box face normals.
+  for (int i = 0; i < 3; ++i) {
+    const double lo = std::min({v[0][i], v[1][i], v[2][i]});
+    const double hi = std::max({v[0][i], v[1][i], v[2][i]});
+    if (lo > h[i] || hi < -h[i]) return false;
+  }
+  auto separated = [&](const Eigen::Vector3d& axis) {
+    const double r = h.dot(axis.cwiseAbs());
+    const double p0 = axis.dot(v[0]), p1 = axis.dot(v[1]), p2 = axis.dot(v[2]);
+    return std::min({p0, p1, p2}) > r || std::max({p0, p1, p2}) < -r;
+  };
+  const Eigen::Vector3d e[3] = {v[1] - v[0], v[2] - v[1], v[0] - v[2]};
+  // Triangle normal.
+  const Eigen::Vector3d n = e[0].cross(e[1]);
+  if (n.squaredNorm() > 0.0 && separated(n)) return false;
+  // Edge x box axis cross products.
+  for (const Eigen::Vector3d& edge : e) {
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Vector3d axis = edge.cross(Eigen::Vector3d::Unit(i));
+      if (axis.squaredNorm() > 0.0 && separated(axis)) return false;
+    }
+  }
+  return true;
+}
+
+AxisAlignedBox aabb_of(const std::vector<MeshSurface>& meshes) {
+  AxisAlignedBox out;
+  out.min.setConstant(std::numeric_limits<double>::infinity());
+  out.max.setConstant(-std::numeric_limits<double>::infinity());
+  bool any = false;
+  for (const MeshSurface& m : meshes) {
+    for (const Eigen::Vector3i& t : m.triangles) {
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector3d& p = m.vertices[static_cast<size_t>(t[k])];
+        out.min = out.min.cwiseMin(p);
+        out.max = out.max.cwiseMax(p);
+        any = true;
+      }
+    }
+  }
+  if (!any) out = AxisAlignedBox{};
+  return out;
+}
+
 std::vector<StructurePiece> build_wall(const WallSpec& wall, double pane_thickness) {
   std::vector<StructurePiece> out;
   const Eigen::Vector2d d = wall.b - wall.a;

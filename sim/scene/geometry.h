@@ -33,6 +33,22 @@ double distance(const OrientedBox& box, const Eigen::Vector3d& p);
 // boxes (or overlaps up to 2*tolerance) do not count.
 bool overlaps(const OrientedBox& a, const OrientedBox& b, double tolerance = 1e-6);
 
+// ---- Triangles (mesh scenes). ----
+// Closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5;
+// exact, degenerate triangles handled as segments/points).
+Eigen::Vector3d closest_point_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                          const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+// Euclidean distance from p to the triangle.
+double distance_to_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                            const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+// Triangle vs axis-aligned box overlap (Akenine-Moeller separating-axis test; exact up to
+// floating point). The box is grown by `tolerance` (m) on every side (conservative).
+bool triangle_overlaps_box(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                           const Eigen::Vector3d& c, const Eigen::Vector3d& box_center,
+                           const Eigen::Vector3d& box_half, double tolerance = 1e-9);
+// Axis-aligned bounds of every vertex of every mesh (AxisAlignedBox{} if there is none).
+AxisAlignedBox aabb_of(const std::vector<MeshSurface>& meshes);
+
 // ---- Walls. ----
 struct WallHole {
   double u0 = 0.0, u1 = 0.0;  // m along the wall from its start point a

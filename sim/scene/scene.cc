@@ -9,6 +9,7 @@
 #include <set>
 
 #include "sim/scene/geometry.h"
+#include "sim/scene/mesh_loader.h"
 #include "sim/scene/procedural.h"
 #include "sim/scene/procthor.h"
 
@@ -179,8 +180,16 @@ Result<Scene> load_scene(std::string_view spec) {
       scene = builtin_scene(s.path);
       break;
     case SceneSpec::Kind::kMesh:
-      return Error{"scene spec '" + std::string(spec) +
-                   "': mesh scenes are not yet supported (use procthor:, gen: or builtin:)"};
+      if (!std::filesystem::exists(s.path)) {
+        return Error{"scene spec '" + std::string(spec) + "': mesh file '" + s.path +
+                     "' does not exist"};
+      }
+      if (!s.labels_path.empty() && !std::filesystem::exists(s.labels_path)) {
+        return Error{"scene spec '" + std::string(spec) + "': labels file '" + s.labels_path +
+                     "' does not exist"};
+      }
+      scene = load_mesh_file(s.path, s.labels_path);
+      break;
   }
   if (scene.ok()) scene->name = std::string(spec);
   return scene;
@@ -274,20 +283,51 @@ bool collides(const Scene& scene, const Eigen::Vector3d& p, double radius) {
       if (distance(part, p) <= r) return true;
     }
   }
+  for (const auto& m : scene.meshes) {
+    for (const auto& t : m.triangles) {
+      if (distance_to_triangle(p, m.vertices[static_cast<size_t>(t[0])],
+                               m.vertices[static_cast<size_t>(t[1])],
+                               m.vertices[static_cast<size_t>(t[2])]) <= r) {
+        return true;
+      }
+    }
+  }
   return false;
 }
 
 CollisionIndex::CollisionIndex(const Scene& scene, double cell) : cell_(std::max(cell, 0.05)) {
   boxes_ = scene.structure;
   for (const auto& o : scene.objects) boxes_.insert(boxes_.end(), o.parts.begin(), o.parts.end());
-  if (boxes_.empty()) return;
-  const AxisAlignedBox all = aabb_of(boxes_);
+  for (const auto& m : scene.meshes) {
+    for (const auto& t : m.triangles) {
+      triangles_.push_back({m.vertices[static_cast<size_t>(t[0])],
+                            m.vertices[static_cast<size_t>(t[1])],
+                            m.vertices[static_cast<size_t>(t[2])]});
+    }
+  }
+  if (boxes_.empty() && triangles_.empty()) return;
+  auto tri_aabb = [](const std::array<Eigen::Vector3d, 3>& t) {
+    AxisAlignedBox a;
+    a.min = t[0].cwiseMin(t[1]).cwiseMin(t[2]);
+    a.max = t[0].cwiseMax(t[1]).cwiseMax(t[2]);
+    return a;
+  };
+  AxisAlignedBox all;
+  all.min.setConstant(std::numeric_limits<double>::infinity());
+  all.max = -all.min;
+  std::vector<AxisAlignedBox> bounds;
+  for (const auto& b : boxes_) bounds.push_back(aabb_of(b));
+  for (const auto& t : triangles_) bounds.push_back(tri_aabb(t));
+  for (const auto& a : bounds) {
+    all.min = all.min.cwiseMin(a.min);
+    all.max = all.max.cwiseMax(a.max);
+  }
   origin_ = all.min.head<2>();
   nx_ = std::max(1, static_cast<int32_t>(std::ceil((all.max.x() - all.min.x()) / cell_)));
   ny_ = std::max(1, static_cast<int32_t>(std::ceil((all.max.y() - all.min.y()) / cell_)));
   cells_.resize(static_cast<size_t>(nx_) * static_cast<size_t>(ny_));
-  for (size_t i = 0; i < boxes_.size(); ++i) {
-    const AxisAlignedBox a = aabb_of(boxes_[i]);
+  for (size_t i = 0; i < bounds.size(); ++i) {
+    const AxisAlignedBox& a = bounds[i];
     const int32_t x0 =
         std::clamp(static_cast<int32_t>((a.min.x() - origin_.x()) / cell_), 0, nx_ - 1);
     const int32_t x1 =
@@ -307,7 +347,7 @@ CollisionIndex::CollisionIndex(const Scene& scene, double cell) : cell_(std::max
 
 double CollisionIndex::distance(const Eigen::Vector3d& p, double max_range) const {
   double best = max_range;
-  if (boxes_.empty()) return best;
+  if (cells_.empty()) return best;
   const int32_t x0 = std::clamp(
       static_cast<int32_t>(std::floor((p.x() - max_range - origin_.x()) / cell_)), 0, nx_ - 1);
   const int32_t x1 = std::clamp(
@@ -322,7 +362,13 @@ double CollisionIndex::distance(const Eigen::Vector3d& p, double max_range) cons
     for (int32_t y = y0; y <= y1; ++y) {
       for (int32_t i :
            cells_[static_cast<size_t>(y) * static_cast<size_t>(nx_) + static_cast<size_t>(x)]) {
-        best = std::min(best, sim::distance(boxes_[static_cast<size_t>(i)], p));
+        const size_t k = static_cast<size_t>(i);
+        if (k < boxes_.size()) {
+          best = std::min(best, sim::distance(boxes_[k], p));
+        } else {
+          const auto& t = triangles_[k - boxes_.size()];
+          best = std::min(best, distance_to_triangle(p, t[0], t[1], t[2]));
+        }
         if (best <= 0.0) return 0.0;
       }
     }
@@ -404,6 +450,19 @@ TriangleSoup to_triangles(const Scene& scene) {
   }
   for (const auto& o : scene.objects) {
     for (const auto& p : o.parts) add_box(p, o.instance_id, SurfaceKind::kObject);
+  }
+  for (const auto& m : scene.meshes) {
+    const uint32_t base = static_cast<uint32_t>(soup.vertices.size() / 3);
+    for (const auto& v : m.vertices) {
+      soup.vertices.push_back(static_cast<float>(v.x()));
+      soup.vertices.push_back(static_cast<float>(v.y()));
+      soup.vertices.push_back(static_cast<float>(v.z()));
+    }
+    for (const auto& t : m.triangles) {
+      for (int k = 0; k < 3; ++k) soup.indices.push_back(base + static_cast<uint32_t>(t[k]));
+      soup.instance_ids.push_back(m.instance_id);
+      soup.kinds.push_back(m.kind);
+    }
   }
   return soup;
 }

@@ -1,5 +1,6 @@
 // Scene model of the SAGE simulator: static indoor geometry (walls, floors, ceilings,
-// windows) and furniture instances as oriented boxes, in the world frame.
+// windows) and furniture instances as oriented boxes, plus (mesh: scenes) triangle meshes,
+// in the world frame.
 //
 // World frame: ENU, z up, right-handed, metres. ProcTHOR (Unity: y up, left-handed) is
 // mapped by the reflection (x, y, z)_enu = (x, z, y)_thor; see sim/scene/README.md.
@@ -9,6 +10,7 @@
 // CLIP oracle (instance ids + categories).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -76,7 +78,24 @@ struct SceneObject {
   int32_t parent_instance_id = 0;  // ProcTHOR `children`: instance id of the parent, else 0
   std::string room_id;             // room the object's centre lies in ("" if none)
   OrientedBox bounds;              // bounding box of the whole object
-  std::vector<OrientedBox> parts;  // >= 1 primitive; union == the object's solid geometry
+  // Box scenes: >= 1 primitive; union == the object's solid geometry. Mesh scenes: empty
+  // (the geometry is the Scene::meshes entries carrying this instance_id).
+  std::vector<OrientedBox> parts;
+};
+
+// A triangle mesh surface (mesh: scenes, sim/scene/mesh_loader.h). Triangles are surfaces
+// without an inside: collision, clearance and depth see the surface itself (a sphere
+// touches a mesh when its distance to a triangle is <= radius). Vertices are in the world
+// frame after the loader's up-axis / scale / translation; triangles index `vertices`,
+// counter-clockwise seen from the side the file's normal points to (winding is not used by
+// any query: the renderer is double-sided).
+struct MeshSurface {
+  std::vector<Eigen::Vector3d> vertices;   // m, world ENU
+  std::vector<Eigen::Vector3i> triangles;  // indices into vertices
+  int32_t instance_id = 0;                 // SceneObject::instance_id, 0 = structure
+  SurfaceKind kind = SurfaceKind::kWall;   // kObject for objects; structure: kWall
+  std::string name;                        // source node / mesh name (diagnostics)
+  size_t num_triangles() const { return triangles.size(); }
 };
 
 struct Room {
@@ -109,6 +128,10 @@ struct Scene {
   std::vector<OrientedBox> structure;       // walls (holes cut), floors, ceilings, panes
   std::vector<SurfaceKind> structure_kind;  // parallel to `structure`
   std::vector<SceneObject> objects;
+  // Triangle meshes (mesh: scenes; empty otherwise). Solid like structure boxes and object
+  // parts for every consumer (renderer, collision, ground truth, pictures). A mesh with
+  // instance_id 0 is structure, otherwise it belongs to the object with that instance id.
+  std::vector<MeshSurface> meshes;
   std::vector<Room> rooms;
   std::vector<Doorway> doorways;
   AxisAlignedBox task_box;                  // exploration box covering the interior
@@ -128,7 +151,8 @@ struct Scene {
 //   procthor:<house.json>[,assets=<asset-database.json>]
 //   gen:<seed>[,rooms=<n>]            procedurally generated house (deterministic)
 //   builtin:<name>                    apartment | office | house (see builtin_scene_names)
-//   mesh:<file>[,labels=<json>]       not yet supported (clear error)
+//   mesh:<file>[,labels=<json>]       OBJ/PLY/... mesh (assimp) + optional JSON sidecar
+//                                     naming object instances (sim/scene/README.md)
 // ---------------------------------------------------------------------------------------
 struct SceneSpec {
   enum class Kind { kProcthor, kGenerated, kBuiltin, kMesh };
@@ -142,7 +166,8 @@ struct SceneSpec {
 Result<SceneSpec> parse_scene_spec(std::string_view spec);
 
 // Loads any spec. Errors: unknown spec kind, missing/unreadable file, malformed JSON (file
-// and JSON path named), unknown builtin. Unknown ProcTHOR assetIds are not errors: they
+// and JSON path named), unknown builtin, mesh import failure / empty mesh / unknown
+// category in the sidecar. Unknown ProcTHOR assetIds are not errors: they
 // fall back to the category size table and are counted in Scene::unknown_asset_count.
 Result<Scene> load_scene(std::string_view spec);
 
@@ -162,21 +187,24 @@ void finalize_scene(Scene& scene, const FinalizeOptions& options = {});
 // ---------------------------------------------------------------------------------------
 // Queries.
 // ---------------------------------------------------------------------------------------
-// True if the sphere (p, radius) intersects (or touches within 1e-9) any structure box or
-// any object part. Floors and ceilings count. Brute force; use CollisionIndex for speed.
+// True if the sphere (p, radius) intersects (or touches within 1e-9) any structure box, any
+// object part or any mesh triangle. Floors and ceilings count. Brute force; use
+// CollisionIndex for speed.
 bool collides(const Scene& scene, const Eigen::Vector3d& p, double radius);
 
-// Uniform xy grid over all boxes for fast sphere queries (vehicle model, planners' checks).
+// Uniform xy grid over all boxes and mesh triangles for fast sphere queries (vehicle model,
+// planners' checks).
 class CollisionIndex {
  public:
   explicit CollisionIndex(const Scene& scene, double cell = 0.5);
   bool collides(const Eigen::Vector3d& p, double radius) const;
-  // Distance from p to the nearest box surface (0 if inside), searched up to max_range;
+  // Distance from p to the nearest box (0 if inside) or triangle, searched up to max_range;
   // returns max_range if nothing is closer.
   double distance(const Eigen::Vector3d& p, double max_range) const;
 
  private:
   std::vector<OrientedBox> boxes_;
+  std::vector<std::array<Eigen::Vector3d, 3>> triangles_;  // index boxes_.size() + k
   std::vector<std::vector<int32_t>> cells_;
   Eigen::Vector2d origin_ = Eigen::Vector2d::Zero();
   double cell_ = 0.5;
@@ -187,6 +215,7 @@ class CollisionIndex {
 // (cell centres on a `voxel` grid over task_box) that lie inside a room's floor polygon,
 // below its ceiling, and outside every structure box (walls, floor, ceiling) and every
 // object part. This is what a complete volumetric map of the interior would mark free.
+// Mesh triangles have no inside: only centres lying exactly on a triangle are excluded.
 double explorable_volume(const Scene& scene, double voxel = 0.1);
 
 // Instance counts per category.
@@ -194,7 +223,8 @@ std::vector<std::pair<std::string, int32_t>> category_counts(const Scene& scene)
 
 // ---------------------------------------------------------------------------------------
 // Triangle soup for renderers (Embree): every box -> 12 triangles, outward facing
-// (counter-clockwise seen from outside).
+// (counter-clockwise seen from outside); mesh triangles as they are (kind and instance id
+// of their MeshSurface).
 // ---------------------------------------------------------------------------------------
 struct TriangleSoup {
   std::vector<float> vertices;        // xyz xyz ... (m, world ENU)

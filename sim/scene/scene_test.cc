@@ -50,7 +50,9 @@ TEST(SceneSpec, Errors) {
   expect_error("builtin:castle", "unknown builtin 'castle'");
   expect_error("procthor:", "missing house JSON path");
   expect_error("procthor:/nonexistent/house.json", "/nonexistent/house.json");
-  expect_error("mesh:/x/y.obj", "not yet supported");
+  expect_error("mesh:/x/y.obj", "mesh file '/x/y.obj' does not exist");
+  expect_error("mesh:", "missing mesh file path");
+  expect_error("mesh:/x/y.obj,scale=2", "unknown option 'scale'");
 }
 
 TEST(SceneSpec, LoadsGeneratedAndKeepsSpecAsName) {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "sim/scene/geometry.h"
+
 namespace sage::sim {
 
 using common::Vec3;
@@ -35,11 +37,32 @@ SceneCollider::SceneCollider(const Scene& scene, double cell_m) : cell_m_(std::m
       add(o.parts[j], hit);
     }
   }
-  if (boxes_.empty()) return;
-  Vec3 lo = boxes_[0].aabb_min, hi = boxes_[0].aabb_max;
-  for (const Box& b : boxes_) {
-    lo = lo.cwiseMin(b.aabb_min);
-    hi = hi.cwiseMax(b.aabb_max);
+  for (size_t m = 0; m < scene.meshes.size(); ++m) {
+    const MeshSurface& mesh = scene.meshes[m];
+    for (size_t k = 0; k < mesh.triangles.size(); ++k) {
+      Triangle t;
+      t.a = mesh.vertices[static_cast<size_t>(mesh.triangles[k][0])];
+      t.b = mesh.vertices[static_cast<size_t>(mesh.triangles[k][1])];
+      t.c = mesh.vertices[static_cast<size_t>(mesh.triangles[k][2])];
+      t.aabb_min = t.a.cwiseMin(t.b).cwiseMin(t.c);
+      t.aabb_max = t.a.cwiseMax(t.b).cwiseMax(t.c);
+      t.hit.kind = mesh.kind;
+      t.hit.instance_id = mesh.instance_id;
+      t.hit.mesh_index = static_cast<int32_t>(m);
+      t.hit.triangle_index = static_cast<int32_t>(k);
+      triangles_.push_back(t);
+    }
+  }
+  // Bounds of every primitive, in primitive index order.
+  std::vector<std::pair<Vec3, Vec3>> bounds;
+  bounds.reserve(boxes_.size() + triangles_.size());
+  for (const Box& b : boxes_) bounds.emplace_back(b.aabb_min, b.aabb_max);
+  for (const Triangle& t : triangles_) bounds.emplace_back(t.aabb_min, t.aabb_max);
+  if (bounds.empty()) return;
+  Vec3 lo = bounds[0].first, hi = bounds[0].second;
+  for (const auto& [bmin, bmax] : bounds) {
+    lo = lo.cwiseMin(bmin);
+    hi = hi.cwiseMax(bmax);
   }
   origin_ = lo.head<2>();
   nx_ = std::max(1, static_cast<int32_t>(std::ceil((hi.x() - lo.x()) / cell_m_)));
@@ -48,12 +71,12 @@ SceneCollider::SceneCollider(const Scene& scene, double cell_m) : cell_m_(std::m
   auto cell_of = [this](double v, double origin, int32_t n) {
     return std::clamp(static_cast<int32_t>(std::floor((v - origin) / cell_m_)), 0, n - 1);
   };
-  for (size_t i = 0; i < boxes_.size(); ++i) {
-    const Box& b = boxes_[i];
-    const int32_t x0 = cell_of(b.aabb_min.x(), origin_.x(), nx_);
-    const int32_t x1 = cell_of(b.aabb_max.x(), origin_.x(), nx_);
-    const int32_t y0 = cell_of(b.aabb_min.y(), origin_.y(), ny_);
-    const int32_t y1 = cell_of(b.aabb_max.y(), origin_.y(), ny_);
+  for (size_t i = 0; i < bounds.size(); ++i) {
+    const auto& [bmin, bmax] = bounds[i];
+    const int32_t x0 = cell_of(bmin.x(), origin_.x(), nx_);
+    const int32_t x1 = cell_of(bmax.x(), origin_.x(), nx_);
+    const int32_t y0 = cell_of(bmin.y(), origin_.y(), ny_);
+    const int32_t y1 = cell_of(bmax.y(), origin_.y(), ny_);
     for (int32_t y = y0; y <= y1; ++y) {
       for (int32_t x = x0; x <= x1; ++x) {
         cells_[static_cast<size_t>(y) * static_cast<size_t>(nx_) + static_cast<size_t>(x)]
@@ -68,9 +91,21 @@ double SceneCollider::box_distance(const Box& box, const Vec3& p) {
   return (local.cwiseAbs() - box.half_extents).cwiseMax(0.0).norm();
 }
 
+double SceneCollider::primitive_distance(int32_t i, const Vec3& p) const {
+  const size_t k = static_cast<size_t>(i);
+  if (k < boxes_.size()) return box_distance(boxes_[k], p);
+  const Triangle& t = triangles_[k - boxes_.size()];
+  return distance_to_triangle(p, t.a, t.b, t.c);
+}
+
+const CollisionHit& SceneCollider::primitive_hit(int32_t i) const {
+  const size_t k = static_cast<size_t>(i);
+  return k < boxes_.size() ? boxes_[k].hit : triangles_[k - boxes_.size()].hit;
+}
+
 void SceneCollider::candidates(const Vec3& lo, const Vec3& hi, std::vector<int32_t>& out) const {
   out.clear();
-  if (boxes_.empty()) return;
+  if (cells_.empty()) return;
   // Clamping to the grid keeps every box that can meet [lo, hi]: such a box reaches the
   // grid border on the side where the query lies outside.
   auto cell_of = [this](double v, double origin, int32_t n) {
@@ -83,8 +118,12 @@ void SceneCollider::candidates(const Vec3& lo, const Vec3& hi, std::vector<int32
     for (int32_t x = x0; x <= x1; ++x) {
       for (int32_t i :
            cells_[static_cast<size_t>(y) * static_cast<size_t>(nx_) + static_cast<size_t>(x)]) {
-        const Box& b = boxes_[static_cast<size_t>(i)];
-        if ((b.aabb_min.array() <= hi.array()).all() && (b.aabb_max.array() >= lo.array()).all()) {
+        const size_t k = static_cast<size_t>(i);
+        const Vec3& bmin =
+            k < boxes_.size() ? boxes_[k].aabb_min : triangles_[k - boxes_.size()].aabb_min;
+        const Vec3& bmax =
+            k < boxes_.size() ? boxes_[k].aabb_max : triangles_[k - boxes_.size()].aabb_max;
+        if ((bmin.array() <= hi.array()).all() && (bmax.array() >= lo.array()).all()) {
           out.push_back(i);
         }
       }
@@ -98,7 +137,7 @@ SceneCollider::Nearest SceneCollider::nearest(const std::vector<int32_t>& boxes,
                                               const Vec3& p) const {
   Nearest best{std::numeric_limits<double>::infinity(), -1};
   for (int32_t i : boxes) {
-    const double d = box_distance(boxes_[static_cast<size_t>(i)], p);
+    const double d = primitive_distance(i, p);
     if (d < best.distance) best = {d, i};  // ties: the lower index, deterministically
   }
   return best;
@@ -110,7 +149,7 @@ std::optional<CollisionHit> SceneCollider::check_sphere(const Vec3& p, double ra
   candidates(p - Vec3::Constant(reach), p + Vec3::Constant(reach), boxes);
   const Nearest n = nearest(boxes, p);
   if (n.box < 0 || n.distance > reach) return std::nullopt;
-  return boxes_[static_cast<size_t>(n.box)].hit;
+  return primitive_hit(n.box);
 }
 
 double SceneCollider::distance(const Vec3& p, double max_range_m) const {
@@ -146,7 +185,7 @@ std::optional<SweptContact> SceneCollider::sweep(const Vec3& a, const Vec3& b, d
     SweptContact c;
     c.contact_fraction = length > 0.0 ? hit_s / length : 0.0;
     c.free_fraction = length > 0.0 ? free_s / length : 0.0;
-    c.hit = boxes_[static_cast<size_t>(hit.box)].hit;
+    c.hit = primitive_hit(hit.box);
     return c;
   };
 
@@ -158,14 +197,14 @@ std::optional<SweptContact> SceneCollider::sweep(const Vec3& a, const Vec3& b, d
     if (n.distance <= reach) {
       if (s == 0.0) {
         SweptContact c;
-        c.hit = boxes_[static_cast<size_t>(n.box)].hit;
+        c.hit = primitive_hit(n.box);
         return c;
       }
       return contact(free_s, s);
     }
     if (s >= length) return std::nullopt;
     free_s = s;
-    // The distance is 1-Lipschitz: no box is touched within (distance - radius) of p.
+    // The distance is 1-Lipschitz: no primitive is touched within (distance - radius) of p.
     s = std::min(length, s + std::max(n.distance - radius, step_floor));
   }
 }

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "sim/scene/mesh_loader.h"
+
 namespace sage::sim {
 namespace {
 
@@ -118,6 +120,52 @@ TEST(SceneCollider, AgreesWithBruteForceOnBuiltinHouse) {
   }
   EXPECT_GT(hits, 100);
   EXPECT_LT(hits, 2900);
+}
+
+// Mesh scene: a zero-thickness room [0, 4] x [0, 4] x [0, 2.5] (structure) and a mesh
+// object [1, 1.5] x [2, 2.4] x [0, 0.9] (instance 7).
+Scene mesh_room() {
+  Scene s;
+  s.meshes.push_back(box_surface_mesh({OrientedBox::FromMinMax({0, 0, 0}, {4, 4, 2.5})}));
+  s.meshes.push_back(box_surface_mesh({OrientedBox::FromMinMax({1, 2, 0}, {1.5, 2.4, 0.9})}, 7,
+                                      SurfaceKind::kObject));
+  SceneObject chair;
+  chair.instance_id = 7;
+  chair.category = "Chair";
+  chair.bounds = OrientedBox::FromMinMax({1, 2, 0}, {1.5, 2.4, 0.9});
+  s.objects.push_back(chair);
+  return s;
+}
+
+TEST(SceneCollider, MeshTrianglesDistanceCheckAndSweep) {
+  const Scene s = mesh_room();
+  const SceneCollider c(s);
+  EXPECT_EQ(c.num_boxes(), 0u);
+  EXPECT_EQ(c.num_triangles(), 24u);
+  // Distance to the wall triangles x = 4 (interior side) and to the chair.
+  EXPECT_NEAR(c.distance(Vec3(3.3, 1.0, 1.2), 2.0), 0.7, 1e-12);
+  EXPECT_NEAR(c.distance(Vec3(1.25, 1.5, 0.5), 2.0), 0.5, 1e-12);
+  EXPECT_NEAR(c.distance(Vec3(2.5, 1.5, 0.3), 5.0), 0.3, 1e-12);  // floor
+  const auto hit = c.check_sphere(Vec3(3.8, 1.0, 1.2), 0.25);
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_EQ(hit->instance_id, 0);
+  EXPECT_EQ(hit->mesh_index, 0);
+  EXPECT_GE(hit->triangle_index, 0);
+  EXPECT_EQ(hit->kind, SurfaceKind::kWall);
+  EXPECT_FALSE(c.check_sphere(Vec3(3.8, 1.0, 1.2), 0.19).has_value());
+  const auto chair = c.check_sphere(Vec3(1.25, 1.9, 0.5), 0.15);
+  ASSERT_TRUE(chair.has_value());
+  EXPECT_EQ(chair->instance_id, 7);
+  EXPECT_EQ(chair->kind, SurfaceKind::kObject);
+  // Sweep along +x into the wall: first contact when the sphere surface reaches x = 4.
+  const auto contact = c.sweep(Vec3(2.0, 1.0, 1.2), Vec3(5.0, 1.0, 1.2), 0.2);
+  ASSERT_TRUE(contact.has_value());
+  EXPECT_NEAR(2.0 + 3.0 * contact->contact_fraction, 3.8, 1e-5);
+  EXPECT_EQ(contact->hit.mesh_index, 0);
+  EXPECT_FALSE(c.sweep(Vec3(2.0, 1.0, 1.2), Vec3(3.0, 3.0, 1.2), 0.2).has_value());
+  // Brute force agrees.
+  EXPECT_TRUE(collides(s, {3.8, 1.0, 1.2}, 0.2));
+  EXPECT_FALSE(collides(s, {3.7, 1.0, 1.2}, 0.2));
 }
 
 }  // namespace

@@ -58,7 +58,10 @@ void declare_config(VehicleConfig& c, common::ConfigDeclarer& d) {
 
 std::string to_string(const CollisionEvent& e) {
   std::string what = sim::to_string(e.hit.kind);
-  if (e.hit.instance_id != 0) {
+  if (e.hit.mesh_index >= 0) {
+    what += fmt::format(" (instance {}, mesh {}, triangle {})", e.hit.instance_id, e.hit.mesh_index,
+                        e.hit.triangle_index);
+  } else if (e.hit.instance_id != 0) {
     what += fmt::format(" (instance {}, part {})", e.hit.instance_id, e.hit.part_index);
   } else {
     what += fmt::format(" (structure {})", e.hit.structure_index);
