@@ -18,6 +18,7 @@ sage_library(NAME sage_common CORE
 
 sage_test(NAME common_test
   SOURCES
+    args_test.cc
     bench_report_test.cc
     clock_test.cc
     config_test.cc

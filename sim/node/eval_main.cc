@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "components/common/args.h"
 #include "components/common/log.h"
 #include "sim/eval/results.h"
 #include "tests/harness/process_group.h"
@@ -67,33 +68,28 @@ int main(int argc, char** argv) {
   int trials = 1;
   uint64_t seed = 0;
   try {
-    for (size_t i = 0; i < args.size(); ++i) {
-      auto next = [&]() -> std::string {
-        if (i + 1 >= args.size()) throw std::invalid_argument(args[i] + " needs a value");
-        return args[++i];
-      };
-      const std::string& a = args[i];
-      if (a == "-h" || a == "--help") {
+    for (common::ArgCursor a(args); a.next();) {
+      if (a.is_help()) {
         std::cout << kHelp;
         return 0;
-      } else if (a == "--scene") {
-        scenes.push_back(next());
-      } else if (a == "--query") {
-        queries.push_back(next());
-      } else if (a == "--planner") {
-        planners.push_back(next());
-      } else if (a == "--targets") {
-        targets = next();
-      } else if (a == "--trials") {
-        trials = std::stoi(next());
-      } else if (a == "--seed") {
-        seed = std::stoull(next());
-      } else if (a == "--max-mission-s") {
-        max_mission_s = next();
-      } else if (a == "--out") {
-        out = next();
+      } else if (a.is("--scene")) {
+        scenes.push_back(a.value());
+      } else if (a.is("--query")) {
+        queries.push_back(a.value());
+      } else if (a.is("--planner")) {
+        planners.push_back(a.value());
+      } else if (a.is("--targets")) {
+        targets = a.value();
+      } else if (a.is("--trials")) {
+        trials = std::stoi(a.value());
+      } else if (a.is("--seed")) {
+        seed = std::stoull(a.value());
+      } else if (a.is("--max-mission-s")) {
+        max_mission_s = a.value();
+      } else if (a.is("--out")) {
+        out = a.value();
       } else {
-        throw std::invalid_argument("unknown option '" + a + "' (see --help)");
+        a.unknown();
       }
     }
     if (scenes.empty()) scenes.push_back("builtin:apartment");

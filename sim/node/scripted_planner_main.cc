@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "components/common/args.h"
 #include "components/common/log.h"
 #include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
@@ -36,22 +37,18 @@ int main(int argc, char** argv) {
   try {
     auto dds = transport::DomainOptions::from_environment();
     dds.consume_flags(args);
-    for (size_t i = 0; i < args.size(); ++i) {
-      auto next = [&]() -> std::string {
-        if (i + 1 >= args.size()) throw std::invalid_argument(args[i] + " needs a value");
-        return args[++i];
-      };
-      if (args[i] == "-h" || args[i] == "--help") {
+    for (common::ArgCursor a(args); a.next();) {
+      if (a.is_help()) {
         std::cout << kHelp;
         return 0;
-      } else if (args[i] == "--scene") {
-        spec = next();
-      } else if (args[i] == "--seed") {
-        seed = std::stoull(next());
-      } else if (args[i] == "--lockstep") {
+      } else if (a.is("--scene")) {
+        spec = a.value();
+      } else if (a.is("--seed")) {
+        seed = std::stoull(a.value());
+      } else if (a.is("--lockstep")) {
         lockstep = true;
       } else {
-        throw std::invalid_argument("unknown option '" + args[i] + "' (see --help)");
+        a.unknown();
       }
     }
     auto scene = sim::load_scene(spec);

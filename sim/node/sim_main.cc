@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "components/common/args.h"
 #include "components/common/config.h"
 #include "components/common/log.h"
 #include "sim/node/sim_node.h"
@@ -42,49 +43,44 @@ int main(int argc, char** argv) {
     dds.consume_flags(args);
     sim::SimNodeOptions o;
     std::optional<double> max_mission_s;
-    for (size_t i = 0; i < args.size(); ++i) {
-      const std::string& a = args[i];
-      auto next = [&]() -> std::string {
-        if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
-        return args[++i];
-      };
-      if (a == "-h" || a == "--help") {
+    for (common::ArgCursor a(args); a.next();) {
+      if (a.is_help()) {
         std::cout << kHelp;
         return 0;
-      } else if (a == "--scene") {
-        o.scene_spec = next();
-      } else if (a == "--seed") {
-        o.seed = std::stoull(next());
-      } else if (a == "--trial") {
-        o.trial = std::stoi(next());
-      } else if (a == "--query") {
-        o.query = next();
-      } else if (a == "--targets") {
-        std::stringstream ss(next());
+      } else if (a.is("--scene")) {
+        o.scene_spec = a.value();
+      } else if (a.is("--seed")) {
+        o.seed = std::stoull(a.value());
+      } else if (a.is("--trial")) {
+        o.trial = std::stoi(a.value());
+      } else if (a.is("--query")) {
+        o.query = a.value();
+      } else if (a.is("--targets")) {
+        std::stringstream ss(a.value());
         for (std::string t; std::getline(ss, t, ',');) {
           if (!t.empty()) o.targets.push_back(t);
         }
-      } else if (a == "--planner") {
-        o.planner = next();
-      } else if (a == "--lockstep") {
+      } else if (a.is("--planner")) {
+        o.planner = a.value();
+      } else if (a.is("--lockstep")) {
         o.lockstep = true;
-      } else if (a == "--require") {
-        o.lockstep_config.required_consumers.push_back(next());
-      } else if (a == "--realtime-factor") {
-        o.realtime_factor = std::stod(next());
+      } else if (a.is("--require")) {
+        o.lockstep_config.required_consumers.push_back(a.value());
+      } else if (a.is("--realtime-factor")) {
+        o.realtime_factor = std::stod(a.value());
         if (!(o.realtime_factor > 0)) throw std::invalid_argument("--realtime-factor must be > 0");
-      } else if (a == "--max-mission-s") {
-        max_mission_s = std::stod(next());
-      } else if (a == "--config") {
-        auto c = common::load_config_file<sim::SimConfig>(next());
+      } else if (a.is("--max-mission-s")) {
+        max_mission_s = std::stod(a.value());
+      } else if (a.is("--config")) {
+        auto c = common::load_config_file<sim::SimConfig>(a.value());
         if (!c.ok()) throw std::invalid_argument(c.error().message);
         o.sim = c.value();
-      } else if (a == "--result-out") {
-        o.result_out = next();
-      } else if (a == "--picture") {
-        o.picture_out = next();
+      } else if (a.is("--result-out")) {
+        o.result_out = a.value();
+      } else if (a.is("--picture")) {
+        o.picture_out = a.value();
       } else {
-        throw std::invalid_argument("unknown option '" + a + "' (see --help)");
+        a.unknown();
       }
     }
     if (max_mission_s) o.sim.max_mission_s = *max_mission_s;

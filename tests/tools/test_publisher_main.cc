@@ -8,6 +8,7 @@
 #include <thread>
 #include <vector>
 
+#include "components/common/args.h"
 #include "components/common/log.h"
 #include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
@@ -84,33 +85,28 @@ int main(int argc, char** argv) {
   try {
     auto dds = transport::DomainOptions::from_environment();
     dds.consume_flags(args);
-    for (size_t i = 0; i < args.size(); ++i) {
-      const std::string& a = args[i];
-      auto next = [&]() -> std::string {
-        if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
-        return args[++i];
-      };
-      if (a == "-h" || a == "--help") {
+    for (common::ArgCursor a(args); a.next();) {
+      if (a.is_help()) {
         std::cout << kHelp;
         return 0;
-      } else if (a == "--width") {
-        width = static_cast<uint32_t>(std::stoul(next()));
-      } else if (a == "--height") {
-        height = static_cast<uint32_t>(std::stoul(next()));
-      } else if (a == "--rate-hz") {
-        rate_hz = std::stod(next());
-      } else if (a == "--count") {
-        count = std::stoull(next());
-      } else if (a == "--malformed") {
+      } else if (a.is("--width")) {
+        width = static_cast<uint32_t>(std::stoul(a.value()));
+      } else if (a.is("--height")) {
+        height = static_cast<uint32_t>(std::stoul(a.value()));
+      } else if (a.is("--rate-hz")) {
+        rate_hz = std::stod(a.value());
+      } else if (a.is("--count")) {
+        count = std::stoull(a.value());
+      } else if (a.is("--malformed")) {
         malformed = true;
-      } else if (a == "--frame-id") {
-        frame_id = next();
-      } else if (a == "--wait-readers") {
-        wait_readers = static_cast<uint32_t>(std::stoul(next()));
-      } else if (a == "--linger-s") {
-        linger_s = std::stod(next());
+      } else if (a.is("--frame-id")) {
+        frame_id = a.value();
+      } else if (a.is("--wait-readers")) {
+        wait_readers = static_cast<uint32_t>(std::stoul(a.value()));
+      } else if (a.is("--linger-s")) {
+        linger_s = std::stod(a.value());
       } else {
-        throw std::invalid_argument("unknown option '" + a + "' (see --help)");
+        a.unknown();
       }
     }
     if (width == 0 || height == 0 || !(rate_hz > 0)) throw std::invalid_argument("bad size or rate");

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "components/common/args.h"
 #include "components/common/log.h"
 #include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
@@ -40,27 +41,22 @@ int main(int argc, char** argv) {
   try {
     auto dds = transport::DomainOptions::from_environment();
     dds.consume_flags(args);
-    for (size_t i = 0; i < args.size(); ++i) {
-      const std::string& a = args[i];
-      auto next = [&]() -> std::string {
-        if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
-        return args[++i];
-      };
-      if (a == "-h" || a == "--help") {
+    for (common::ArgCursor a(args); a.next();) {
+      if (a.is_help()) {
         std::cout << kHelp;
         return 0;
-      } else if (a == "--expect") {
-        expect = std::stoull(next());
-      } else if (a == "--min-fraction") {
-        min_fraction = std::stod(next());
-      } else if (a == "--malformed") {
+      } else if (a.is("--expect")) {
+        expect = std::stoull(a.value());
+      } else if (a.is("--min-fraction")) {
+        min_fraction = std::stod(a.value());
+      } else if (a.is("--malformed")) {
         malformed = true;
-      } else if (a == "--frame-id") {
-        frame_id = next();
-      } else if (a == "--timeout-s") {
-        timeout_s = std::stod(next());
+      } else if (a.is("--frame-id")) {
+        frame_id = a.value();
+      } else if (a.is("--timeout-s")) {
+        timeout_s = std::stod(a.value());
       } else {
-        throw std::invalid_argument("unknown option '" + a + "' (see --help)");
+        a.unknown();
       }
     }
 

@@ -20,6 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "components/common/args.h"
 #include "components/common/bench_report.h"
 #include "components/common/log.h"
 #include "components/transport/convert.h"
@@ -256,24 +257,20 @@ int main(int argc, char** argv) {
   try {
     auto dds = transport::DomainOptions::from_environment();
     dds.consume_flags(args);
-    for (size_t i = 0; i < args.size(); ++i) {
-      auto next = [&]() -> std::string {
-        if (i + 1 >= args.size()) throw std::invalid_argument(args[i] + " needs a value");
-        return args[++i];
-      };
-      if (args[i] == "-h" || args[i] == "--help") {
+    for (common::ArgCursor a(args); a.next();) {
+      if (a.is_help()) {
         std::cout << kHelp;
         return 0;
-      } else if (args[i] == "--seconds") {
-        seconds = std::stod(next());
-      } else if (args[i] == "--out") {
-        out_path = next();
-      } else if (args[i] == "--role") {
-        role = next();
-      } else if (args[i] == "--no-ddsperf") {
+      } else if (a.is("--seconds")) {
+        seconds = std::stod(a.value());
+      } else if (a.is("--out")) {
+        out_path = a.value();
+      } else if (a.is("--role")) {
+        role = a.value();
+      } else if (a.is("--no-ddsperf")) {
         with_ddsperf = false;
       } else {
-        throw std::invalid_argument("unknown option '" + args[i] + "' (see --help)");
+        a.unknown();
       }
     }
     if (role == "pong") return run_pong(dds, seconds);
