@@ -103,6 +103,9 @@ common::Result<std::unique_ptr<Simulator>> Simulator::create(Scene scene, const 
   if (!sim->vehicle_->collisions().empty()) {
     return common::Error{"start pose collides with the scene"};
   }
+  // The ground-truth coverage sees exactly what the depth camera sees.
+  const auto& d = sim->rig_.depth;
+  sim->depth_model_ = {d.width, d.height, d.fx, d.fy, d.cx, d.cy, d.min_range_m, d.max_range_m};
   sim->noise_seed_ = noise_seed;
   sim->start_time_ = epoch();
   return sim;
@@ -154,21 +157,11 @@ void Simulator::sense() {
   T_world_body.translation() = s.position;
   // A per-frame noise seed derived from the run seed and the tick: deterministic.
   frame_.images = renderer_->render_rig(rig_, T_world_body, noise_seed_ * 1000003u + frame_.tick);
-  eval::DepthCameraModel cam;
-  const auto& d = rig_.depth;
-  cam.width = d.width;
-  cam.height = d.height;
-  cam.fx = d.fx;
-  cam.fy = d.fy;
-  cam.cx = d.cx;
-  cam.cy = d.cy;
-  cam.min_range_m = d.min_range_m;
-  cam.max_range_m = d.max_range_m;
   const auto& depth = frame_.images.depth.depth_m;
   const auto* px = reinterpret_cast<const float*>(depth.data.data());
   // Tightly packed 32FC1 (step == width * 4), as the renderer produces.
   const auto status = observed_->add_depth_frame(
-      T_world_body * d.T_body_camera, cam,
+      T_world_body * rig_.depth.T_body_camera, depth_model_,
       std::span<const float>(px, static_cast<size_t>(depth.width) * depth.height));
   (void)status;  // the camera model is valid by construction
 }

@@ -86,6 +86,7 @@ class Simulator {
   Scene scene_;
   SimConfig config_;
   render::CameraRig rig_;
+  eval::DepthCameraModel depth_model_;  // rig_.depth for the coverage ray marcher
   eval::GroundTruthGrid grid_;
   std::unique_ptr<eval::ObservedVolume> observed_;
   std::unique_ptr<render::Renderer> renderer_;
