@@ -1,6 +1,7 @@
 #include "components/mapping/voxel_map.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -392,6 +393,41 @@ VoxelBox grown(const VoxelBox& b, int margin, const Vector3i& dims) {
 }
 
 }  // namespace
+
+void VoxelMap::set_voxel(const Eigen::Vector3i& voxel, float tsdf_m, float weight) {
+  assert(is_in_box(voxel));
+  const size_t lin = linear_index(voxel);
+  const float t = std::clamp(tsdf_m, -static_cast<float>(truncation_m_),
+                             static_cast<float>(truncation_m_));
+  const float w = std::clamp(weight, 0.0f, static_cast<float>(config_.max_weight));
+  const bool was_known = state_[lin] != static_cast<uint8_t>(VoxelState::kUnknown);
+  tsdf_[lin] = t;
+  weight_[lin] = w;
+  state_[lin] = static_cast<uint8_t>(classify(t, w));
+  const bool is_known = state_[lin] != static_cast<uint8_t>(VoxelState::kUnknown);
+  known_count_ += static_cast<int64_t>(is_known) - static_cast<int64_t>(was_known);
+  accumulated_.expand(voxel);
+  esdf_pending_.expand(voxel);
+}
+
+void VoxelMap::set_state(const Eigen::Vector3i& voxel, VoxelState s) {
+  switch (s) {
+    case VoxelState::kUnknown: set_voxel(voxel, static_cast<float>(truncation_m_), 0.0f); break;
+    case VoxelState::kFree: set_voxel(voxel, static_cast<float>(truncation_m_), 1.0f); break;
+    case VoxelState::kOccupied: set_voxel(voxel, 0.0f, 1.0f); break;
+  }
+}
+
+void VoxelMap::set_state(const VoxelBox& box, VoxelState s) {
+  if (box.empty()) return;
+  const Eigen::Vector3i lo = box.min.cwiseMax(Eigen::Vector3i::Zero());
+  const Eigen::Vector3i hi = box.max.cwiseMin(dims_ - Eigen::Vector3i::Ones());
+  for (int z = lo.z(); z <= hi.z(); ++z) {
+    for (int y = lo.y(); y <= hi.y(); ++y) {
+      for (int x = lo.x(); x <= hi.x(); ++x) set_state(Eigen::Vector3i(x, y, z), s);
+    }
+  }
+}
 
 VoxelBox VoxelMap::update_esdf() {
   if (esdf_pending_.empty()) return VoxelBox{};

@@ -108,6 +108,17 @@ class VoxelMap {
                                            const common::PinholeIntrinsics& K,
                                            const Eigen::Isometry3d& T_world_camera);
 
+  // Sets one voxel's TSDF and weight directly (loading a saved map, hand-built maps in
+  // tests). The state is re-derived by classify(); the known count, the accumulated update
+  // box and the ESDF pending box follow. Unlike integration this may turn a known voxel
+  // back to UNKNOWN (explored volume can drop). Asserts is_in_box(voxel).
+  void set_voxel(const Eigen::Vector3i& voxel, float tsdf_m, float weight);
+  // Writes a voxel so that it classifies as `s`: UNKNOWN -> weight 0; FREE -> tsdf =
+  // truncation, weight 1; OCCUPIED -> tsdf 0, weight 1.
+  void set_state(const Eigen::Vector3i& voxel, VoxelState s);
+  // Every voxel of `box` clipped to the grid.
+  void set_state(const VoxelBox& box, VoxelState s);
+
   // Recomputes the ESDF for the pending box expanded by esdf_max_distance (voxels farther
   // from every changed voxel cannot change). Exact: min(Euclidean distance between voxel
   // centres to the nearest OCCUPIED voxel, esdf_max_distance_m). Returns the recomputed

@@ -443,3 +443,31 @@ TEST(VoxelMap, BadInputsAreRejectedAndLeaveTheMapUnchanged) {
 
 }  // namespace
 }  // namespace sage::mapping
+
+namespace sage::mapping {
+namespace {
+
+TEST(VoxelMapSetState, HandBuiltVoxelsKeepCountsBoxesAndEsdfConsistent) {
+  VoxelMapConfig cfg;
+  cfg.box_min_m = Eigen::Vector3d(0, 0, 0);
+  cfg.box_max_m = Eigen::Vector3d(2, 2, 1);
+  VoxelMap map = std::move(VoxelMap::create(cfg)).value();
+  VoxelBox all;
+  all.expand(Eigen::Vector3i(0, 0, 0));
+  all.expand(map.dims() - Eigen::Vector3i::Ones());
+  map.set_state(all, VoxelState::kFree);
+  EXPECT_EQ(map.known_voxel_count(), all.voxel_count());
+  map.set_state(Eigen::Vector3i(10, 10, 5), VoxelState::kOccupied);
+  map.set_state(Eigen::Vector3i(0, 0, 0), VoxelState::kUnknown);
+  EXPECT_EQ(map.known_voxel_count(), all.voxel_count() - 1);
+  EXPECT_EQ(map.state(Eigen::Vector3i(10, 10, 5)), VoxelState::kOccupied);
+  EXPECT_EQ(map.state(Eigen::Vector3i(0, 0, 0)), VoxelState::kUnknown);
+  EXPECT_EQ(map.state(Eigen::Vector3i(3, 3, 3)), VoxelState::kFree);
+  EXPECT_TRUE(map.accumulated_update_box().contains(Eigen::Vector3i(19, 19, 9)));
+  map.update_esdf();
+  EXPECT_FLOAT_EQ(map.esdf_at(Eigen::Vector3i(10, 10, 5)), 0.0f);
+  EXPECT_NEAR(map.esdf_at(Eigen::Vector3i(13, 14, 5)), 0.5, 1e-6);
+}
+
+}  // namespace
+}  // namespace sage::mapping
