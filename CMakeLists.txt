@@ -21,6 +21,7 @@ include(SageHelpers)
 
 find_package(CycloneDDS REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(octomap REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
