@@ -1,4 +1,5 @@
 add_subdirectory(common)
 add_subdirectory(transport)
 add_subdirectory(mapping)
+add_subdirectory(trajectory)
 add_subdirectory(cli)

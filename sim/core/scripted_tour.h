@@ -11,7 +11,7 @@
 #include "components/common/geometry.h"
 #include "components/common/result.h"
 #include "sim/scene/scene.h"
-#include "sim/vehicle/poly_trajectory.h"
+#include "sim/vehicle/vehicle.h"  // PolyTrajectory (components/trajectory) in sage::sim
 
 namespace sage::sim {
 

@@ -64,11 +64,19 @@
 #include "components/common/odometry.h"
 #include "components/common/result.h"
 #include "components/common/time.h"
+#include "components/trajectory/poly_trajectory.h"
 #include "sim/scene/scene.h"
-#include "sim/vehicle/poly_trajectory.h"
 #include "sim/vehicle/scene_collider.h"
 
 namespace sage::sim {
+
+// The trajectory types are the product's (components/trajectory); the simulator follows them.
+using trajectory::evaluate_polynomial;
+using trajectory::PolySegment;
+using trajectory::PolyTrajectory;
+using trajectory::PolyTrajectoryLimits;
+using trajectory::PolyValue;
+using trajectory::Setpoint;
 
 struct VehicleConfig {
   double max_velocity_m_s = 2.0;  // EPEE simulator limits (falcon-reference.md 8)

@@ -17,7 +17,7 @@
 #include "components/common/result.h"
 #include "components/common/time.h"
 
-namespace sage::sim {
+namespace sage::trajectory {
 
 // Limits of VOXL's trajectory_t / poly_segment_t (voxl-mpa-reference.md, "Commanding the
 // vehicle"). The one place they live; the DDS / pipe adapters check against these too.
@@ -74,4 +74,4 @@ struct PolyValue {
 };
 PolyValue evaluate_polynomial(const std::vector<double>& c, double t);
 
-}  // namespace sage::sim
+}  // namespace sage::trajectory

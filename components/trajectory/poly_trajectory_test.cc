@@ -1,11 +1,11 @@
-#include "sim/vehicle/poly_trajectory.h"
+#include "components/trajectory/poly_trajectory.h"
 
 #include <cmath>
 #include <limits>
 
 #include <gtest/gtest.h>
 
-namespace sage::sim {
+namespace sage::trajectory {
 namespace {
 
 using common::Duration;
@@ -159,4 +159,4 @@ TEST(PolyTrajectory, ValidationErrors) {
 }
 
 }  // namespace
-}  // namespace sage::sim
+}  // namespace sage::trajectory

@@ -1,4 +1,4 @@
-#include "sim/vehicle/poly_trajectory.h"
+#include "components/trajectory/poly_trajectory.h"
 
 #include <algorithm>
 #include <cassert>
@@ -6,7 +6,7 @@
 #include <string>
 #include <utility>
 
-namespace sage::sim {
+namespace sage::trajectory {
 
 PolyValue evaluate_polynomial(const std::vector<double>& c, double t) {
   // Horner on p, p' and p'' together: each step multiplies by t and adds the next term.
@@ -110,4 +110,4 @@ common::Status PolyTrajectory::validate() const {
   return common::ok_status();
 }
 
-}  // namespace sage::sim
+}  // namespace sage::trajectory
