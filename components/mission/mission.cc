@@ -1,0 +1,100 @@
+#include "components/mission/mission.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+namespace sage::mission {
+
+using common::Error;
+using common::Result;
+using common::Status;
+
+std::string_view to_string(Planner p) {
+  switch (p) {
+    case Planner::kSage: return "sage";
+    case Planner::kFalcon: return "falcon";
+    case Planner::kSemantics: return "semantics";
+  }
+  return "?";
+}
+
+Result<Planner> parse_planner(std::string_view name) {
+  for (Planner p : {Planner::kSage, Planner::kFalcon, Planner::kSemantics}) {
+    if (name == to_string(p)) return p;
+  }
+  return Error("unknown planner '" + std::string(name) + "' (expected sage, falcon or semantics)");
+}
+
+double TaskBox::volume_m3() const {
+  return empty() ? 0.0 : (max_m - min_m).prod();
+}
+
+Result<TaskBox> parse_task_box(std::string_view text) {
+  std::vector<double> v;
+  std::string s(text);
+  size_t pos = 0;
+  while (pos <= s.size()) {
+    const size_t comma = s.find(',', pos);
+    const std::string item = s.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    char* end = nullptr;
+    const double x = std::strtod(item.c_str(), &end);
+    if (item.empty() || end != item.c_str() + item.size() || !std::isfinite(x)) {
+      return Error("task box '" + s + "': '" + item +
+                   "' is not a finite number (expected xmin,ymin,zmin,xmax,ymax,zmax in m)");
+    }
+    v.push_back(x);
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  if (v.size() != 6) {
+    return Error("task box '" + s + "': " + std::to_string(v.size()) +
+                 " numbers, expected 6 (xmin,ymin,zmin,xmax,ymax,zmax in m)");
+  }
+  TaskBox b;
+  b.min_m = Eigen::Vector3d(v[0], v[1], v[2]);
+  b.max_m = Eigen::Vector3d(v[3], v[4], v[5]);
+  for (int a = 0; a < 3; ++a) {
+    if (!(b.min_m[a] < b.max_m[a])) {
+      return Error("task box '" + s + "': min must be < max on every axis (axis " +
+                   std::string(1, "xyz"[a]) + ")");
+    }
+  }
+  return b;
+}
+
+namespace {
+Status validate_query(const std::string& q) {
+  if (q.empty()) return Error("the query is empty (e.g. --query chair)");
+  if (q.size() > 256) return Error("the query is longer than 256 bytes");
+  for (unsigned char c : q) {
+    if (c < 0x20 || c == 0x7f) return Error("the query contains a control character");
+  }
+  return Status();
+}
+}  // namespace
+
+Status validate(const MissionRequest& r) {
+  switch (r.command) {
+    case Command::kStart:
+      if (r.box && r.box->empty()) return Error("the task box is empty");
+      return validate_query(r.query);
+    case Command::kSetQuery:
+      return validate_query(r.query);
+    case Command::kStop:
+      return Status();
+  }
+  return Error("unknown command");
+}
+
+std::string state_name(uint8_t state) {
+  static const char* const kNames[] = {"IDLE",      "INIT",     "WAIT_TRIGGER", "PLAN_TRAJ",
+                                       "EXEC_TRAJ", "FINISHED", "STOPPED",      "FAILED"};
+  if (state < 8) return kNames[state];
+  return "unknown(" + std::to_string(state) + ")";
+}
+
+bool is_terminal_state(uint8_t state) { return state == 5 || state == 6 || state == 7; }
+
+}  // namespace sage::mission

@@ -1,0 +1,214 @@
+// sage-mission (also `./sage mission ...`): start, stop, re-query and watch a mission over
+// DDS. Commands go to rt/sage/mission/command; status comes from rt/sage/mission/status.
+#include <chrono>
+#include <cstring>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "components/common/args.h"
+#include "components/common/clock.h"
+#include "components/transport/convert.h"
+#include "components/mission/mission.h"
+#include "components/transport/endpoint.h"
+#include "components/transport/participant.h"
+#include "components/transport/sequence.h"
+#include "components/transport/topics.h"
+#include "sage_msgs/printers.h"
+
+namespace {
+
+using namespace sage;  // NOLINT: a short main
+namespace t = transport::topics;
+
+static_assert(sage_msgs_msg_dds__MissionCommand_Constants_START ==
+              static_cast<uint8_t>(mission::Command::kStart));
+static_assert(sage_msgs_msg_dds__MissionCommand_Constants_STOP ==
+              static_cast<uint8_t>(mission::Command::kStop));
+static_assert(sage_msgs_msg_dds__MissionCommand_Constants_SET_QUERY ==
+              static_cast<uint8_t>(mission::Command::kSetQuery));
+static_assert(sage_msgs_msg_dds__MissionStatus_Constants_FINISHED == 5 &&
+              sage_msgs_msg_dds__MissionStatus_Constants_STOPPED == 6 &&
+              sage_msgs_msg_dds__MissionStatus_Constants_FAILED == 7);
+
+constexpr const char* kHelp = R"(usage: sage-mission start --query TEXT [--planner sage|falcon|semantics]
+                          [--box xmin,ymin,zmin,xmax,ymax,zmax] [--id NAME] [--wait]
+       sage-mission stop [--id NAME]
+       sage-mission query TEXT
+       sage-mission status [--follow] [--json]
+start   send START to the explorer: the query, the planner (default sage) and the task
+        box in metres, world ENU (default: the explorer's configured box). --id names
+        the mission (default mission-<unix time>). --wait then follows the status until
+        the mission ends (exit 0 when FINISHED, 1 when STOPPED or FAILED).
+stop    send STOP (the vehicle holds position); --id only stops that mission.
+query   change the query of the running mission (SET_QUERY).
+status  print the latest MissionStatus (state, explored volume, frontiers, replans);
+        --follow prints every change until the mission ends; --json prints JSON lines.
+Options for every verb: --timeout-s S (default 5): how long to wait for the explorer
+(a command waits for a listening explorer; status for a status message); exit 1 if none.
+DDS: --domain N --tag T --dds-config URI, or SAGE_DDS_DOMAIN/SAGE_DDS_TAG/SAGE_DDS_CONFIG.
+)";
+
+struct Options {
+  mission::MissionRequest request;
+  bool wait = false, follow = false, json = false;
+  double timeout_s = 5.0;
+};
+
+std::string status_line(const sage_msgs_msg_dds__MissionStatus_& m) {
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(1) << "mission '" << transport::view_string(m.mission_id)
+     << "' " << mission::state_name(m.state) << "  planner " << transport::view_string(m.planner)
+     << "  query '" << transport::view_string(m.query) << "'  t " << m.elapsed_s << " s  explored "
+     << m.explored_m3 << " m^3  frontiers " << m.frontier_count << "  replans " << m.replan_count
+     << "  last replan " << m.last_replan_ms << " ms";
+  const auto msg = transport::view_string(m.message);
+  if (!msg.empty()) os << "  (" << msg << ")";
+  return os.str();
+}
+
+int send(const transport::Participant& p, const Options& o) {
+  transport::Writer<sage_msgs_msg_dds__MissionCommand_> w(p, t::kMissionCommand);
+  if (!w.wait_for_readers(1, std::chrono::milliseconds(static_cast<int64_t>(o.timeout_s * 1e3)))) {
+    std::cerr << "sage-mission: no explorer is listening on " << t::kMissionCommand.name
+              << " after " << o.timeout_s << " s (is sage-explorer running on this domain?)\n";
+    return 1;
+  }
+  const auto& r = o.request;
+  sage_msgs_msg_dds__MissionCommand_ c;
+  std::memset(&c, 0, sizeof(c));
+  const std::string empty, planner(mission::to_string(r.planner));
+  c.header.stamp = transport::to_msg(common::WallClock().now());
+  c.header.frame_id = transport::borrow(empty);
+  c.command = static_cast<uint8_t>(r.command);
+  c.mission_id = transport::borrow(r.mission_id);
+  c.query = transport::borrow(r.query);
+  c.planner = transport::borrow(planner);
+  if (r.box) {
+    c.task_box_min = {r.box->min_m.x(), r.box->min_m.y(), r.box->min_m.z()};
+    c.task_box_max = {r.box->max_m.x(), r.box->max_m.y(), r.box->max_m.z()};
+  }
+  if (w.write(c) != transport::WriteResult::kOk) {
+    std::cerr << "sage-mission: the command could not be sent (writer timed out)\n";
+    return 1;
+  }
+  std::cerr << "sage-mission: sent " << msgs::to_text(c) << "\n";
+  // Reliable volatile: keep the writer alive until the reader acknowledged the sample.
+  dds_wait_for_acks(w.raw().get(), DDS_SECS(2));
+  return 0;
+}
+
+// Prints status until a terminal state (follow) or the first sample. Exit code: 0 for
+// FINISHED (or any state without --follow), 1 for STOPPED / FAILED / no status.
+int watch(const transport::Participant& p, const Options& o, bool follow,
+          const std::string& mission_id) {
+  transport::Reader<sage_msgs_msg_dds__MissionStatus_> r(p, t::kMissionStatus);
+  auto last = std::chrono::steady_clock::now();
+  std::string previous;
+  while (true) {
+    int rc = -1;
+    r.take([&](const sage_msgs_msg_dds__MissionStatus_& m, const dds_sample_info_t&) {
+      if (rc >= 0) return;
+      if (!mission_id.empty() && transport::view_string(m.mission_id) != mission_id) return;
+      last = std::chrono::steady_clock::now();
+      std::string line = o.json ? msgs::to_json(m) : status_line(m);
+      if (line != previous) std::cout << line << std::endl;
+      previous = std::move(line);
+      if (!follow) rc = 0;
+      else if (mission::is_terminal_state(m.state))
+        rc = m.state == sage_msgs_msg_dds__MissionStatus_Constants_FINISHED ? 0 : 1;
+    });
+    if (rc >= 0) return rc;
+    // A running explorer publishes status at >= 2 Hz: silence means it is gone.
+    if (std::chrono::steady_clock::now() - last > std::chrono::duration<double>(o.timeout_s)) {
+      std::cerr << "sage-mission: no MissionStatus on " << t::kMissionStatus.name << " for "
+                << o.timeout_s << " s\n";
+      return 1;
+    }
+    r.wait(std::chrono::milliseconds(200));
+  }
+}
+
+int run(std::vector<std::string> args) {
+  auto dds = transport::DomainOptions::from_environment();
+  dds.consume_flags(args);
+  if (args.empty() || args[0] == "-h" || args[0] == "--help" || args[0] == "help") {
+    std::cout << kHelp;
+    return args.empty() ? 2 : 0;
+  }
+  const std::string verb = args[0];
+  std::vector<std::string> rest(args.begin() + 1, args.end());
+  Options o;
+  auto& r = o.request;
+  std::vector<std::string> positional;
+  for (common::ArgCursor a(rest); a.next();) {
+    if (a.is_help()) {
+      std::cout << kHelp;
+      return 0;
+    } else if (a.is("--query")) {
+      r.query = a.value();
+    } else if (a.is("--planner")) {
+      auto pl = mission::parse_planner(a.value());
+      if (!pl.ok()) throw std::invalid_argument(pl.error().message);
+      r.planner = *pl;
+    } else if (a.is("--box")) {
+      auto b = mission::parse_task_box(a.value());
+      if (!b.ok()) throw std::invalid_argument(b.error().message);
+      r.box = *b;
+    } else if (a.is("--id")) {
+      r.mission_id = a.value();
+    } else if (a.is("--wait")) {
+      o.wait = true;
+    } else if (a.is("--follow")) {
+      o.follow = true;
+    } else if (a.is("--json")) {
+      o.json = true;
+    } else if (a.is("--timeout-s")) {
+      o.timeout_s = std::stod(a.value());
+    } else if (!a.current().empty() && a.current()[0] != '-') {
+      positional.push_back(a.current());
+    } else {
+      a.unknown();
+    }
+  }
+  if (verb == "start") {
+    r.command = mission::Command::kStart;
+    if (r.mission_id.empty()) {
+      r.mission_id = "mission-" + std::to_string(common::WallClock().now().nanoseconds() / 1000000000);
+    }
+  } else if (verb == "stop") {
+    r.command = mission::Command::kStop;
+  } else if (verb == "query") {
+    r.command = mission::Command::kSetQuery;
+    if (positional.size() == 1) r.query = positional[0];
+    else if (!positional.empty()) throw std::invalid_argument("query takes one TEXT (quote it)");
+    positional.clear();
+  } else if (verb == "status") {
+    transport::Participant p(dds);
+    return watch(p, o, o.follow, "");
+  } else {
+    throw std::invalid_argument("unknown verb '" + verb + "' (see --help)");
+  }
+  if (!positional.empty()) throw std::invalid_argument("unexpected argument '" + positional[0] + "'");
+  if (auto s = mission::validate(r); !s.ok()) throw std::invalid_argument(s.error().message);
+  transport::Participant p(dds);
+  const int rc = send(p, o);
+  if (rc != 0 || !o.wait) return rc;
+  return watch(p, o, true, r.mission_id);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(std::vector<std::string>(argv + 1, argv + argc));
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "sage-mission: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "sage-mission: " << e.what() << "\n";
+    return 1;
+  }
+}

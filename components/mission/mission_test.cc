@@ -1,0 +1,62 @@
+#include "components/mission/mission.h"
+
+#include <gtest/gtest.h>
+
+namespace sage::mission {
+namespace {
+
+TEST(Mission, ParsesATaskBox) {
+  auto b = parse_task_box("-1.5,-2,0,3.5,2,2.5");
+  ASSERT_TRUE(b.ok()) << b.error().message;
+  EXPECT_EQ(b->min_m, Eigen::Vector3d(-1.5, -2, 0));
+  EXPECT_EQ(b->max_m, Eigen::Vector3d(3.5, 2, 2.5));
+  EXPECT_DOUBLE_EQ(b->volume_m3(), 5.0 * 4.0 * 2.5);
+}
+
+TEST(Mission, RejectsMalformedTaskBoxesWithTheReason) {
+  EXPECT_NE(parse_task_box("1,2,3").error().message.find("3 numbers, expected 6"),
+            std::string::npos);
+  EXPECT_NE(parse_task_box("0,0,0,1,x,1").error().message.find("'x' is not a finite number"),
+            std::string::npos);
+  EXPECT_NE(parse_task_box("0,0,0,1,nan,1").error().message.find("not a finite"),
+            std::string::npos);
+  EXPECT_NE(parse_task_box("0,0,0,1,1,").error().message.find("not a finite"), std::string::npos);
+  EXPECT_NE(parse_task_box("0,0,2,1,1,1").error().message.find("axis z"), std::string::npos);
+}
+
+TEST(Mission, PlannersRoundTripAndUnknownOnesAreNamed) {
+  for (Planner p : {Planner::kSage, Planner::kFalcon, Planner::kSemantics}) {
+    EXPECT_EQ(parse_planner(to_string(p)).value(), p);
+  }
+  EXPECT_NE(parse_planner("FALCON").error().message.find("unknown planner 'FALCON'"),
+            std::string::npos);
+}
+
+TEST(Mission, ValidatesQueriesPerCommand) {
+  MissionRequest r;
+  r.command = Command::kStart;
+  EXPECT_FALSE(validate(r).ok());
+  r.query = "chair";
+  EXPECT_TRUE(validate(r).ok());
+  r.query = std::string("ch\nair");
+  EXPECT_FALSE(validate(r).ok());
+  r.query = std::string(257, 'a');
+  EXPECT_FALSE(validate(r).ok());
+  r.command = Command::kStop;
+  EXPECT_TRUE(validate(r).ok());
+  r.command = Command::kSetQuery;
+  r.query = "";
+  EXPECT_FALSE(validate(r).ok());
+}
+
+TEST(Mission, StateNamesMatchTheIdlConstants) {
+  EXPECT_EQ(state_name(0), "IDLE");
+  EXPECT_EQ(state_name(4), "EXEC_TRAJ");
+  EXPECT_EQ(state_name(7), "FAILED");
+  EXPECT_EQ(state_name(9), "unknown(9)");
+  EXPECT_TRUE(is_terminal_state(5));
+  EXPECT_FALSE(is_terminal_state(4));
+}
+
+}  // namespace
+}  // namespace sage::mission
