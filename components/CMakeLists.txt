@@ -1,6 +1,7 @@
 add_subdirectory(common)
 add_subdirectory(transport)
 add_subdirectory(mapping)
+add_subdirectory(mapping_dds)
 add_subdirectory(trajectory)
 add_subdirectory(planning)
 add_subdirectory(mission)

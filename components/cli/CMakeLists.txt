@@ -1,2 +1,3 @@
 # Command-line tools (adapters: they may use DDS).
 sage_executable(NAME sage-topic SOURCES topic_main.cc DEPS sage_transport)
+sage_executable(NAME sage-mission SOURCES mission_main.cc DEPS sage_mission sage_transport)
