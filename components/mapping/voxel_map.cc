@@ -28,6 +28,7 @@ void declare_config(VoxelMapConfig& c, common::ConfigDeclarer& d) {
   d.field("min_known_weight", c.min_known_weight, "1/m^2").greater_than(0.0);
   d.field("occupied_sdf_voxels", c.occupied_sdf_voxels, "voxels").in_range(-20.0, 20.0);
   d.field("esdf_max_distance_m", c.esdf_max_distance_m, "m").greater_than(0.0);
+  d.field("early_ray_termination", c.early_ray_termination);
   d.check((c.box_min_m.array() < c.box_max_m.array()).all(), "box_min_m must be < box_max_m");
   d.check(c.min_ray_length_m < c.max_ray_length_m, "min_ray_length_m must be < max_ray_length_m");
   d.check(c.min_known_weight < c.max_weight, "min_known_weight must be < max_weight");
@@ -117,6 +118,22 @@ VoxelState VoxelMap::classify(float tsdf_m, float weight) const {
 
 namespace {
 
+// Ray order (see prepare_rays): the coarsest square lattice of used pixels has a spacing of
+// at least this (px); its rays never stop early.
+constexpr int kCoarsestRaySpacingPx = 64;
+// Rays cross every voxel whose inscribed sphere (radius 0.5 voxel) they pass; a lattice of
+// rays whose covering radius is below 0.5 voxel at distance r therefore crosses every voxel
+// there. With margin, rays may stop where the lattice before them has a covering radius
+// below this (voxels):
+constexpr double kRayCoverRadiusVoxels = 0.42;
+
+// Largest k <= top with 2^k dividing both i and j.
+int lattice_level(int i, int j, int top) {
+  int k = 0;
+  while (k < top && ((i | j) & (1 << k)) == 0) ++k;
+  return k;
+}
+
 Status check_pose(const Eigen::Isometry3d& T) {
   if (!T.matrix().allFinite()) return Error{"T_world_camera is not finite"};
   const Eigen::Matrix3d R = T.linear();
@@ -157,182 +174,320 @@ Result<VoxelBox> VoxelMap::integrate_depth(const common::Image& depth,
   }
 
   // ---- integrate
-  const Eigen::Matrix3d R = T_world_camera.linear();
-  const Vector3d o = T_world_camera.translation();
-  const int stride = config_.pixel_stride;
-  const double max_len = config_.max_ray_length_m;
-  const double min_len = config_.min_ray_length_m;
+  prepare_rays(K, config_.pixel_stride);
+  begin_frame();
+  const Eigen::Matrix3f R = T_world_camera.linear().cast<float>();
+  const Vector3d go_d = (T_world_camera.translation() - origin_) * inv_res_;
+  const float go[3] = {static_cast<float>(go_d.x()), static_cast<float>(go_d.y()),
+                       static_cast<float>(go_d.z())};
+  const float inv_res = static_cast<float>(inv_res_);
+  const float max_len = static_cast<float>(config_.max_ray_length_m);
+  const float min_len = static_cast<float>(config_.min_ray_length_m);
+  const float trunc_vox = static_cast<float>(config_.truncation_voxels);
+  const uint8_t* pixels = depth.data.data();
+  const size_t step = depth.step;
   VoxelBox box;
-  for (uint32_t v = 0; v < depth.height; v += static_cast<uint32_t>(stride)) {
-    const uint8_t* row = depth.data.data() + static_cast<size_t>(v) * depth.step;
-    const double ry = (static_cast<double>(v) - K.cy) / K.fy;
-    for (uint32_t u = 0; u < depth.width; u += static_cast<uint32_t>(stride)) {
-      double z = 0.0;
-      if (is16) {
-        uint16_t mm = 0;
-        std::memcpy(&mm, row + static_cast<size_t>(u) * 2, 2);
-        if (mm == 0) continue;
-        z = static_cast<double>(mm) / 1000.0;
-      } else {
-        float m = 0.0f;
-        std::memcpy(&m, row + static_cast<size_t>(u) * 4, 4);
-        if (!std::isfinite(m) || m <= 0.0f) continue;
-        z = static_cast<double>(m);
-      }
-      const Vector3d r_opt((static_cast<double>(u) - K.cx) / K.fx, ry, 1.0);
-      const double norm = r_opt.norm();
-      const double range = z * norm;
-      if (range < min_len) continue;
-      const Vector3d dir = R * (r_opt / norm);
-      if (range > max_len) {
-        const double z_clip = max_len / norm;
-        integrate_ray(o, dir, max_len, max_len, false, static_cast<float>(1.0 / (z_clip * z_clip)),
-                      box);
-      } else {
-        integrate_ray(o, dir, range + truncation_m_, range, true, static_cast<float>(1.0 / (z * z)),
-                      box);
-      }
+  for (const CachedRay& r : ray_cache_.rays) {
+    const uint8_t* px = pixels + static_cast<size_t>(r.v) * step;
+    float z = 0.0f;
+    if (is16) {
+      uint16_t mm = 0;
+      std::memcpy(&mm, px + static_cast<size_t>(r.u) * 2, 2);
+      if (mm == 0) continue;
+      z = static_cast<float>(mm) / 1000.0f;  // correctly rounded, as 32FC1 would hold it
+    } else {
+      std::memcpy(&z, px + static_cast<size_t>(r.u) * 4, 4);
+      if (!std::isfinite(z) || z <= 0.0f) continue;
+    }
+    const float range = z * r.norm;
+    if (range < min_len) continue;
+    const float dir[3] = {R(0, 0) * r.x + R(0, 1) * r.y + R(0, 2) * r.z,
+                          R(1, 0) * r.x + R(1, 1) * r.y + R(1, 2) * r.z,
+                          R(2, 0) * r.x + R(2, 1) * r.y + R(2, 2) * r.z};
+    if (range > max_len) {
+      const float z_clip = max_len / r.norm;
+      integrate_ray(go, dir, max_len * inv_res, max_len * inv_res, false, 1.0f / (z_clip * z_clip),
+                    r.stop_radius_vox, box);
+    } else {
+      const float range_vox = range * inv_res;
+      integrate_ray(go, dir, range_vox + trunc_vox, range_vox, true, 1.0f / (z * z),
+                    r.stop_radius_vox, box);
     }
   }
+  fuse_frame();
   accumulated_.expand(box);
   esdf_pending_.expand(box);
   return box;
 }
 
-void VoxelMap::integrate_ray(const Vector3d& o_world, const Vector3d& dir, double end_m,
-                             double range_m, bool surface, float base_weight, VoxelBox& box) {
-  // Segment in voxel coordinates g = (p - origin) / res, parameter t in [0, 1].
-  const Vector3d go = (o_world - origin_) * inv_res_;
-  const Vector3d dg = dir * (end_m * inv_res_);
-  double t0 = 0.0;
-  double t1 = 1.0;
+void VoxelMap::prepare_rays(const common::PinholeIntrinsics& K, int stride) {
+  RayCache& c = ray_cache_;
+  if (c.width == K.width && c.height == K.height && c.stride == stride && c.fx == K.fx &&
+      c.fy == K.fy && c.cx == K.cx && c.cy == K.cy) {
+    return;
+  }
+  c.width = K.width;
+  c.height = K.height;
+  c.stride = stride;
+  c.fx = K.fx;
+  c.fy = K.fy;
+  c.cx = K.cx;
+  c.cy = K.cy;
+  c.rays.clear();
+  // Lattices of used pixels (i, j) = (u, v) / stride: squares L_k = {i, j multiples of 2^k}
+  // and checkerboards Q_k = L_k + (L_k + (2^(k-1), 2^(k-1))). Rays go coarse to fine,
+  // L_top, Q_top, L_top-1, ..., Q_1, L_0, each pixel once, row-major inside a rank:
+  //   rank 2 top         L_top              never stops early;
+  //   rank 2k + 1        Q_(k+1) \ L_(k+1)  L_(k+1) before it, covering radius 2^(k+1)/sqrt 2;
+  //   rank 2k            L_k \ Q_(k+1)      Q_(k+1) before it, covering radius 2^k.
+  // (covering radii in used pixels). A ray may stop where the lattice before it is dense:
+  // distance (voxels) below kRayCoverRadiusVoxels x f / (covering radius x stride).
+  int top = 0;
+  while ((stride << top) < kCoarsestRaySpacingPx) ++top;
+  const int cols = (K.width + stride - 1) / stride;
+  const int rows = (K.height + stride - 1) / stride;
+  const double f_min = std::min(K.fx, K.fy);
+  std::vector<std::vector<CachedRay>> by_rank(static_cast<size_t>(2 * top + 1));
+  for (int j = 0; j < rows; ++j) {
+    for (int i = 0; i < cols; ++i) {
+      const int k = lattice_level(i, j, top);
+      int rank = 2 * top;
+      double cover_px = 0.0;  // covering radius of the lattice before this ray
+      if (k < top) {
+        const bool odd_odd = ((i >> k) & 1) && ((j >> k) & 1);
+        rank = odd_odd ? 2 * k + 1 : 2 * k;
+        cover_px = odd_odd ? std::ldexp(1.0, k + 1) / std::sqrt(2.0) : std::ldexp(1.0, k);
+      }
+      const double radius = (cover_px == 0.0 || !config_.early_ray_termination)
+                                ? 0.0
+                                : kRayCoverRadiusVoxels * f_min / (cover_px * stride);
+      const int u = i * stride;
+      const int v = j * stride;
+      const Vector3d r((static_cast<double>(u) - K.cx) / K.fx,
+                       (static_cast<double>(v) - K.cy) / K.fy, 1.0);
+      const double n = r.norm();
+      by_rank[static_cast<size_t>(rank)].push_back(CachedRay{
+          static_cast<uint32_t>(u), static_cast<uint32_t>(v), static_cast<float>(r.x() / n),
+          static_cast<float>(r.y() / n), static_cast<float>(r.z() / n), static_cast<float>(n),
+          static_cast<float>(radius)});
+    }
+  }
+  for (auto it = by_rank.rbegin(); it != by_rank.rend(); ++it) {
+    c.rays.insert(c.rays.end(), it->begin(), it->end());
+  }
+}
+
+void VoxelMap::begin_frame() {
+  if (frame_tag_.empty()) {
+    frame_tag_.assign(tsdf_.size(), 0);
+    frame_obs_.resize(tsdf_.size());
+  }
+  if (band_tag_ >= 254) {  // 2 .. 255 used: start over
+    std::fill(frame_tag_.begin(), frame_tag_.end(), uint8_t{0});
+    band_tag_ = 0;
+  }
+  band_tag_ = static_cast<uint8_t>(band_tag_ + 2);  // tags 0 and 1 never belong to a frame
+  touched_count_ = 0;
+}
+
+void VoxelMap::integrate_ray(const float go[3], const float dir[3], float end_vox, float range_vox,
+                             bool surface, float base_weight, float stop_radius_vox,
+                             VoxelBox& box) {
+  // Traversal p(s) = ge + d s, s in [0, end_vox] voxels, from the far end (ge) back to the
+  // camera (d = -dir), clipped to the grid [0, n).
+  float ge[3];
+  float d[3];
+  float inv_d[3];
+  float s0 = 0.0f;
+  float s1 = end_vox;
   for (int a = 0; a < 3; ++a) {
-    const double n = static_cast<double>(dims_[a]);
-    if (std::abs(dg[a]) < 1e-12) {
-      if (go[a] < 0.0 || go[a] >= n) return;
+    ge[a] = go[a] + dir[a] * end_vox;
+    d[a] = -dir[a];
+    const float n = static_cast<float>(dims_[a]);
+    if (std::abs(d[a]) < 1e-7f) {
+      if (!(ge[a] >= 0.0f && ge[a] < n)) return;
+      d[a] = 0.0f;
+      inv_d[a] = 0.0f;
       continue;
     }
-    double ta = (0.0 - go[a]) / dg[a];
-    double tb = (n - go[a]) / dg[a];
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
+    inv_d[a] = 1.0f / d[a];
+    float sa = -ge[a] * inv_d[a];
+    float sb = (n - ge[a]) * inv_d[a];
+    if (sa > sb) std::swap(sa, sb);
+    s0 = std::max(s0, sa);
+    s1 = std::min(s1, sb);
   }
-  if (t0 >= t1) return;
+  if (!(s0 < s1)) return;
+
+  // Room for every voxel this ray can add (at most one per voxel crossed).
+  const size_t max_new = static_cast<size_t>(3.0f * (s1 - s0)) + 4;
+  if (touched_count_ + max_new > touched_.size()) {
+    touched_.resize(std::max(touched_.size() * 2, touched_count_ + max_new));
+  }
 
   int ix[3];
   int step[3];
-  double t_max[3];
-  double t_delta[3];
-  int64_t lin_step[3];
+  float t_max[3];
+  float t_delta[3];
   const int64_t strides[3] = {1, dims_.x(), static_cast<int64_t>(dims_.x()) * dims_.y()};
-  const double res = config_.resolution_m;
-  double proj = 0.0;  // projection of the current voxel centre onto the ray, m
   int64_t lin = 0;
+  float proj = 0.0f;  // projection of the current voxel centre onto the ray, voxels
   for (int a = 0; a < 3; ++a) {
-    const double gs = go[a] + t0 * dg[a];
-    ix[a] = std::clamp(static_cast<int>(std::floor(gs)), 0, dims_[a] - 1);
-    if (dg[a] > 0.0) {
+    const float p = ge[a] + d[a] * s0;  // >= 0 up to rounding: truncation is floor
+    ix[a] = std::clamp(static_cast<int>(p), 0, dims_[a] - 1);
+    if (d[a] > 0.0f) {
       step[a] = 1;
-      t_max[a] = (static_cast<double>(ix[a] + 1) - go[a]) / dg[a];
-      t_delta[a] = 1.0 / dg[a];
-    } else if (dg[a] < 0.0) {
+      t_max[a] = (static_cast<float>(ix[a] + 1) - ge[a]) * inv_d[a];
+      t_delta[a] = inv_d[a];
+    } else if (d[a] < 0.0f) {
       step[a] = -1;
-      t_max[a] = (static_cast<double>(ix[a]) - go[a]) / dg[a];
-      t_delta[a] = -1.0 / dg[a];
+      t_max[a] = (static_cast<float>(ix[a]) - ge[a]) * inv_d[a];
+      t_delta[a] = -inv_d[a];
     } else {
       step[a] = 0;
-      t_max[a] = std::numeric_limits<double>::infinity();
-      t_delta[a] = 0.0;
+      t_max[a] = std::numeric_limits<float>::infinity();
+      t_delta[a] = 0.0f;
     }
     lin += ix[a] * strides[a];
-    lin_step[a] = step[a] * strides[a];
-    proj += ((static_cast<double>(ix[a]) + 0.5) * res + origin_[a] - o_world[a]) * dir[a];
+    proj += (static_cast<float>(ix[a]) + 0.5f - go[a]) * dir[a];
   }
-  const double proj_step[3] = {step[0] * res * dir[0], step[1] * res * dir[1],
-                               step[2] * res * dir[2]};
 
-  // Locals only inside the loop (stores through uint8_t* may alias any member), one
-  // scalar per axis so the traversal state stays in registers.
-  const double trunc = truncation_m_;
-  const double inv_trunc = 1.0 / trunc;
-  const float max_w = static_cast<float>(config_.max_weight);
-  const float min_known = min_known_weight_;
-  const float occ_sdf = occupied_sdf_m_;
+  // Locals only inside the loops, one scalar per axis so the state stays in registers.
+  const float res = static_cast<float>(config_.resolution_m);
+  const float trunc = static_cast<float>(config_.truncation_voxels);
+  const float trunc_m = static_cast<float>(truncation_m_);
+  const float inv_trunc = 1.0f / trunc;
+  const uint8_t band_tag = band_tag_;
+  const uint8_t free_tag = static_cast<uint8_t>(band_tag_ + 1);
   const unsigned nx = static_cast<unsigned>(dims_.x());
   const unsigned ny = static_cast<unsigned>(dims_.y());
   const unsigned nz = static_cast<unsigned>(dims_.z());
   int x = ix[0], y = ix[1], z = ix[2];
   const int sx = step[0], sy = step[1], sz = step[2];
-  double tmx = t_max[0], tmy = t_max[1], tmz = t_max[2];
-  const double tdx = t_delta[0], tdy = t_delta[1], tdz = t_delta[2];
-  const int64_t lsx = lin_step[0], lsy = lin_step[1], lsz = lin_step[2];
-  const double psx = proj_step[0], psy = proj_step[1], psz = proj_step[2];
-  float* tsdf = tsdf_.data();
-  float* weight = weight_.data();
-  uint8_t* state = state_.data();
-  int64_t newly_known = 0;
+  float tmx = t_max[0], tmy = t_max[1], tmz = t_max[2];
+  const float tdx = t_delta[0], tdy = t_delta[1], tdz = t_delta[2];
+  const int64_t lsx = step[0] * strides[0], lsy = step[1] * strides[1], lsz = step[2] * strides[2];
+  // Each step toward the camera lowers the projection by |dir_a|.
+  const float psx = std::abs(dir[0]), psy = std::abs(dir[1]), psz = std::abs(dir[2]);
+  uint8_t* tags = frame_tag_.data();
+  FrameObservation* obs = frame_obs_.data();
+  uint32_t* touched = touched_.data();
+  size_t count = touched_count_;
   bool any = false;
-  Vector3i first = Vector3i::Zero();
-  Vector3i last = Vector3i::Zero();
+  int fx = 0, fy = 0, fz = 0, lx = 0, ly = 0, lz = 0;  // first and last voxel written
+
+// Moves to the next voxel toward the camera (Amanatides-Woo, branch-free axis choice);
+// leaves the enclosing loop at the end of the segment or of the grid.
+#define SAGE_MAPPING_ADVANCE()                                                \
+  {                                                                           \
+    const bool bx = tmx < tmy && tmx < tmz;                                   \
+    const bool by = !bx && tmy < tmz;                                         \
+    const bool bz = !bx && !by;                                               \
+    const float tmin = bx ? tmx : (by ? tmy : tmz);                           \
+    if (tmin > s1) break;                                                     \
+    x += bx ? sx : 0;                                                         \
+    y += by ? sy : 0;                                                         \
+    z += bz ? sz : 0;                                                         \
+    if ((static_cast<unsigned>(x) >= nx) | (static_cast<unsigned>(y) >= ny) | \
+        (static_cast<unsigned>(z) >= nz)) {                                   \
+      break;                                                                  \
+    }                                                                         \
+    tmx = bx ? tmx + tdx : tmx;                                               \
+    tmy = by ? tmy + tdy : tmy;                                               \
+    tmz = bz ? tmz + tdz : tmz;                                               \
+    lin += bx ? lsx : (by ? lsy : lsz);                                       \
+    proj -= bx ? psx : (by ? psy : psz);                                      \
+  }
+#define SAGE_MAPPING_WRITTEN() \
+  {                            \
+    if (!any) {                \
+      any = true;              \
+      fx = x;                  \
+      fy = y;                  \
+      fz = z;                  \
+    }                          \
+    lx = x;                    \
+    ly = y;                    \
+    lz = z;                    \
+  }
+
+  bool reached_free = true;
+  if (surface) {
+    // Band: sdf < truncation. The first band observation of the frame wins; it replaces a
+    // free one.
+    while (true) {
+      const float sdf = range_vox - proj;
+      if (sdf >= trunc) break;
+      const uint8_t tag = tags[lin];
+      if (tag != band_tag) {
+        // Linear drop-off behind the surface, zero at -truncation.
+        const float w = base_weight * std::min(1.0f, 1.0f + sdf * inv_trunc);
+        if (w > 0.0f) {
+          if (tag != free_tag) touched[count++] = static_cast<uint32_t>(lin);
+          tags[lin] = band_tag;
+          obs[lin] = FrameObservation{sdf * res, w};
+          SAGE_MAPPING_WRITTEN();
+        }
+      }
+      reached_free = false;  // stays false if the segment or the grid ends in the band
+      SAGE_MAPPING_ADVANCE();
+      reached_free = true;
+    }
+  }
+  if (reached_free) {
+    // Free part: sdf = truncation, only voxels without an observation this frame. Inside
+    // the stop radius a voxel another ray cleared ends the ray.
+    while (true) {
+      const uint8_t tag = tags[lin];
+      if (tag == free_tag) {
+        if (proj < stop_radius_vox) break;
+      } else if (tag != band_tag) {
+        touched[count++] = static_cast<uint32_t>(lin);
+        tags[lin] = free_tag;
+        obs[lin] = FrameObservation{trunc_m, base_weight};
+        SAGE_MAPPING_WRITTEN();
+      }
+      SAGE_MAPPING_ADVANCE();
+    }
+  }
+#undef SAGE_MAPPING_ADVANCE
+#undef SAGE_MAPPING_WRITTEN
+  touched_count_ = count;
+  if (any) {
+    // Written voxels lie on a straight segment: its end voxels bound them.
+    box.expand(Vector3i(fx, fy, fz));
+    box.expand(Vector3i(lx, ly, lz));
+  }
+}
+
+void VoxelMap::fuse_frame() {
+  const float max_w = static_cast<float>(config_.max_weight);
+  const float min_known = min_known_weight_;
+  const float occ_sdf = occupied_sdf_m_;
   constexpr uint8_t kUnknown = static_cast<uint8_t>(VoxelState::kUnknown);
   constexpr uint8_t kFree = static_cast<uint8_t>(VoxelState::kFree);
   constexpr uint8_t kOccupied = static_cast<uint8_t>(VoxelState::kOccupied);
-  while (true) {
-    double sdf = trunc;
-    float w = base_weight;
-    if (surface) {
-      sdf = range_m - proj;
-      if (sdf >= trunc) {
-        sdf = trunc;
-      } else if (sdf < 0.0) {
-        // Linear drop-off behind the surface, zero at -truncation.
-        w = static_cast<float>(static_cast<double>(base_weight) * (1.0 + sdf * inv_trunc));
-      }
-    }
-    if (w > 0.0f) {
-      const float W = weight[lin];
-      const float Wn = W + w;
-      const float d = (tsdf[lin] * W + static_cast<float>(sdf) * w) / Wn;
-      const float Wc = std::min(Wn, max_w);
-      tsdf[lin] = d;
-      weight[lin] = Wc;
-      // Same rule as classify().
-      const uint8_t new_state = Wc < min_known ? kUnknown : (d < occ_sdf ? kOccupied : kFree);
-      newly_known += (state[lin] == kUnknown) & (new_state != kUnknown);
-      state[lin] = new_state;
-      if (!any) {
-        any = true;
-        first = Vector3i(x, y, z);
-      }
-      last = Vector3i(x, y, z);
-    }
-    // Next voxel (Amanatides-Woo): cross the nearest boundary. Branch-free axis choice
-    // (the axis sequence is not predictable).
-    const bool bx = tmx < tmy && tmx < tmz;
-    const bool by = !bx && tmy < tmz;
-    const bool bz = !bx && !by;
-    const double tmin = bx ? tmx : (by ? tmy : tmz);
-    if (tmin > t1) break;
-    x += bx ? sx : 0;
-    y += by ? sy : 0;
-    z += bz ? sz : 0;
-    if ((static_cast<unsigned>(x) >= nx) | (static_cast<unsigned>(y) >= ny) |
-        (static_cast<unsigned>(z) >= nz)) {
-      break;
-    }
-    tmx = bx ? tmx + tdx : tmx;
-    tmy = by ? tmy + tdy : tmy;
-    tmz = bz ? tmz + tdz : tmz;
-    lin += bx ? lsx : (by ? lsy : lsz);
-    proj += bx ? psx : (by ? psy : psz);
+  float* tsdf = tsdf_.data();
+  float* weight = weight_.data();
+  uint8_t* state = state_.data();
+  const FrameObservation* obs = frame_obs_.data();
+  int64_t newly_known = 0;
+  for (size_t i = 0; i < touched_count_; ++i) {
+    const uint32_t lin = touched_[i];
+    const FrameObservation o = obs[lin];
+    const float W = weight[lin];
+    const float Wn = W + o.weight;
+    const float d = (tsdf[lin] * W + o.sdf_m * o.weight) / Wn;
+    const float Wc = std::min(Wn, max_w);
+    tsdf[lin] = d;
+    weight[lin] = Wc;
+    // Same rule as classify().
+    const uint8_t new_state = Wc < min_known ? kUnknown : (d < occ_sdf ? kOccupied : kFree);
+    newly_known += (state[lin] == kUnknown) & (new_state != kUnknown);
+    state[lin] = new_state;
   }
   known_count_ += newly_known;
-  if (any) {
-    // Updated voxels lie on a straight segment: its end voxels bound them.
-    box.expand(first);
-    box.expand(last);
-  }
+  touched_count_ = 0;
 }
 
 namespace {
@@ -397,8 +552,8 @@ VoxelBox grown(const VoxelBox& b, int margin, const Vector3i& dims) {
 void VoxelMap::set_voxel(const Eigen::Vector3i& voxel, float tsdf_m, float weight) {
   assert(is_in_box(voxel));
   const size_t lin = linear_index(voxel);
-  const float t = std::clamp(tsdf_m, -static_cast<float>(truncation_m_),
-                             static_cast<float>(truncation_m_));
+  const float t =
+      std::clamp(tsdf_m, -static_cast<float>(truncation_m_), static_cast<float>(truncation_m_));
   const float w = std::clamp(weight, 0.0f, static_cast<float>(config_.max_weight));
   const bool was_known = state_[lin] != static_cast<uint8_t>(VoxelState::kUnknown);
   tsdf_[lin] = t;
@@ -412,9 +567,15 @@ void VoxelMap::set_voxel(const Eigen::Vector3i& voxel, float tsdf_m, float weigh
 
 void VoxelMap::set_state(const Eigen::Vector3i& voxel, VoxelState s) {
   switch (s) {
-    case VoxelState::kUnknown: set_voxel(voxel, static_cast<float>(truncation_m_), 0.0f); break;
-    case VoxelState::kFree: set_voxel(voxel, static_cast<float>(truncation_m_), 1.0f); break;
-    case VoxelState::kOccupied: set_voxel(voxel, 0.0f, 1.0f); break;
+    case VoxelState::kUnknown:
+      set_voxel(voxel, static_cast<float>(truncation_m_), 0.0f);
+      break;
+    case VoxelState::kFree:
+      set_voxel(voxel, static_cast<float>(truncation_m_), 1.0f);
+      break;
+    case VoxelState::kOccupied:
+      set_voxel(voxel, 0.0f, 1.0f);
+      break;
   }
 }
 

@@ -13,6 +13,29 @@
 // res), so the grid covers the task box rounded up to whole voxels. Arrays are flat,
 // x fastest: linear_index = i + nx * (j + ny * k).
 //
+// Integration (one depth frame). Each used pixel (every pixel_stride-th in u and v) with a
+// return casts a ray, traversed voxel by voxel (3-D DDA in float) from range + truncation
+// BACK toward the camera; rays shorter than min_ray_length_m are ignored, rays longer than
+// max_ray_length_m are clipped there and are free space only. Each voxel takes at most ONE
+// observation per frame:
+//   - band (projective sdf = range - projection of the voxel centre on the ray, below
+//     truncation): the first ray whose band covers the voxel wins; it replaces a free
+//     observation of the same frame (surfaces are not eroded by grazing free rays);
+//     weight 1/z^2, dropping linearly to 0 at sdf = -truncation;
+//   - free (sdf >= truncation, value truncation, weight 1/z^2): only a voxel without an
+//     observation this frame takes it.
+// After all rays every observed voxel fuses its observation into the weighted average.
+// Rays go in a fixed coarse-to-fine order of pixel lattices (squares of spacing 2^k x
+// stride, k down from the first with >= 64 px, interleaved with their checkerboards;
+// row-major inside each). With early_ray_termination, a ray's free part stops at the first
+// voxel another ray's free part already cleared, but only inside its stop radius: the
+// distance below which the lattice of rays cast before it is dense enough (covering radius
+// < 0.42 voxel) to have crossed every voxel there. This keeps FALCON's early termination
+// (stride 1: 2.6-3.7x faster) without its wedges of unobserved free space: band
+// observations are exactly those of a full traversal, free space loses < 1 % per frame
+// (voxels at occlusion edges and the frustum border). Per-frame bookkeeping is a one-byte
+// tag per voxel (no clearing cost; cleared once every 127 frames when the tags wrap).
+//
 // Invariants:
 //   - Each voxel has exactly one state (one uint8 per voxel), always equal to
 //     classify(tsdf, weight) after any public call.
@@ -54,6 +77,9 @@ struct VoxelMapConfig {
   double min_known_weight = 1e-5;    // weight below this -> UNKNOWN
   double occupied_sdf_voxels = 0.5;  // sdf < this x resolution -> OCCUPIED, else FREE
   double esdf_max_distance_m = 2.0;  // ESDF saturates here; also the recompute margin
+  // Stop a ray's free part (inside its stop radius, see above) at the first voxel another
+  // ray's free part cleared this frame. false: every ray goes to the camera (exact union).
+  bool early_ray_termination = true;
 };
 
 void declare_config(VoxelMapConfig& c, common::ConfigDeclarer& d);
@@ -179,12 +205,37 @@ class VoxelMap {
  private:
   explicit VoxelMap(const VoxelMapConfig& config);
 
-  // Integrates one ray from the camera centre o_world along the unit direction dir up to
-  // end_m, by 3-D DDA over the voxels it crosses. With `surface`, the projective sdf is
-  // range_m minus the projection of the voxel centre onto the ray (clamped to truncation,
-  // linear weight drop-off behind the surface); without (a clipped ray), sdf = truncation.
-  void integrate_ray(const Eigen::Vector3d& o_world, const Eigen::Vector3d& dir_world, double end_m,
-                     double range_m, bool surface, float base_weight, VoxelBox& box);
+  // Per-frame observation of a voxel (valid while its tag is this frame's).
+  struct FrameObservation {
+    float sdf_m;
+    float weight;
+  };
+  // One used pixel: unit optical-frame ray (x, y, z), norm = |((u-cx)/fx, (v-cy)/fy, 1)|
+  // (range = depth x norm) and its early-termination radius (voxels, 0 = never stops).
+  struct CachedRay {
+    uint32_t u, v;
+    float x, y, z, norm;
+    float stop_radius_vox;
+  };
+  // The used pixels in integration order, cached for the last (K, stride).
+  struct RayCache {
+    int width = 0, height = 0, stride = 0;
+    double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
+    std::vector<CachedRay> rays;
+  };
+  void prepare_rays(const common::PinholeIntrinsics& K, int stride);
+  // Starts a frame: new tags (resets the tag array when the counter would wrap).
+  void begin_frame();
+  // Records this frame's observations along one ray: from the point end_vox (voxel units)
+  // along the unit world direction dir from the camera at go (grid coordinates), back to
+  // the camera. With `surface`, sdf = range_vox - projection of the voxel centre onto the
+  // ray (linear weight drop-off behind the surface); without (a clipped ray), every voxel
+  // is free. Inside stop_radius_vox of the camera the free part ends at the first voxel
+  // cleared this frame. Grows `box` by the voxels written.
+  void integrate_ray(const float go[3], const float dir[3], float end_vox, float range_vox,
+                     bool surface, float base_weight, float stop_radius_vox, VoxelBox& box);
+  // Fuses the frame's observations into TSDF / weight / state.
+  void fuse_frame();
 
   VoxelMapConfig config_;
   Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
@@ -203,6 +254,16 @@ class VoxelMap {
 
   VoxelBox accumulated_;
   VoxelBox esdf_pending_;
+
+  // Per-frame state of integrate_depth (see the header comment).
+  // == band_tag_ / band_tag_ + 1 (free) if observed this frame. One byte per voxel keeps
+  // the array cache-resident; it is cleared once every 127 frames when the tags wrap.
+  std::vector<uint8_t> frame_tag_;
+  std::vector<FrameObservation> frame_obs_;
+  std::vector<uint32_t> touched_;  // voxels observed this frame, first-touch order
+  size_t touched_count_ = 0;
+  uint8_t band_tag_ = 0;
+  RayCache ray_cache_;
 };
 
 }  // namespace sage::mapping

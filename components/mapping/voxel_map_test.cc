@@ -1,6 +1,7 @@
 #include "components/mapping/voxel_map.h"
 
 #include <cmath>
+#include <iostream>
 #include <limits>
 #include <random>
 #include <vector>
@@ -231,68 +232,219 @@ TEST(VoxelMap, Depth16And32GiveTheSameMap) {
 }
 
 TEST(VoxelMap, StrideFourIsASubsetOfStrideOne) {
-  VoxelMapConfig c1 = room_config();
-  c1.pixel_stride = 1;
-  VoxelMapConfig c4 = room_config();
-  c4.pixel_stride = 4;
-  VoxelMap m1 = make_map(c1);
-  VoxelMap m4 = make_map(c4);
-  const auto K = make_K(320, 240, 160.0);
-  std::mt19937 rng(3);
-  for (int f = 0; f < 3; ++f) {
-    const Isometry3d T = random_room_pose(rng);
-    const common::Image d = testing::render_depth(room_scene(), K, T);
-    ASSERT_TRUE(m1.integrate_depth(d, K, T).ok());
-    ASSERT_TRUE(m4.integrate_depth(d, K, T).ok());
-  }
-  EXPECT_LT(m4.explored_m3(), m1.explored_m3());
-  int64_t both = 0;
-  int64_t agree = 0;
-  for (size_t i = 0; i < m1.voxel_count(); ++i) {
-    const auto s1 = static_cast<VoxelState>(m1.state_data()[i]);
-    const auto s4 = static_cast<VoxelState>(m4.state_data()[i]);
-    if (s4 != VoxelState::kUnknown) {
-      ASSERT_NE(s1, VoxelState::kUnknown) << "voxel known at stride 4 but not at stride 1";
+  // Without early termination the known set is the union of the rays' voxels, so stride 4
+  // (a subset of the rays) knows a subset; with it, almost a subset.
+  for (const bool early : {false, true}) {
+    VoxelMapConfig c1 = room_config();
+    c1.pixel_stride = 1;
+    c1.early_ray_termination = early;
+    VoxelMapConfig c4 = c1;
+    c4.pixel_stride = 4;
+    VoxelMap m1 = make_map(c1);
+    VoxelMap m4 = make_map(c4);
+    const auto K = make_K(320, 240, 160.0);
+    std::mt19937 rng(3);
+    for (int f = 0; f < 3; ++f) {
+      const Isometry3d T = random_room_pose(rng);
+      const common::Image d = testing::render_depth(room_scene(), K, T);
+      ASSERT_TRUE(m1.integrate_depth(d, K, T).ok());
+      ASSERT_TRUE(m4.integrate_depth(d, K, T).ok());
+    }
+    EXPECT_LT(m4.explored_m3(), m1.explored_m3());
+    int64_t known4 = 0;
+    int64_t both = 0;
+    int64_t agree = 0;
+    for (size_t i = 0; i < m1.voxel_count(); ++i) {
+      const auto s1 = static_cast<VoxelState>(m1.state_data()[i]);
+      const auto s4 = static_cast<VoxelState>(m4.state_data()[i]);
+      if (s4 == VoxelState::kUnknown) continue;
+      ++known4;
+      if (!early) {
+        ASSERT_NE(s1, VoxelState::kUnknown) << "voxel known at stride 4 but not at stride 1";
+      }
+      if (s1 == VoxelState::kUnknown) continue;
       ++both;
       agree += s1 == s4;
     }
+    ASSERT_GT(both, 1000);
+    EXPECT_GE(static_cast<double>(both), 0.995 * static_cast<double>(known4)) << early;
+    EXPECT_GT(static_cast<double>(agree) / static_cast<double>(both), 0.97) << early;
   }
-  ASSERT_GT(both, 1000);
-  EXPECT_GT(static_cast<double>(agree) / static_cast<double>(both), 0.97);
+}
+
+TEST(VoxelMap, OneObservationPerVoxelPerFrame) {
+  // A fronto-parallel wall: every pixel has depth 2.0 m, so every ray weighs 1/4. Each voxel
+  // takes one observation per frame, whatever the number of rays crossing it.
+  VoxelMapConfig cfg = wall_config();
+  cfg.pixel_stride = 1;
+  VoxelMap m = make_map(cfg);
+  const auto K = make_K(160, 120, 80.0);
+  const Isometry3d T = camera_pose(kWallCam, 0.0);
+  const common::Image depth = testing::render_depth(wall_scene(2.03), K, T);
+  common::Image nothing = common::Image::create(160, 120, common::Encoding::kDepth32FC1);
+  // The wall at frames 1, 2, 128 and 255, frames without returns in between: the per-frame
+  // tags wrap every 127 frames, and a stale tag must not pass for "observed this frame".
+  int walls = 0;
+  for (int frame = 1; frame <= 255; ++frame) {
+    const bool wall = frame == 1 || frame == 2 || frame == 128 || frame == 255;
+    ASSERT_TRUE(m.integrate_depth(wall ? depth : nothing, K, T).ok());
+    if (!wall) continue;
+    ++walls;
+    int64_t free_voxels = 0;
+    const float per_frame = 0.25f * static_cast<float>(walls);
+    for (size_t i = 0; i < m.voxel_count(); ++i) {
+      const float w = m.weight_data()[i];
+      ASSERT_LE(w, per_frame) << i << " frame " << frame;
+      // Free voxels (tsdf = truncation up to the rounding of the running average).
+      if (w > 0.0f && m.tsdf_data()[i] > static_cast<float>(m.truncation_m()) - 1e-6f) {
+        ASSERT_EQ(w, per_frame) << i << " frame " << frame;
+        ++free_voxels;
+      }
+    }
+    EXPECT_GT(free_voxels, 5000);
+  }
+  EXPECT_EQ(m.state_at(Vector3d(2.05, 0.05, 1.05)), VoxelState::kOccupied);
+  EXPECT_EQ(m.state_at(Vector3d(1.85, 0.05, 1.05)), VoxelState::kFree);
+}
+
+TEST(VoxelMap, BandObservationReplacesFreeOneOfTheSameFrame) {
+  // Two rays 0.005 rad apart cross the voxel V = [2.0, 2.1) x [0, 0.1) x [1.0, 1.1): one
+  // ends 4 m away (V is free space for it), the other ends 1 cm beyond V's centre (V is in
+  // its band). Pixel (0, 0) is integrated first. Whatever the order, V ends OCCUPIED with
+  // the band ray's observation; a voxel in front of V keeps the first ray's free weight.
+  common::PinholeIntrinsics K;
+  K.width = 2;
+  K.height = 1;
+  K.fx = K.fy = 200.0;
+  K.cx = 0.5;
+  K.cy = 0.0;
+  const Isometry3d T = camera_pose(Vector3d(0.0, 0.05, 1.05), 0.0);
+  const double norm = std::sqrt(1.0 + 0.0025 * 0.0025);
+  const float z_near = static_cast<float>(2.06 / norm);
+  const float z_far = static_cast<float>(4.0 / norm);
+  for (const bool near_first : {true, false}) {
+    VoxelMapConfig cfg = wall_config();
+    cfg.pixel_stride = 1;
+    VoxelMap m = make_map(cfg);
+    common::Image d = common::Image::create(2, 1, common::Encoding::kDepth32FC1);
+    d.set<float>(0, 0, near_first ? z_near : z_far);
+    d.set<float>(1, 0, near_first ? z_far : z_near);
+    ASSERT_TRUE(m.integrate_depth(d, K, T).ok());
+    const Vector3i V = m.voxel_of(Vector3d(2.05, 0.05, 1.05));
+    const size_t iv = m.linear_index(V);
+    EXPECT_EQ(m.state(V), VoxelState::kOccupied) << near_first;
+    EXPECT_FLOAT_EQ(m.weight_data()[iv], 1.0f / (z_near * z_near)) << near_first;
+    EXPECT_NEAR(m.tsdf_data()[iv], 0.01, 1e-4) << near_first;
+    const size_t ifront = m.linear_index(m.voxel_of(Vector3d(1.05, 0.05, 1.05)));
+    const float z_first = near_first ? z_near : z_far;
+    EXPECT_EQ(m.state_data()[ifront], static_cast<uint8_t>(VoxelState::kFree));
+    EXPECT_FLOAT_EQ(m.weight_data()[ifront], 1.0f / (z_first * z_first)) << near_first;
+  }
+}
+
+TEST(VoxelMap, EarlyTerminationKeepsEverySurfaceAndAlmostAllFreeSpace) {
+  // EPEE camera in the room, one frame into fresh maps. Early termination only shortens
+  // free parts, so every voxel with a band observation is bit-identical; free space loses
+  // well under 2 %.
+  const auto K = make_K(640, 480, 320.0);
+  std::mt19937 rng(17);
+  for (const int stride : {1, 4}) {
+    for (int f = 0; f < 2; ++f) {
+      VoxelMapConfig cfg = room_config();
+      cfg.pixel_stride = stride;
+      VoxelMap early = make_map(cfg);
+      cfg.early_ray_termination = false;
+      VoxelMap full = make_map(cfg);
+      const Isometry3d T = random_room_pose(rng);
+      const common::Image d = testing::render_depth(room_scene(), K, T);
+      ASSERT_TRUE(early.integrate_depth(d, K, T).ok());
+      ASSERT_TRUE(full.integrate_depth(d, K, T).ok());
+      // (s w) / w may round 1 ulp below s: a free voxel's tsdf is truncation within 1e-6.
+      const float band_below = static_cast<float>(full.truncation_m()) - 1e-5f;
+      int64_t band = 0;
+      for (size_t i = 0; i < full.voxel_count(); ++i) {
+        if (early.weight_data()[i] > 0.0f) {
+          ASSERT_GT(full.weight_data()[i], 0.0f) << "early termination added a voxel";
+        }
+        if (full.weight_data()[i] > 0.0f && full.tsdf_data()[i] < band_below) {
+          ++band;
+          ASSERT_EQ(early.tsdf_data()[i], full.tsdf_data()[i]) << i;
+          ASSERT_EQ(early.weight_data()[i], full.weight_data()[i]) << i;
+        }
+      }
+      EXPECT_GT(band, 1000);
+      EXPECT_GE(static_cast<double>(early.known_voxel_count()),
+                0.98 * static_cast<double>(full.known_voxel_count()))
+          << "stride " << stride << " frame " << f;
+    }
+  }
+}
+
+// Voxel-by-voxel comparison of a map with the brute-force reference.
+struct RefComparison {
+  int64_t touched = 0;           // voxels with weight > 0 in either
+  int64_t touched_mismatch = 0;  // observed by one only
+  int64_t value_mismatch = 0;    // both observed, tsdf or weight differ beyond float noise
+  int64_t state_mismatch = 0;    // both observed, different state
+};
+
+RefComparison compare_with_reference(const VoxelMap& m, const testing::ReferenceMap& ref) {
+  RefComparison c;
+  for (size_t i = 0; i < m.voxel_count(); ++i) {
+    const float w = m.weight_data()[i];
+    const float rw = ref.weight[i];
+    const bool a = w > 0.0f;
+    const bool b = rw > 0.0f;
+    if (!a && !b) continue;
+    ++c.touched;
+    if (a != b) {
+      ++c.touched_mismatch;
+      continue;
+    }
+    // Float traversal vs double reference: the projective sdf differs by ~1e-5 m, which the
+    // weight drop-off behind the surface turns into a weight error of ~1e-4 x 1/z^2.
+    const double dw = std::abs(static_cast<double>(w) - static_cast<double>(rw));
+    const double dt =
+        std::abs(static_cast<double>(m.tsdf_data()[i]) - static_cast<double>(ref.tsdf[i]));
+    c.value_mismatch += dw > 2e-4 * static_cast<double>(rw) + 2e-5 || dt > 1e-4;
+    c.state_mismatch += m.state_data()[i] != static_cast<uint8_t>(m.classify(ref.tsdf[i], rw));
+  }
+  return c;
 }
 
 TEST(VoxelMap, MatchesBruteForceReferenceIntegration) {
-  VoxelMapConfig cfg = room_config();
-  cfg.pixel_stride = 1;
-  VoxelMap m = make_map(cfg);
-  testing::ReferenceMap ref(m);
-  const auto K = make_K(40, 30, 20.0);
-  std::mt19937 rng(11);
-  for (int f = 0; f < 3; ++f) {
-    const Isometry3d T = random_room_pose(rng);
-    const common::Image d = testing::render_depth(room_scene(), K, T);
-    ASSERT_TRUE(m.integrate_depth(d, K, T).ok());
-    ref.integrate(d, K, T);
-  }
-  int64_t touched = 0;
-  int64_t mismatched = 0;
-  for (size_t i = 0; i < m.voxel_count(); ++i) {
-    const bool a = m.weight_data()[i] > 0.0f;
-    const bool b = ref.weight[i] > 0.0f;
-    touched += a;
-    if (a != b) {
-      ++mismatched;
-      continue;
+  for (const bool early : {true, false}) {
+    for (const int stride : {1, 3}) {
+      VoxelMapConfig cfg = room_config();
+      cfg.pixel_stride = stride;
+      cfg.early_ray_termination = early;
+      VoxelMap m = make_map(cfg);
+      testing::ReferenceMap ref(m);
+      const auto K = make_K(48, 36, 24.0);
+      std::mt19937 rng(11 + stride);
+      for (int f = 0; f < 3; ++f) {
+        const Isometry3d T = random_room_pose(rng);
+        const common::Image d = testing::render_depth(room_scene(), K, T);
+        ASSERT_TRUE(m.integrate_depth(d, K, T).ok());
+        ref.integrate(d, K, T);
+      }
+      for (size_t i = 0; i < m.voxel_count(); ++i) {
+        ASSERT_EQ(static_cast<int>(m.state_data()[i]),
+                  static_cast<int>(m.classify(m.tsdf_data()[i], m.weight_data()[i])));
+      }
+      const RefComparison c = compare_with_reference(m, ref);
+      const std::string what =
+          "early " + std::to_string(early) + " stride " + std::to_string(stride) + ": " +
+          std::to_string(c.touched_mismatch) + " / " + std::to_string(c.value_mismatch) + " / " +
+          std::to_string(c.state_mismatch) + " of " + std::to_string(c.touched);
+      ASSERT_GT(c.touched, 1000) << what;
+      // Only rays grazing a voxel edge or corner may differ (and what they change later).
+      EXPECT_LE(c.touched_mismatch, c.touched / 2000) << what;
+      EXPECT_LE(c.value_mismatch, c.touched / 2000) << what;
+      EXPECT_LE(c.state_mismatch, c.touched / 2000) << what;
+      std::cout << what << "\n";
     }
-    EXPECT_NEAR(m.weight_data()[i], ref.weight[i], 1e-4 * static_cast<double>(ref.weight[i]) + 1e-9)
-        << i;
-    EXPECT_NEAR(m.tsdf_data()[i], ref.tsdf[i], 1e-4) << i;
-    ASSERT_EQ(static_cast<int>(m.state_data()[i]),
-              static_cast<int>(m.classify(m.tsdf_data()[i], m.weight_data()[i])));
   }
-  ASSERT_GT(touched, 1000);
-  // Only rays grazing a voxel edge exactly may differ.
-  EXPECT_LE(mismatched, touched / 1000) << mismatched << " of " << touched;
 }
 
 TEST(VoxelMap, ExploredIsMonotoneAndStatesAreConsistent) {
