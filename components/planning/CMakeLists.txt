@@ -23,3 +23,26 @@ sage_test(NAME planning_search_test
 sage_executable(NAME planning_search_microbench
   SOURCES planning_search_bench.cc
   DEPS sage_planning_search benchmark::benchmark)
+
+# sage_planning_solvers: TSPLIB reader, ATSP (Held-Karp + iterated local search) and
+# SOP (subset DP + feasibility-preserving local search) solvers.
+sage_library(NAME sage_planning_solvers CORE
+  SOURCES
+    tsplib.cc
+    atsp_solver.cc
+    sop_solver.cc
+  DEPS
+    sage_common)
+
+sage_test(NAME planning_solvers_test
+  SOURCES
+    tsplib_test.cc
+    atsp_solver_test.cc
+    sop_solver_test.cc
+  DEPS sage_planning_solvers)
+
+# ./sage tsp FILE, ./sage sop FILE, ./sage bench tsp|sop
+sage_executable(NAME sage-tsp SOURCES tsp_main.cc DEPS sage_planning_solvers)
+sage_executable(NAME sage-sop SOURCES sop_main.cc DEPS sage_planning_solvers)
+sage_executable(NAME sage-bench-tsp SOURCES solvers_bench_main.cc DEPS sage_planning_solvers)
+target_compile_definitions(sage-bench-tsp PRIVATE SAGE_SHARED_DATA_DIR="${SAGE_SHARED_DATA_DIR}")
