@@ -23,7 +23,10 @@ usage: ./sage <verb> [options]        ./sage <verb> --help for details
   demo       one simulated mission over DDS: metrics table + top-down picture (builds first)
   test       install, build and run every test (what CI runs)
   eval       batch evaluation: scenes x queries x planners x trials (lockstep, JSON + table)
-  bench      performance benchmarks: transport, render
+  bench      performance benchmarks: transport, render, mapping, planning, tsp, sop
+  mission    start / stop / re-query / watch a mission over DDS (sage-mission --help)
+  tsp        solve a TSPLIB ATSP file (FULL_MATRIX): tour length as JSON
+  sop        solve a TSPLIB sequential-ordering (.sop) file: cost as JSON
   topic      list the project's DDS topics, echo one (like 'ros2 topic echo')
   setup      install missing Debian packages, configure and build into build/
   build      configure and build only (no package install)
@@ -222,7 +225,14 @@ SAGE beats the baseline measured in the same run):
   transport   640x480 depth and RGB latency/throughput through SAGE's transport
               vs ddsperf (cyclonedds-tools) on the same machine
   render      Embree RGB-D rendering frames/s vs a brute-force caster
-Suites of later issues: mapping, planning, tsp, sop, clip.
+  mapping     640x480 depth integration ms/frame (stride 1 and 4) and ESDF update vs
+              OctoMap's insertPointCloud on the same frames and poses
+  planning    frontier, decomposition and graph update times per frame during a
+              simulated mission (p50/p95/max) vs from-scratch recomputation
+  tsp         ATSP solver on TSPLIB instances (gap to the optimum, time) and
+              exploration-size instances vs the exact solver
+  sop         SOP solver on TSPLIB instances vs best-known costs
+Suites of later issues: clip.
 EOF
       return;;
   esac
@@ -235,7 +245,16 @@ EOF
     render)
       need_bin sage-bench-render
       "$BIN/sage-bench-render" --out "$BUILD/bench/render.json" "$@";;
-    mapping|planning|tsp|sop|clip)
+    mapping)
+      need_bin sage-bench-mapping
+      "$BIN/sage-bench-mapping" --out "$BUILD/bench/mapping.json" "$@";;
+    planning)
+      need_bin sage-bench-planning
+      "$BIN/sage-bench-planning" --out "$BUILD/bench/planning.json" "$@";;
+    tsp|sop)
+      need_bin sage-bench-tsp
+      "$BIN/sage-bench-tsp" --suite "$suite" --out "$BUILD/bench/$suite.json" "$@";;
+    clip)
       die "bench $suite: not built yet (a later issue adds it)";;
     *) die "bench: unknown suite '$suite' (see ./sage bench --help)";;
   esac
@@ -257,6 +276,13 @@ EOF
   exec "$BIN/sage-topic" "$@"
 }
 
+# ./sage mission|tsp|sop ...: thin wrappers of the CLIs (their --help lists the options).
+cmd_solver() {
+  local bin="$1"; shift
+  need_bin "$bin"
+  exec "$BIN/$bin" "$@"
+}
+
 verb="${1:-help}"
 [ $# -gt 0 ] && shift
 case "$verb" in
@@ -268,5 +294,8 @@ case "$verb" in
   eval) cmd_eval "$@";;
   bench) cmd_bench "$@";;
   topic) cmd_topic "$@";;
+  mission) cmd_solver sage-mission "$@";;
+  tsp) cmd_solver sage-tsp "$@";;
+  sop) cmd_solver sage-sop "$@";;
   *) usage >&2; die "unknown verb '$verb'";;
 esac

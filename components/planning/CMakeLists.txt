@@ -1,6 +1,22 @@
 # Planning: FALCON's exploration preprocessing (frontiers, viewpoints, space decomposition,
 # connectivity graph, voxel A*, path-cost model) and the tour solvers. Core libraries (no DDS).
 
+# sage_planning_frontiers: incremental frontier clusters with stable ids, viewpoints.
+sage_library(NAME sage_planning_frontiers CORE
+  SOURCES
+    frontiers.cc
+  DEPS
+    sage_mapping
+    sage_common)
+
+sage_test(NAME planning_frontiers_test
+  SOURCES frontiers_test.cc
+  DEPS sage_planning_frontiers)
+
+sage_executable(NAME planning_frontiers_microbench
+  SOURCES frontiers_bench.cc
+  DEPS sage_planning_frontiers benchmark::benchmark)
+
 # sage_planning_search: voxel A*, path-cost model, space decomposition, connectivity graph.
 sage_library(NAME sage_planning_search CORE
   SOURCES
@@ -46,3 +62,10 @@ sage_executable(NAME sage-tsp SOURCES tsp_main.cc DEPS sage_planning_solvers)
 sage_executable(NAME sage-sop SOURCES sop_main.cc DEPS sage_planning_solvers)
 sage_executable(NAME sage-bench-tsp SOURCES solvers_bench_main.cc DEPS sage_planning_solvers)
 target_compile_definitions(sage-bench-tsp PRIVATE SAGE_SHARED_DATA_DIR="${SAGE_SHARED_DATA_DIR}")
+
+# ./sage bench planning: per-frame preprocessing during a simulated tour (needs the simulator).
+if(SAGE_BUILD_SIM)
+  sage_executable(NAME sage-bench-planning
+    SOURCES bench_planning_main.cc
+    DEPS sage_planning_frontiers sage_planning_search sage_sim_core)
+endif()

@@ -1,0 +1,219 @@
+// sage-bench-planning (`./sage bench planning`): the per-frame cost of FALCON's
+// exploration preprocessing during a simulated mission, incremental vs from scratch.
+//
+// Workload: depth frames rendered along the scripted tour of a scene (sim/core/depth_tour.h,
+// default builtin:apartment, 640x480 EPEE camera), integrated in order at FALCON's stride 4
+// into one VoxelMap over the scene's task box, ESDF updated after each frame. Timed per frame
+// (thread CPU time, one thread):
+//   frontier_update       FrontierMap::update(map, frame update box)  (incl. viewpoints)
+//   decomposition_update  SpaceDecomposition::update(map, ESDF-recomputed box)
+//   graph_update          ConnectivityGraph::update(map, decomposition, updated cells)
+//   activation            SpaceDecomposition::activate(map, all frontier viewpoints, holes)
+// Baselines measured in the same run on the same map: FrontierMap::rebuild,
+// SpaceDecomposition::rebuild and a graph update over every cell (what a planner without
+// incremental structures pays per frame). Every --baseline-every-th frame runs the baselines
+// (default 1 = every frame); ratios compare p50s over those frames.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <iostream>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include "components/common/args.h"
+#include "components/common/bench_report.h"
+#include "components/mapping/voxel_map.h"
+#include "components/planning/connectivity_graph.h"
+#include "components/planning/frontiers.h"
+#include "components/planning/space_decomposition.h"
+#include "sim/core/depth_tour.h"
+
+namespace sage::planning {
+namespace {
+
+constexpr const char* kHelp = R"(sage-bench-planning: exploration preprocessing per frame, incremental vs from scratch
+
+usage: sage-bench-planning [--frames N] [--scene SPEC] [--baseline-every K] [--out FILE.json]
+
+  --frames N          depth frames along the scripted tour (default 60)
+  --scene SPEC        simulator scene (default builtin:apartment)
+  --baseline-every K  run the from-scratch baselines every K-th frame (default 1)
+  --out FILE.json     also write the BenchReport JSON
+Times are thread CPU ms per frame on one thread: p50 / p95 / max.
+)";
+
+double cpu_now_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const size_t lo = static_cast<size_t>(pos);
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+template <class F>
+auto timed(std::vector<double>& out, F&& f) {
+  const double t0 = cpu_now_ms();
+  auto r = f();
+  out.push_back(cpu_now_ms() - t0);
+  return r;
+}
+
+template <class T>
+T must(common::Result<T> r, const char* what) {
+  if (!r.ok()) throw std::runtime_error(std::string(what) + ": " + r.error().message);
+  return std::move(r).value();
+}
+
+struct Series {
+  std::string name;
+  std::vector<double> ms;           // every frame
+  std::vector<double> ms_baselined;  // frames where the baseline also ran
+  std::string baseline_name;
+  std::vector<double> baseline_ms;
+  std::string note;
+};
+
+int run(const std::vector<std::string>& args) {
+  int frames = 60, baseline_every = 1;
+  std::string scene = "builtin:apartment", out;
+  for (common::ArgCursor a(args); a.next();) {
+    if (a.is_help()) {
+      std::cout << kHelp;
+      return 0;
+    } else if (a.is("--frames")) {
+      frames = std::stoi(a.value());
+    } else if (a.is("--scene")) {
+      scene = a.value();
+    } else if (a.is("--baseline-every")) {
+      baseline_every = std::max(1, std::stoi(a.value()));
+    } else if (a.is("--out")) {
+      out = a.value();
+    } else {
+      a.unknown();
+    }
+  }
+  if (frames < 1) throw std::invalid_argument("--frames must be >= 1");
+
+  std::cout << "rendering " << frames << " depth frames of " << scene << " ...\n";
+  sim::DepthTourOptions opt;
+  opt.frames = frames;
+  opt.progress = [](int i, int n) { std::cout << "  rendered " << i << "/" << n << "\r" << std::flush; };
+  const sim::DepthTour tour = must(sim::render_depth_tour(scene, opt), "depth tour");
+  std::cout << "\n";
+
+  mapping::VoxelMapConfig mc;
+  mc.box_min_m = tour.task_box_min_m;
+  mc.box_max_m = tour.task_box_max_m;
+  mc.resolution_m = (mc.box_max_m - mc.box_min_m).prod() > 4000.0 ? 0.2 : 0.1;  // FALCON
+  mc.pixel_stride = 4;
+  mapping::VoxelMap map = must(mapping::VoxelMap::create(mc), "map");
+  FrontierMap frontiers = must(FrontierMap::create(FrontierConfig{}, map), "frontiers");
+  FrontierMap frontiers_scratch = must(FrontierMap::create(FrontierConfig{}, map), "frontiers");
+  SpaceDecomposition dec =
+      must(SpaceDecomposition::create(SpaceDecompositionConfig{}, map), "decomposition");
+  SpaceDecomposition dec_scratch =
+      must(SpaceDecomposition::create(SpaceDecompositionConfig{}, map), "decomposition");
+  ConnectivityGraph graph = must(ConnectivityGraph::create(ConnectivityGraphConfig{}), "graph");
+  ConnectivityGraph graph_scratch =
+      must(ConnectivityGraph::create(ConnectivityGraphConfig{}), "graph");
+
+  Series fr{"frontier_update", {}, {}, "frontier_rebuild", {}, ""};
+  Series de{"decomposition_update", {}, {}, "decomposition_rebuild", {}, ""};
+  Series gr{"graph_update", {}, {}, "graph_all_cells", {}, ""};
+  Series ac{"activation", {}, {}, "", {}, ""};
+  int64_t max_frontiers = 0, max_zones = 0, max_edges = 0, cells_updated = 0;
+  std::vector<CellId> all_cells;
+
+  for (int i = 0; i < frames; ++i) {
+    const sim::DepthTourFrame& f = tour.frames[static_cast<size_t>(i)];
+    const mapping::VoxelBox box = must(map.integrate_depth(f.depth, tour.K, f.T_world_camera), "integrate");
+    const mapping::VoxelBox esdf_box = map.update_esdf();
+    const bool base = i % baseline_every == 0;
+
+    must(timed(fr.ms, [&] { return frontiers.update(map, box); }), "frontier update");
+    const std::vector<CellId> cells =
+        must(timed(de.ms, [&] { return dec.update(map, esdf_box); }), "decomposition update");
+    cells_updated += static_cast<int64_t>(cells.size());
+    must(timed(gr.ms, [&] { return graph.update(map, dec, cells); }), "graph update");
+    std::vector<ViewpointRef> vps;
+    for (const Frontier* fp : frontiers.frontiers()) {
+      for (const Viewpoint& v : fp->viewpoints) {
+        vps.push_back(ViewpointRef{static_cast<uint64_t>(fp->id), v.position_m});
+      }
+    }
+    must(timed(ac.ms, [&] { return dec.activate(map, vps, graph.holes()); }), "activation");
+
+    if (base) {
+      fr.ms_baselined.push_back(fr.ms.back());
+      de.ms_baselined.push_back(de.ms.back());
+      gr.ms_baselined.push_back(gr.ms.back());
+      must(timed(fr.baseline_ms, [&] { return frontiers_scratch.rebuild(map); }), "frontier rebuild");
+      const std::vector<CellId> every =
+          must(timed(de.baseline_ms, [&] { return dec_scratch.rebuild(map); }), "rebuild");
+      must(timed(gr.baseline_ms, [&] { return graph_scratch.update(map, dec_scratch, every); }),
+           "graph all cells");
+    }
+    max_frontiers = std::max<int64_t>(max_frontiers, static_cast<int64_t>(frontiers.frontiers().size()));
+    max_zones = std::max<int64_t>(max_zones, static_cast<int64_t>(dec.zone_count()));
+    max_edges = std::max<int64_t>(max_edges, static_cast<int64_t>(graph.edge_count()));
+    std::printf("  frame %3d/%d  explored %6.1f m3  frontiers %3zu  zones %3zu  edges %3zu  "
+                "frontier %.2f ms  decomposition %.2f ms  graph %.2f ms\n",
+                i + 1, frames, map.explored_m3(), frontiers.frontiers().size(), dec.zone_count(),
+                graph.edge_count(), fr.ms.back(), de.ms.back(), gr.ms.back());
+  }
+
+  const std::string where = tour.description + ", map " + std::to_string(mc.resolution_m).substr(0, 4) +
+                            " m, stride 4; peak " + std::to_string(max_frontiers) + " frontiers, " +
+                            std::to_string(max_zones) + " zones, " + std::to_string(max_edges) +
+                            " edges; " + std::to_string(cells_updated / frames) +
+                            " cells updated per frame on average";
+  common::BenchReport report("planning");
+  for (Series* s : {&fr, &de, &gr, &ac}) {
+    for (const auto& [q, label] : {std::pair{0.5, "p50"}, std::pair{0.95, "p95"}, std::pair{1.0, "max"}}) {
+      common::BenchResult r;
+      r.name = s->name + "_" + label;
+      r.value = percentile(s->ms, q);
+      r.unit = "ms";
+      r.better = common::Better::kLower;
+      if (!s->baseline_name.empty() && q == 0.5) {
+        // Ratio on the frames where both ran.
+        r.value = percentile(s->ms_baselined, 0.5);
+        r.baseline_name = s->baseline_name;
+        r.baseline_value = percentile(s->baseline_ms, 0.5);
+        r.note = "p50 over the " + std::to_string(s->baseline_ms.size()) + " baselined frames";
+      }
+      report.add(r);
+    }
+  }
+  std::cout << "\n" << where << "; thread CPU ms per frame, one thread\n";
+  report.print_table(std::cout);
+  if (!out.empty()) {
+    report.write_json(out);
+    std::cout << "wrote " << out << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace sage::planning
+
+int main(int argc, char** argv) {
+  try {
+    return sage::planning::run(std::vector<std::string>(argv + 1, argv + argc));
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "sage-bench-planning: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "sage-bench-planning: " << e.what() << "\n";
+    return 1;
+  }
+}
