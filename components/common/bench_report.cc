@@ -62,10 +62,14 @@ void BenchReport::print_table(std::ostream& os) const {
     return s.str();
   };
   size_t wname = 4;
-  for (const auto& r : results_) wname = std::max(wname, r.name.size());
+  size_t wbase = 8;
+  for (const auto& r : results_) {
+    wname = std::max(wname, r.name.size());
+    if (r.baseline_name) wbase = std::max(wbase, r.baseline_name->size() + 1 + 10);
+  }
   os << "bench suite: " << suite_ << "\n";
   os << std::left << std::setw(static_cast<int>(wname) + 2) << "name" << std::setw(12) << "value"
-     << std::setw(10) << "unit" << std::setw(26) << "baseline" << std::setw(9) << "ratio"
+     << std::setw(10) << "unit" << std::setw(static_cast<int>(wbase) + 2) << "baseline" << std::setw(9) << "ratio"
      << "note\n";
   for (const auto& r : results_) {
     std::string base = "-";
@@ -74,7 +78,7 @@ void BenchReport::print_table(std::ostream& os) const {
     }
     auto q = r.ratio();
     os << std::left << std::setw(static_cast<int>(wname) + 2) << r.name << std::setw(12)
-       << fmt(r.value) << std::setw(10) << r.unit << std::setw(26) << base << std::setw(9)
+       << fmt(r.value) << std::setw(10) << r.unit << std::setw(static_cast<int>(wbase) + 2) << base << std::setw(9)
        << (q ? fmt(*q) + "x" : std::string("-")) << r.note << "\n";
   }
   os << "(ratio > 1: the project beats the baseline measured in the same run)\n";

@@ -9,7 +9,7 @@
 //   decomposition_update  SpaceDecomposition::update(map, ESDF-recomputed box)
 //   graph_update          ConnectivityGraph::update(map, decomposition, updated cells)
 //   activation            SpaceDecomposition::activate(map, all frontier viewpoints, holes)
-// Baselines measured in the same run on the same map: FrontierMap::rebuild,
+// Baselines measured in the same run on the same map: a fresh FrontierMap + rebuild,
 // SpaceDecomposition::rebuild and a graph update over every cell (what a planner without
 // incremental structures pays per frame). Every --baseline-every-th frame runs the baselines
 // (default 1 = every frame); ratios compare p50s over those frames.
@@ -126,7 +126,7 @@ int run(const std::vector<std::string>& args) {
   ConnectivityGraph graph_scratch =
       must(ConnectivityGraph::create(ConnectivityGraphConfig{}), "graph");
 
-  Series fr{"frontier_update", {}, {}, "frontier_rebuild", {}, ""};
+  Series fr{"frontier_update", {}, {}, "frontier_from_scratch", {}, ""};
   Series de{"decomposition_update", {}, {}, "decomposition_rebuild", {}, ""};
   Series gr{"graph_update", {}, {}, "graph_all_cells", {}, ""};
   Series ac{"activation", {}, {}, "", {}, ""};
@@ -156,7 +156,13 @@ int run(const std::vector<std::string>& args) {
       fr.ms_baselined.push_back(fr.ms.back());
       de.ms_baselined.push_back(de.ms.back());
       gr.ms_baselined.push_back(gr.ms.back());
-      must(timed(fr.baseline_ms, [&] { return frontiers_scratch.rebuild(map); }), "frontier rebuild");
+      // From scratch: a fresh FrontierMap (no kept clusters or viewpoints) over the whole map.
+      must(timed(fr.baseline_ms,
+                 [&] {
+                   frontiers_scratch = must(FrontierMap::create(FrontierConfig{}, map), "frontiers");
+                   return frontiers_scratch.rebuild(map);
+                 }),
+           "frontier from scratch");
       const std::vector<CellId> every =
           must(timed(de.baseline_ms, [&] { return dec_scratch.rebuild(map); }), "rebuild");
       must(timed(gr.baseline_ms, [&] { return graph_scratch.update(map, dec_scratch, every); }),

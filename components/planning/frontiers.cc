@@ -312,13 +312,15 @@ FrontierMap::FrontierMap(const FrontierConfig& config, const VoxelMap& map)
     }
     skip_layer_[static_cast<size_t>(k)] = skip ? 1 : 0;
   }
+  // Tiles in whole voxels (as the space decomposition's cells): round(tile / res) voxels.
+  const int tile_voxels =
+      config_.split_tile_xy_m > 0.0
+          ? std::max(1, static_cast<int>(std::lround(config_.split_tile_xy_m / res_)))
+          : 0;
   auto tiles = [&](int n, std::vector<int32_t>& out) {
     out.assign(static_cast<size_t>(n), 0);
-    if (config_.split_tile_xy_m <= 0.0) return;
-    for (int i = 0; i < n; ++i) {
-      out[static_cast<size_t>(i)] =
-          static_cast<int32_t>(std::floor((i + 0.5) * res_ / config_.split_tile_xy_m));
-    }
+    if (tile_voxels == 0) return;
+    for (int i = 0; i < n; ++i) out[static_cast<size_t>(i)] = i / tile_voxels;
   };
   tiles(dims_.x(), tile_i_);
   tiles(dims_.y(), tile_j_);

@@ -13,14 +13,15 @@
 //
 // Clusters (a canonical function of the frontier voxel set): a 26-connected component with
 // <= cluster_min voxels is one "tiny" cluster (kept, never planned on). A larger component is
-// cut into blocks: its parts connected within one xy split tile (split_tile_xy_m squares
-// aligned with the task-box min, i.e. FALCON's 5 m cells, so each frontier lies in one cell;
-// 0 = no tiles). Each block is split recursively in two by the plane through its voxel mean
-// normal to the first principal xy axis of its downsampled cells (leaf = downsample_leaf
-// voxels), while any downsampled cell is farther (xy) than cluster_size_xy_m from the piece's
-// mean. Tiles keep that split local: without them one change re-cuts a whole component.
-// Every statistic is computed from the voxel set sorted by linear index (integer sums), so
-// the clusters after any update sequence equal those of a from-scratch rebuild (ids aside).
+// cut into blocks: its parts connected within one xy split tile (squares of
+// round(split_tile_xy_m / res) voxels from the grid origin, like the 5 m cells of the space
+// decomposition, so each regular frontier lies in one cell; 0 = no tiles). Each block is split
+// recursively in two by the plane through its voxel mean normal to the first principal xy axis of
+// its downsampled cells (leaf = downsample_leaf voxels), while any downsampled cell is farther (xy)
+// than cluster_size_xy_m from the piece's mean. Tiles keep that split local: without them one
+// change re-cuts a whole component. Every statistic is computed from the voxel set sorted by linear
+// index (integer sums), so the clusters after any update sequence equal those of a from-scratch
+// rebuild (ids aside).
 //
 // Update (exact, per voxel rather than per cluster box): inside the update box, voxels whose
 // state differs from the one seen at the previous update (a copy is kept, 1 byte per voxel)

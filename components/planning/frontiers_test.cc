@@ -737,9 +737,9 @@ void check_frame(const VoxelMap& map, const FrontierMap& fm, const FrontierConfi
       for (const Vector3i& v : f->voxels) ASSERT_EQ(fm.owner(v), f->id);
       if (!f->tiny) {
         if (cfg.split_tile_xy_m > 0.0) {  // inside one split tile
-          auto tile = [&](int i) {
-            return std::floor((i + 0.5) * map.resolution_m() / cfg.split_tile_xy_m);
-          };
+          const int tile_voxels =
+              static_cast<int>(std::lround(cfg.split_tile_xy_m / map.resolution_m()));
+          auto tile = [&](int i) { return i / tile_voxels; };
           for (const Vector3i& v : f->voxels) {
             EXPECT_EQ(tile(v.x()), tile(f->voxels[0].x()));
             EXPECT_EQ(tile(v.y()), tile(f->voxels[0].y()));
