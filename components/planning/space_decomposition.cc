@@ -441,7 +441,14 @@ Result<ActivationResult> SpaceDecomposition::activate(const VoxelMap& map,
     Cell& cell = cells_[*cid];
     double best = std::numeric_limits<double>::infinity();
     int best_zone = -1;
-    for (int zi = 0; zi < cell.free_zone_count; ++zi) {
+    // With one free zone there is nothing to choose: reachable or not (the "every zone"
+    // rule), the viewpoint goes to that zone, so no search is needed (and it is not counted
+    // as unreachable).
+    if (cell.free_zone_count == 1) {
+      best = 0.0;
+      best_zone = 0;
+    }
+    for (int zi = 0; zi < cell.free_zone_count && cell.free_zone_count > 1; ++zi) {
       const Zone& z = cell.zones[static_cast<size_t>(zi)];
       AstarRequest req;
       req.start_m = vp.position_m;

@@ -397,6 +397,20 @@ TEST(SpaceDecomposition, Activation) {
   EXPECT_TRUE(dc.zone(1)->active);
 }
 
+TEST(SpaceDecomposition, ActivationInASingleFreeZoneCellNeedsNoSearch) {
+  VoxelMap map = split_cell(2.0);  // a wide door: one free zone in cell 0
+  SpaceDecomposition dec = make_dec(map);
+  rebuild(dec, map);
+  ASSERT_EQ(dec.cell(0).free_zone_count, 1);
+  const ZoneId only = dec.cell(0).zones[0].id;
+  auto r = dec.activate(map, {{3, Vector3d(1.0, 1.0, 1.0)}, {4, Vector3d(4.0, 4.0, 1.0)}}, {});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->assignments[0], (std::vector<ZoneId>{only}));
+  EXPECT_EQ(r->assignments[1], (std::vector<ZoneId>{only}));
+  EXPECT_EQ(r->astar_expansions, 0u);
+  EXPECT_EQ(dec.zone(only)->frontier_ids, (std::vector<uint64_t>{3, 4}));
+}
+
 TEST(SpaceDecomposition, UnknownZonesActiveUnlessHoles) {
   VoxelMap map = make_map(Vector3d(0, 0, 0), Vector3d(5, 5, 3));
   fill_free(map);
