@@ -12,20 +12,13 @@ using common::Error;
 using common::Result;
 using common::Status;
 using solver_internal::Budget;
+using solver_internal::Costs;
 using solver_internal::Rng;
 
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Row-major view used by the hot loops.
-struct Costs {
-  const double* c;
-  size_t n;
-  double operator()(int i, int j) const {
-    return c[static_cast<size_t>(i) * n + static_cast<size_t>(j)];
-  }
-};
 
 // Held-Karp over the nodes other than `base`: dp[mask][j] = cheapest path from base
 // through exactly `mask`, ending at others[j]. Returns the optimal closed tour from base,

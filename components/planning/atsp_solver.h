@@ -158,6 +158,15 @@ class Budget {
 // 1e-9 x the largest off-diagonal |cost| (at least 1e-9): gains below this are noise.
 double improvement_epsilon(const CostMatrix& cost);
 
+// Row-major n x n cost view used by the solvers' hot loops (no bounds checks).
+struct Costs {
+  const double* c;
+  size_t n;
+  double operator()(int i, int j) const {
+    return c[static_cast<size_t>(i) * n + static_cast<size_t>(j)];
+  }
+};
+
 }  // namespace solver_internal
 
 // Length of `tour` (a permutation); closed adds the edge back to tour[0].

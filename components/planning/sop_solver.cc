@@ -11,19 +11,13 @@ using common::Error;
 using common::Result;
 using common::Status;
 using solver_internal::Budget;
+using solver_internal::Costs;
 using solver_internal::Rng;
 
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-struct Costs {
-  const double* c;
-  size_t n;
-  double operator()(int i, int j) const {
-    return c[static_cast<size_t>(i) * n + static_cast<size_t>(j)];
-  }
-};
 
 // Direct predecessors of each node, without the implicit start (0) and end (n-1) rules.
 std::vector<std::vector<int>> inner_predecessors(const SopProblem& p) {
