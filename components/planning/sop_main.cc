@@ -1,6 +1,5 @@
 // sage-sop: solve a TSPLIB SOP file (EXPLICIT, FULL_MATRIX, [j][i] = -1: i precedes j)
 // with SAGE's SOP solver and print one JSON object.
-#include <charconv>
 #include <cmath>
 #include <iostream>
 #include <stdexcept>
@@ -9,9 +8,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "components/common/args.h"
 #include "components/common/clock.h"
 #include "components/planning/sop_solver.h"
+#include "components/planning/solver_cli.h"
 #include "components/planning/tsplib.h"
 
 namespace {
@@ -37,50 +36,27 @@ Exit status: 0 solved, 1 unreadable/invalid file or infeasible precedences, 2 ba
 arguments.
 )";
 
-template <typename T>
-T parse_arg(const std::string& flag, const std::string& s) {
-  T v{};
-  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || ptr != s.data() + s.size() || s.empty() || !(v >= T{0}) ||
-      !std::isfinite(static_cast<double>(v))) {
-    throw std::invalid_argument(flag + ": expected a non-negative number, got '" + s + "'");
-  }
-  return v;
-}
 
 }  // namespace
 
 int main(int argc, char** argv) {
   const std::vector<std::string> args(argv + 1, argv + argc);
-  std::string file;
-  planning::SopSolverConfig cfg;
-  cfg.time_limit_s = 1.0;
-  cfg.max_kicks = 20000;
+  planning::SolverCliArgs cli;
   try {
-    for (common::ArgCursor a(args); a.next();) {
-      if (a.is_help()) {
-        std::cout << kHelp;
-        return 0;
-      } else if (a.is("--time-limit-ms")) {
-        cfg.time_limit_s = parse_arg<double>("--time-limit-ms", a.value()) * 1e-3;
-      } else if (a.is("--max-kicks")) {
-        cfg.max_kicks = parse_arg<int64_t>("--max-kicks", a.value());
-      } else if (a.is("--seed")) {
-        cfg.seed = parse_arg<uint64_t>("--seed", a.value());
-      } else if (!a.current().empty() && a.current()[0] == '-') {
-        a.unknown();
-      } else if (file.empty()) {
-        file = a.current();
-      } else {
-        throw std::invalid_argument("more than one FILE given ('" + file + "', '" + a.current() +
-                                    "')");
-      }
-    }
-    if (file.empty()) throw std::invalid_argument("missing FILE (see --help)");
+    cli = planning::parse_solver_cli(args, /*allow_open=*/false);
   } catch (const std::invalid_argument& e) {
     std::cerr << "sage-sop: " << e.what() << "\n";
     return 2;
   }
+  if (cli.help) {
+    std::cout << kHelp;
+    return 0;
+  }
+  const std::string& file = cli.file;
+  planning::SopSolverConfig cfg;
+  cfg.time_limit_s = cli.time_limit_s;
+  cfg.max_kicks = cli.max_kicks;
+  cfg.seed = cli.seed;
 
   auto solver = planning::SopSolver::create(cfg);
   if (!solver.ok()) {
