@@ -69,3 +69,17 @@ if(SAGE_BUILD_SIM)
     SOURCES bench_planning_main.cc
     DEPS sage_planning_frontiers sage_planning_search sage_sim_core)
 endif()
+
+# sage_planning_exploration: FALCON's replanning cycle (activation, coverage ATSP, local SOP,
+# refinement, goal path) behind the CostPolicy interface.
+sage_library(NAME sage_planning_exploration CORE
+  SOURCES
+    exploration_manager.cc
+  DEPS
+    sage_planning_frontiers
+    sage_planning_search
+    sage_planning_solvers)
+
+sage_test(NAME planning_exploration_test
+  SOURCES exploration_manager_test.cc
+  DEPS sage_planning_exploration)
