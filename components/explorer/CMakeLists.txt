@@ -1,0 +1,14 @@
+# sage_explorer: the mission state machine of sage-explorer (map, exploration manager,
+# trajectory planner, replan triggers); core (no DDS). The DDS process is in
+# components/explorer_node.
+sage_library(NAME sage_explorer CORE
+  SOURCES explorer.cc
+  DEPS
+    sage_planning_exploration
+    sage_trajectory_planner
+    sage_mapping
+    sage_common)
+
+sage_test(NAME explorer_test
+  SOURCES explorer_test.cc
+  DEPS sage_explorer)

@@ -1,0 +1,370 @@
+#include "components/explorer/explorer.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "components/common/geometry.h"
+
+namespace sage::explorer {
+
+using common::Error;
+using common::Result;
+using common::Status;
+using common::Time;
+
+namespace {
+double ms_since(Time t0) { return (common::WallClock::steady_now() - t0).milliseconds(); }
+}  // namespace
+
+std::string_view to_string(State s) {
+  switch (s) {
+    case State::kIdle:
+      return "IDLE";
+    case State::kInit:
+      return "INIT";
+    case State::kWaitTrigger:
+      return "WAIT_TRIGGER";
+    case State::kPlanTraj:
+      return "PLAN_TRAJ";
+    case State::kExecTraj:
+      return "EXEC_TRAJ";
+    case State::kFinished:
+      return "FINISHED";
+    case State::kStopped:
+      return "STOPPED";
+    case State::kFailed:
+      return "FAILED";
+  }
+  return "?";
+}
+
+void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
+  d.name("ExplorerConfig");
+  d.nested("map", c.map);
+  d.nested("integrator", c.integrator);
+  d.nested("poses", c.poses);
+  d.nested("exploration", c.exploration);
+  d.nested("trajectory", c.trajectory);
+  d.field("replan_period_s", c.replan_period_s, "s").greater_than(0.0);
+  d.field("frontier_change_fraction", c.frontier_change_fraction).in_range(0.0, 1.0);
+  d.field("min_replan_interval_s", c.min_replan_interval_s, "s").at_least(0.0);
+  d.field("end_margin_s", c.end_margin_s, "s").at_least(0.0);
+  d.field("future_offset_fast_s", c.future_offset_fast_s, "s").at_least(0.0);
+  d.field("future_offset_mid_s", c.future_offset_mid_s, "s").at_least(0.0);
+  d.field("future_offset_slow_s", c.future_offset_slow_s, "s").at_least(0.0);
+  d.field("fast_plan_ms", c.fast_plan_ms, "ms").greater_than(0.0);
+  d.field("slow_plan_ms", c.slow_plan_ms, "ms").greater_than(0.0);
+  d.field("retry_interval_s", c.retry_interval_s, "s").greater_than(0.0);
+  d.field("max_consecutive_failures", c.max_consecutive_failures).at_least(1);
+  d.field("start_free_radius_m", c.start_free_radius_m, "m").at_least(0.0);
+  d.field("mission_time_limit_s", c.mission_time_limit_s, "s").at_least(0.0);
+  d.check(c.fast_plan_ms <= c.slow_plan_ms, "fast_plan_ms must be <= slow_plan_ms");
+}
+
+Result<Explorer> Explorer::create(const ExplorerConfig& config, const common::Clock& clock) {
+  if (Status s = common::validate(config); !s.ok()) {
+    return Error{"explorer config: " + s.error().message};
+  }
+  auto poses = mapping::PoseBuffer::create(config.poses);
+  if (!poses.ok()) return poses.error();
+  return Explorer(config, clock, std::move(*poses));
+}
+
+bool Explorer::running() const {
+  return status_.state == State::kInit || status_.state == State::kWaitTrigger ||
+         status_.state == State::kPlanTraj || status_.state == State::kExecTraj;
+}
+
+Status Explorer::start(const Mission& mission, Time now,
+                       std::unique_ptr<planning::CostPolicy> policy) {
+  if (running()) return Error{"a mission is running ('" + status_.mission_id + "'); stop it first"};
+  if (!mission.box_min_m.allFinite() || !mission.box_max_m.allFinite() ||
+      !(mission.box_min_m.array() < mission.box_max_m.array()).all()) {
+    return Error{"task box must be finite with min < max on every axis"};
+  }
+  if (!policy) {
+    if (mission.planner != "falcon") {
+      return Error{"planner '" + mission.planner +
+                   "' is not available in this build (falcon; sage and semantics need the "
+                   "semantic policies)"};
+    }
+    policy = std::make_unique<planning::GeometricCostPolicy>();
+  }
+  mapping::VoxelMapConfig mc = config_.map;
+  mc.box_min_m = mission.box_min_m;
+  mc.box_max_m = mission.box_max_m;
+  auto map = mapping::VoxelMap::create(mc);
+  if (!map.ok()) return Error{"map: " + map.error().message};
+  auto integ = mapping::DepthIntegrator::create(config_.integrator);
+  if (!integ.ok()) return Error{"integrator: " + integ.error().message};
+  auto mgr = planning::ExplorationManager::create(config_.exploration, *map, *clock_);
+  if (!mgr.ok()) return Error{"exploration: " + mgr.error().message};
+  auto tp = trajectory::TrajectoryPlanner::create(config_.trajectory);
+  if (!tp.ok()) return Error{"trajectory: " + tp.error().message};
+  map_ = std::make_unique<mapping::VoxelMap>(std::move(*map));
+  integrator_ = std::make_unique<mapping::DepthIntegrator>(std::move(*integ));
+  manager_ = std::make_unique<planning::ExplorationManager>(std::move(*mgr));
+  planner_ = std::make_unique<trajectory::TrajectoryPlanner>(std::move(*tp));
+  policy_ = std::move(policy);
+  map_dirty_ = false;
+  bubble_done_ = false;
+  have_plan_ = false;
+  failures_ = 0;
+  trajectory_.reset();
+  last_cycle_.reset();
+  goal_frontiers_.clear();
+  mission_start_ = now;
+  next_retry_ = now;
+  status_ = ExplorerStatus{};
+  status_.mission_id = mission.id;
+  status_.planner = mission.planner;
+  status_.query = mission.query;
+  status_.state = State::kInit;
+  status_.message = "waiting for odometry, camera info and depth";
+  return {};
+}
+
+trajectory::PolyTrajectory Explorer::stop_trajectory(Time now) {
+  trajectory::BoundaryState s;
+  double yaw = 0.0;
+  if (trajectory_) {
+    const auto sp = trajectory_->sample(now);
+    s.position = sp.position;
+    s.velocity = sp.velocity;
+    s.acceleration = sp.acceleration;
+    yaw = sp.yaw_rad;
+  } else if (odom_) {
+    s.position = odom_->T_world_body.position;
+    yaw = common::yaw_from_quaternion(odom_->T_world_body.orientation);
+  }
+  auto t = trajectory::make_stop_trajectory(s, yaw, config_.trajectory.limits.max_acceleration_m_s2,
+                                            config_.trajectory.stop_hold_s, now,
+                                            next_trajectory_id_++);
+  trajectory_ = t;
+  return t;
+}
+
+std::optional<trajectory::PolyTrajectory> Explorer::stop(Time now, const std::string& why) {
+  if (!running()) return std::nullopt;
+  ExplorerStep ignored;
+  std::optional<trajectory::PolyTrajectory> t;
+  if (trajectory_ || odom_) t = stop_trajectory(now);
+  status_.elapsed_s = (now - mission_start_).seconds();
+  set_state(State::kStopped, why, ignored);
+  return t;
+}
+
+Status Explorer::on_odometry(const common::Odometry& odom) {
+  if (!odom.T_world_body.position.allFinite()) return Error{"non-finite odometry position"};
+  if (auto s = poses_.add(odom.stamp, odom.T_world_body); !s.ok()) return s;
+  odom_ = odom;
+  if (running() && !bubble_done_ && config_.start_free_radius_m > 0.0 &&
+      map_->is_in_box(odom.T_world_body.position)) {
+    const Eigen::Vector3d r = Eigen::Vector3d::Constant(config_.start_free_radius_m);
+    mapping::VoxelBox b;
+    b.expand(map_->voxel_of(odom.T_world_body.position - r));
+    b.expand(map_->voxel_of(odom.T_world_body.position + r));
+    map_->set_state(b, mapping::VoxelState::kFree);
+    bubble_done_ = true;
+    map_dirty_ = true;
+  }
+  return {};
+}
+
+Status Explorer::on_camera_info(const common::PinholeIntrinsics& K, Time stamp) {
+  if (auto s = K.validate(); !s.ok()) return s;
+  K_ = K;
+  K_stamp_ = stamp;
+  return {};
+}
+
+Status Explorer::on_depth(const common::Image& depth, Time stamp) {
+  if (!running()) return {};
+  if (!K_) return Error{"depth frame before any camera info"};
+  // A camera info stamped 0 is static (latched once); otherwise stamps must match.
+  const Time k_stamp = K_stamp_.nanoseconds() == 0 ? stamp : K_stamp_;
+  mapping::FrameRejection why = mapping::FrameRejection::kNone;
+  auto box = integrator_->integrate(*map_, depth, stamp, *K_, k_stamp, poses_, &why);
+  if (!box.ok()) {
+    ++status_.frames_rejected;
+    return box.error();
+  }
+  ++status_.frames_integrated;
+  map_dirty_ = true;
+  return {};
+}
+
+void Explorer::set_state(State s, const std::string& message, ExplorerStep& out) {
+  if (s != status_.state || message != status_.message) out.state_changed = true;
+  status_.state = s;
+  status_.message = message;
+}
+
+std::optional<std::string> Explorer::replan_trigger(Time now) const {
+  if (!trajectory_ || !have_plan_) return "first plan";
+  const double since = (now - last_plan_).seconds();
+  if ((trajectory_->end_time() - now).seconds() < config_.end_margin_s) return "trajectory end";
+  if (since >= config_.replan_period_s) return "period";
+  if (since >= config_.min_replan_interval_s) {
+    for (const auto& [id, count] : goal_frontiers_) {
+      const planning::Frontier* f = manager_->frontiers().find(id);
+      if (f == nullptr || f->tiny) return "goal frontier gone";
+      const double changed =
+          count > 0 ? std::abs(static_cast<double>(f->voxel_count()) - static_cast<double>(count)) /
+                          static_cast<double>(count)
+                    : 1.0;
+      if (changed >= config_.frontier_change_fraction || f->changed_fraction >= config_.frontier_change_fraction) {
+        return "goal frontier changed";
+      }
+    }
+  }
+  const double from_s = std::max(0.0, (now - trajectory_->t0).seconds());
+  if (from_s < trajectory_->duration_s()) {
+    const auto c = trajectory::check_collision(*trajectory_, *map_, config_.trajectory.collision,
+                                               from_s);
+    if (c.collides) return "predicted collision: " + c.describe();
+  }
+  return std::nullopt;
+}
+
+ExplorerStep Explorer::step(Time now) {
+  ExplorerStep out;
+  if (!running()) return out;
+  status_.elapsed_s = (now - mission_start_).seconds();
+  if (config_.mission_time_limit_s > 0.0 && status_.elapsed_s > config_.mission_time_limit_s) {
+    if (trajectory_ || odom_) out.trajectory = stop_trajectory(now);
+    set_state(State::kFailed, "mission time limit reached", out);
+    return out;
+  }
+  if (status_.state == State::kInit) {
+    if (!odom_ || !K_ || status_.frames_integrated == 0) return out;
+    set_state(State::kPlanTraj, "planning", out);
+  }
+  std::vector<planning::StageTime> stages;
+  if (map_dirty_) {
+    auto u = manager_->update_map(*map_);
+    if (!u.ok()) {
+      if (trajectory_ || odom_) out.trajectory = stop_trajectory(now);
+      set_state(State::kFailed, "map update failed: " + u.error().message, out);
+      return out;
+    }
+    stages = u->timings;
+    map_dirty_ = false;
+    status_.explored_m3 = map_->explored_m3();
+    status_.frontier_count = static_cast<uint32_t>(manager_->frontiers().frontiers().size());
+  }
+  if (now < next_retry_) return out;
+  auto why = replan_trigger(now);
+  if (!why) return out;
+  out.reason = *why;
+  replan(now, out, std::move(stages));
+  return out;
+}
+
+void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTime> stages) {
+  const auto wall0 = common::WallClock::steady_now();
+  const Time clock0 = clock_->now();
+  const double offset_s = last_plan_duration_ms_ < config_.fast_plan_ms  ? config_.future_offset_fast_s
+                          : last_plan_duration_ms_ < config_.slow_plan_ms ? config_.future_offset_mid_s
+                                                                          : config_.future_offset_slow_s;
+  const Time t0 = now + common::Duration::from_seconds(offset_s);
+  trajectory::BoundaryState start;
+  double yaw = 0.0, yaw_rate = 0.0;
+  if (trajectory_) {
+    const auto sp = trajectory_->sample(t0);
+    start.position = sp.position;
+    start.velocity = sp.velocity;
+    start.acceleration = sp.acceleration;
+    yaw = sp.yaw_rad;
+    yaw_rate = sp.yaw_rate_rad_s;
+  } else {
+    start.position = odom_->T_world_body.position;
+    yaw = common::yaw_from_quaternion(odom_->T_world_body.orientation);
+  }
+  planning::RobotState robot;
+  robot.position_m = start.position;
+  robot.velocity_m_s = start.velocity;
+  robot.yaw_rad = std::remainder(yaw, 2.0 * M_PI);
+  last_plan_ = now;
+  have_plan_ = true;
+  ++status_.replan_count;
+  out.replanned = true;
+
+  auto finish_timing = [&](std::vector<planning::StageTime> st) {
+    status_.last_stages = std::move(st);
+    status_.last_replan_ms = 0.0;
+    for (const auto& s : status_.last_stages) status_.last_replan_ms += s.ms;
+    (void)wall0;
+    last_plan_duration_ms_ = (clock_->now() - clock0).milliseconds();
+  };
+
+  auto cycle = manager_->plan(*map_, robot, *policy_);
+  if (!cycle.ok()) {
+    finish_timing(stages);
+    out.trajectory = stop_trajectory(now);
+    set_state(State::kFailed, "planning error: " + cycle.error().message, out);
+    return;
+  }
+  for (const auto& s : cycle->timings) stages.push_back(s);
+  status_.frontier_count = static_cast<uint32_t>(cycle->frontier_count);
+  if (cycle->outcome == planning::CycleOutcome::kFinished) {
+    finish_timing(stages);
+    last_cycle_ = *cycle;
+    out.trajectory = stop_trajectory(now);
+    set_state(State::kFinished, "exploration complete: " + cycle->message, out);
+    return;
+  }
+  auto fail = [&](const std::string& msg) {
+    ++failures_;
+    next_retry_ = now + common::Duration::from_seconds(config_.retry_interval_s);
+    out.trajectory = stop_trajectory(now);
+    if (failures_ >= config_.max_consecutive_failures) {
+      set_state(State::kFailed, msg + " (" + std::to_string(failures_) + " times in a row)", out);
+    } else {
+      set_state(State::kPlanTraj, msg, out);
+    }
+  };
+  if (cycle->outcome != planning::CycleOutcome::kGoal) {
+    finish_timing(stages);
+    last_cycle_ = *cycle;
+    fail(cycle->message);
+    return;
+  }
+  const auto t_traj = common::WallClock::steady_now();
+  trajectory::PlanRequest rq;
+  rq.t0 = t0;
+  rq.id = next_trajectory_id_;
+  rq.start = start;
+  rq.start_yaw_rad = yaw;
+  rq.start_yaw_rate_rad_s = yaw_rate;
+  rq.path = cycle->path;
+  rq.path.front() = start.position;
+  // Unwrap the goal yaw next to the start yaw (the yaw polynomial is not wrapped).
+  rq.goal_yaw_rad = yaw + std::remainder(cycle->goal_yaw_rad - yaw, 2.0 * M_PI);
+  auto plan = planner_->plan(rq, *map_);
+  stages.push_back({"trajectory", ms_since(t_traj)});
+  finish_timing(stages);
+  last_cycle_ = *cycle;
+  if (!plan.ok() || plan->status == trajectory::PlanStatus::kStop) {
+    if (cycle->goal_frontier != planning::kNoFrontier) {
+      manager_->blacklist(cycle->goal_frontier);
+    }
+    fail("trajectory: " + (plan.ok() ? plan->reason : plan.error().message));
+    return;
+  }
+  failures_ = 0;
+  ++next_trajectory_id_;
+  trajectory_ = plan->trajectory;
+  out.trajectory = plan->trajectory;
+  goal_frontiers_.clear();
+  for (planning::FrontierId id : cycle->selected) {
+    if (const planning::Frontier* f = manager_->frontiers().find(id)) {
+      goal_frontiers_.push_back({id, static_cast<int64_t>(f->voxel_count())});
+    }
+  }
+  set_state(State::kExecTraj, "flying to a viewpoint of frontier " +
+                                  std::to_string(cycle->goal_frontier),
+            out);
+}
+
+}  // namespace sage::explorer

@@ -1,0 +1,188 @@
+// Explorer: the mission state machine of sage-explorer (docs/exploration.md), no DDS.
+//
+//   Result<Explorer> e = Explorer::create(config, planning_clock);
+//   e->start(mission, now);                 // START: map over the task box, INIT
+//   e->on_odometry(odom);                   // inputs as they arrive
+//   e->on_camera_info(K, stamp);
+//   e->on_depth(depth, stamp);              // integrates into the map
+//   ExplorerStep s = e->step(now);          // map update, triggers, replanning
+//   if (s.trajectory) publish(*s.trajectory);
+//
+// States (IDL MissionStatus): IDLE -> INIT (mission accepted; waiting for odometry, camera
+// info and a first depth frame) -> PLAN_TRAJ (first plan) -> EXEC_TRAJ <-> PLAN_TRAJ ->
+// FINISHED (no frontier left / coverage path of one node) | STOPPED (stop()) | FAILED
+// (max_consecutive_failures cycles without a flyable trajectory).
+//
+// Replanning (FALCON §9) while executing, when any of:
+//   - a frontier the current goal was chosen for changed by >= frontier_change_fraction (or
+//     vanished), at least min_replan_interval_s after the last plan;
+//   - less than end_margin_s of the trajectory is left;
+//   - replan_period_s since the last plan;
+//   - the collision check of the rest of the trajectory against the current map fails.
+// Each plan starts from the commanded trajectory's state future_offset_s ahead (0.05 /
+// 0.1 / 0.2 s when the previous plan took < 50 ms / < 200 ms / longer on the planning
+// clock), or from odometry (at rest) without one. A plan that fails (no reachable viewpoint
+// or the trajectory planner stops) publishes a stop trajectory and blacklists the goal's
+// frontier; planning is retried at retry_interval_s.
+//
+// Determinism: decisions use only input stamps and the injected planning clock (in lockstep
+// a simulated clock, so planning takes 0 s on it); stage timings are steady-clock figures.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "components/common/clock.h"
+#include "components/common/config.h"
+#include "components/common/frames.h"
+#include "components/common/image.h"
+#include "components/common/odometry.h"
+#include "components/common/result.h"
+#include "components/common/time.h"
+#include "components/mapping/depth_integrator.h"
+#include "components/mapping/pose_buffer.h"
+#include "components/mapping/voxel_map.h"
+#include "components/planning/cost_policy.h"
+#include "components/planning/exploration_manager.h"
+#include "components/trajectory/poly_trajectory.h"
+#include "components/trajectory/trajectory_planner.h"
+
+namespace sage::explorer {
+
+struct ExplorerConfig {
+  mapping::VoxelMapConfig map;  // the task box comes from the mission
+  mapping::DepthIntegratorConfig integrator;
+  mapping::PoseBufferConfig poses;
+  planning::ExplorationManagerConfig exploration;
+  trajectory::TrajectoryPlannerConfig trajectory;
+  double replan_period_s = 3.0;
+  double frontier_change_fraction = 0.25;
+  double min_replan_interval_s = 0.2;
+  double end_margin_s = 0.05;
+  double future_offset_fast_s = 0.05;  // previous plan < fast_plan_ms
+  double future_offset_mid_s = 0.1;    // previous plan < slow_plan_ms
+  double future_offset_slow_s = 0.2;
+  double fast_plan_ms = 50.0;
+  double slow_plan_ms = 200.0;
+  double retry_interval_s = 0.5;
+  int max_consecutive_failures = 40;
+  double start_free_radius_m = 0.5;  // box around the first pose marked FREE (the vehicle)
+  double mission_time_limit_s = 0.0;  // 0 = none; FAILED past this
+};
+void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d);
+
+// Same values as the IDL MissionStatus_Constants.
+enum class State : uint8_t {
+  kIdle = 0,
+  kInit = 1,
+  kWaitTrigger = 2,
+  kPlanTraj = 3,
+  kExecTraj = 4,
+  kFinished = 5,
+  kStopped = 6,
+  kFailed = 7
+};
+std::string_view to_string(State s);
+
+struct Mission {
+  std::string id = "mission";
+  std::string planner = "falcon";
+  std::string query;
+  Eigen::Vector3d box_min_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d box_max_m = Eigen::Vector3d::Zero();
+};
+
+struct ExplorerStatus {
+  State state = State::kIdle;
+  std::string mission_id, planner, query, message;
+  double elapsed_s = 0.0;
+  double explored_m3 = 0.0;
+  uint32_t frontier_count = 0;
+  uint32_t replan_count = 0;
+  double last_replan_ms = 0.0;                  // steady clock, whole cycle
+  std::vector<planning::StageTime> last_stages;  // of the latest replan
+  uint64_t frames_integrated = 0;
+  uint64_t frames_rejected = 0;
+};
+
+struct ExplorerStep {
+  std::optional<trajectory::PolyTrajectory> trajectory;  // publish when set
+  bool replanned = false;
+  bool state_changed = false;
+  std::string reason;  // replan trigger, for logs
+};
+
+class Explorer {
+ public:
+  // `planning_clock` measures plan durations for the future offset; must outlive the explorer.
+  static common::Result<Explorer> create(const ExplorerConfig& config,
+                                         const common::Clock& planning_clock);
+
+  Explorer(Explorer&&) = default;
+  Explorer& operator=(Explorer&&) = default;
+
+  // Errors: a mission while one runs, an empty / non-finite task box, an unknown planner
+  // (falcon only until the SAGE policies exist: pass `policy` to override).
+  common::Status start(const Mission& mission, common::Time now,
+                       std::unique_ptr<planning::CostPolicy> policy = nullptr);
+  // Stops the running mission: returns a stop trajectory from the current command.
+  std::optional<trajectory::PolyTrajectory> stop(common::Time now, const std::string& why);
+
+  // Errors are bad input (logged once by the caller); the explorer state is unchanged.
+  common::Status on_odometry(const common::Odometry& odom);
+  common::Status on_camera_info(const common::PinholeIntrinsics& K, common::Time stamp);
+  // Integrates the frame when a mission runs (else ignored). Rejections (stamp mismatch, no
+  // pose, ...) are errors and leave the map unchanged.
+  common::Status on_depth(const common::Image& depth, common::Time stamp);
+
+  ExplorerStep step(common::Time now);
+
+  const ExplorerStatus& status() const { return status_; }
+  State state() const { return status_.state; }
+  bool running() const;
+  const mapping::VoxelMap* map() const { return map_.get(); }
+  const planning::ExplorationManager* manager() const { return manager_.get(); }
+  const std::optional<planning::CycleResult>& last_cycle() const { return last_cycle_; }
+  const std::optional<trajectory::PolyTrajectory>& current_trajectory() const {
+    return trajectory_;
+  }
+  const ExplorerConfig& config() const { return config_; }
+
+ private:
+  Explorer(const ExplorerConfig& config, const common::Clock& clock, mapping::PoseBuffer poses)
+      : config_(config), clock_(&clock), poses_(std::move(poses)) {}
+
+  void set_state(State s, const std::string& message, ExplorerStep& out);
+  std::optional<std::string> replan_trigger(common::Time now) const;
+  void replan(common::Time now, ExplorerStep& out, std::vector<planning::StageTime> stages);
+  trajectory::PolyTrajectory stop_trajectory(common::Time now);
+
+  ExplorerConfig config_;
+  const common::Clock* clock_;
+  mapping::PoseBuffer poses_;
+  std::unique_ptr<mapping::VoxelMap> map_;
+  std::unique_ptr<mapping::DepthIntegrator> integrator_;
+  std::unique_ptr<planning::ExplorationManager> manager_;
+  std::unique_ptr<trajectory::TrajectoryPlanner> planner_;
+  std::unique_ptr<planning::CostPolicy> policy_;
+  std::optional<common::PinholeIntrinsics> K_;
+  common::Time K_stamp_;
+  std::optional<common::Odometry> odom_;
+  bool map_dirty_ = false;
+  bool bubble_done_ = false;
+  common::Time mission_start_;
+  common::Time last_plan_;
+  common::Time next_retry_;
+  bool have_plan_ = false;
+  double last_plan_duration_ms_ = 0.0;  // on the planning clock
+  int failures_ = 0;
+  uint32_t next_trajectory_id_ = 1;
+  std::optional<trajectory::PolyTrajectory> trajectory_;
+  std::optional<planning::CycleResult> last_cycle_;
+  std::vector<std::pair<planning::FrontierId, int64_t>> goal_frontiers_;  // id, voxel count
+  ExplorerStatus status_;
+};
+
+}  // namespace sage::explorer

@@ -1,0 +1,201 @@
+// Explorer state machine: input validation, mission life cycle, and closed-loop missions in
+// analytic scenes with a perfectly tracking vehicle (odometry = commanded trajectory).
+#include "components/explorer/explorer.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "components/common/geometry.h"
+#include "components/mapping/reference_voxel_map.h"
+
+namespace sage::explorer {
+namespace {
+
+using Eigen::Vector3d;
+using common::Time;
+
+ExplorerConfig test_config() {
+  ExplorerConfig c;
+  c.exploration.frontier.cluster_min_voxels = 30;
+  c.map.pixel_stride = 2;
+  return c;
+}
+
+common::PinholeIntrinsics small_camera() {
+  common::PinholeIntrinsics K;
+  K.width = 160;
+  K.height = 120;
+  K.fx = K.fy = 80;
+  K.cx = 79.5;
+  K.cy = 59.5;
+  return K;
+}
+
+common::Odometry odom_at(Time t, const Vector3d& p, double yaw) {
+  common::Odometry o;
+  o.stamp = t;
+  o.T_world_body.position = p;
+  o.T_world_body.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Vector3d::UnitZ()));
+  return o;
+}
+
+TEST(Explorer, MissionLifeCycleAndBadInput) {
+  common::ManualClock clock(Time::from_seconds(1));
+  auto e = Explorer::create(test_config(), clock);
+  ASSERT_TRUE(e.ok()) << e.error().message;
+  EXPECT_EQ(e->state(), State::kIdle);
+  Mission m;
+  m.box_min_m = Vector3d(0, 0, 0);
+  m.box_max_m = Vector3d(0, 5, 3);  // empty in x
+  EXPECT_FALSE(e->start(m, Time::from_seconds(1)).ok());
+  m.box_max_m = Vector3d(5, 5, 3);
+  m.planner = "sage";
+  auto s = e->start(m, Time::from_seconds(1));
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("sage"), std::string::npos);
+  m.planner = "falcon";
+  ASSERT_TRUE(e->start(m, Time::from_seconds(1)).ok());
+  EXPECT_EQ(e->state(), State::kInit);
+  EXPECT_FALSE(e->start(m, Time::from_seconds(1)).ok());  // already running
+  // A depth frame before camera info is an error and changes nothing.
+  common::Image depth = common::Image::create(160, 120, common::Encoding::kDepth32FC1);
+  EXPECT_FALSE(e->on_depth(depth, Time::from_seconds(1)).ok());
+  EXPECT_FALSE(e->on_odometry(odom_at(Time::from_seconds(1), Vector3d(NAN, 0, 0), 0)).ok());
+  common::PinholeIntrinsics bad = small_camera();
+  bad.fx = -1;
+  EXPECT_FALSE(e->on_camera_info(bad, Time()).ok());
+  // Without inputs the mission stays in INIT.
+  auto st = e->step(Time::from_seconds(2));
+  EXPECT_FALSE(st.trajectory);
+  EXPECT_EQ(e->state(), State::kInit);
+  e->stop(Time::from_seconds(3), "operator");
+  EXPECT_EQ(e->state(), State::kStopped);
+  EXPECT_EQ(e->status().message, "operator");
+}
+
+struct MissionOutcome {
+  State state = State::kIdle;
+  double sim_s = 0.0;
+  double explored_m3 = 0.0;
+  double free_m3 = 0.0;        // ground-truth free space (inside the room, outside solids)
+  double known_free_m3 = 0.0;  // ... of it known to the map
+  uint32_t replans = 0;
+  double min_clearance_m = 1e9;  // of the flown positions to the scene's walls and solids
+  Vector3d final_position = Vector3d::Zero();
+};
+
+double clearance(const mapping::testing::Scene& scene, const Vector3d& p) {
+  double d = 1e9;
+  const auto& r = *scene.room;
+  for (int a = 0; a < 3; ++a) d = std::min({d, p[a] - r.min[a], r.max[a] - p[a]});
+  for (const auto& s : scene.solids) {
+    const Vector3d q = p.cwiseMax(s.min).cwiseMin(s.max);
+    d = std::min(d, (p - q).norm());
+  }
+  return d;
+}
+
+MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min,
+                   const Vector3d& box_max, const Vector3d& start, double max_s) {
+  common::ManualClock clock(Time::from_seconds(100));
+  auto cfg = test_config();
+  auto e = std::move(Explorer::create(cfg, clock)).value();
+  const auto K = small_camera();
+  const Eigen::Isometry3d T_body_camera =
+      std::move(mapping::DepthIntegrator::create(cfg.integrator)).value().T_body_camera();
+  Mission m;
+  m.box_min_m = box_min;
+  m.box_max_m = box_max;
+  const Time t_start = Time::from_seconds(100);
+  EXPECT_TRUE(e.start(m, t_start).ok());
+  EXPECT_TRUE(e.on_camera_info(K, Time()).ok());
+  std::optional<trajectory::PolyTrajectory> traj;
+  MissionOutcome out;
+  Vector3d p = start;
+  double yaw = 0.3;
+  const double dt = 1.0 / 30.0;
+  for (int tick = 0; tick * dt < max_s; ++tick) {
+    const Time t = t_start + common::Duration::from_seconds(tick * dt);
+    clock.set(t);
+    if (traj && t >= traj->t0) {
+      const auto sp = traj->sample(t);
+      p = sp.position;
+      yaw = sp.yaw_rad;
+    }
+    out.min_clearance_m = std::min(out.min_clearance_m, clearance(scene, p));
+    EXPECT_TRUE(e.on_odometry(odom_at(t, p, yaw)).ok());
+    if (tick % 2 == 0) {
+      Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
+      T_wb.linear() = Eigen::AngleAxisd(yaw, Vector3d::UnitZ()).toRotationMatrix();
+      T_wb.translation() = p;
+      const auto img = mapping::testing::render_depth(scene, K, T_wb * T_body_camera);
+      auto s = e.on_depth(img, t);
+      EXPECT_TRUE(s.ok()) << s.error().message;
+    }
+    auto st = e.step(t);
+    if (st.trajectory) traj = st.trajectory;
+    if (!e.running()) {
+      out.sim_s = (t - t_start).seconds();
+      break;
+    }
+  }
+  out.state = e.state();
+  out.explored_m3 = e.status().explored_m3;
+  out.replans = e.status().replan_count;
+  out.final_position = p;
+  const auto& map = *e.map();
+  int64_t free_voxels = 0, known_free = 0;
+  for (int k = 0; k < map.dims().z(); ++k) {
+    for (int j = 0; j < map.dims().y(); ++j) {
+      for (int i = 0; i < map.dims().x(); ++i) {
+        const Vector3d c = map.center_of({i, j, k});
+        if (clearance(scene, c) <= 0.0) continue;
+        ++free_voxels;
+        known_free += map.state({i, j, k}) != mapping::VoxelState::kUnknown ? 1 : 0;
+      }
+    }
+  }
+  out.free_m3 = static_cast<double>(free_voxels) * std::pow(map.resolution_m(), 3);
+  out.known_free_m3 = static_cast<double>(known_free) * std::pow(map.resolution_m(), 3);
+  return out;
+}
+
+mapping::testing::Scene two_rooms() {
+  mapping::testing::Scene scene;
+  scene.room = {Vector3d(0, 0, 0), Vector3d(10, 5, 2.6)};
+  scene.solids.push_back({Vector3d(4.9, 0, 0), Vector3d(5.1, 3.6, 2.6)});  // wall, 1.2 m door
+  scene.solids.push_back({Vector3d(4.9, 4.8, 0), Vector3d(5.1, 5, 2.6)});
+  scene.solids.push_back({Vector3d(7.5, 1.0, 0), Vector3d(8.3, 1.8, 0.8)});  // a table
+  scene.solids.push_back({Vector3d(1.0, 3.5, 0), Vector3d(1.6, 4.1, 1.8)});  // a cupboard
+  return scene;
+}
+
+TEST(ExplorerMission, TwoRoomsFinishesCoveredWithoutCollision) {
+  const auto r = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
+                     Vector3d(2, 2, 1.2), 300.0);
+  std::printf("two rooms: %s after %.1f s sim, %u replans, explored %.1f m^3, known free %.1f of "
+              "%.1f m^3, min clearance %.2f m\n",
+              std::string(to_string(r.state)).c_str(), r.sim_s, r.replans, r.explored_m3,
+              r.known_free_m3, r.free_m3, r.min_clearance_m);
+  EXPECT_EQ(r.state, State::kFinished) << to_string(r.state);
+  EXPECT_GE(r.known_free_m3, 0.95 * r.free_m3) << r.known_free_m3 << " of " << r.free_m3;
+  EXPECT_GT(r.min_clearance_m, 0.2);  // never closer than 0.2 m to a surface
+  EXPECT_GT(r.replans, 3u);
+  EXPECT_LT(r.sim_s, 300.0);
+}
+
+TEST(ExplorerMission, SameInputsSameMission) {
+  const auto a = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
+                     Vector3d(2, 2, 1.2), 120.0);
+  const auto b = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
+                     Vector3d(2, 2, 1.2), 120.0);
+  EXPECT_EQ(a.replans, b.replans);
+  EXPECT_EQ(a.sim_s, b.sim_s);
+  EXPECT_EQ(a.explored_m3, b.explored_m3);
+  EXPECT_EQ(a.final_position, b.final_position);
+}
+
+}  // namespace
+}  // namespace sage::explorer
