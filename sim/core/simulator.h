@@ -74,6 +74,8 @@ class Simulator {
   int32_t collisions() const;
   double explored_gt_m3() const { return observed_->explored_gt_m3(); }
   double reachable_m3() const { return grid_.reachable_m3(); }
+  // Observed reachable voxels / reachable voxels (the coverage of the mission).
+  double reachable_covered() const { return observed_->reachable_fraction(); }
 
   // The instant simulation time starts at (0 means "unset" to ROS tools).
   static common::Time epoch() { return common::Time::from_seconds(1.0); }

@@ -162,6 +162,7 @@ common::Result<MissionMetrics> compute_mission_metrics(const MissionInputs& in,
   m.explored_m3 = in.explored_m3;
   m.explored_gt_m3 = in.explored_gt_m3;
   m.reachable_m3 = in.reachable_m3;
+  m.reachable_covered = in.reachable_covered;
   m.total = static_cast<int32_t>(in.targets.size());
   for (double thr : config.thresholds_m) {
     m.thresholds.push_back(threshold_metrics(in.trajectory, in.targets, thr, start));

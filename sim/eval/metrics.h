@@ -100,6 +100,7 @@ struct MissionInputs {
   double explored_m3 = 0.0;       // the planner's explored (known) volume
   double explored_gt_m3 = 0.0;    // ObservedVolume::explored_gt_m3()
   double reachable_m3 = 0.0;      // GroundTruthGrid::reachable_m3()
+  double reachable_covered = 0.0;  // ObservedVolume::reachable_fraction(), 0..1
   std::vector<double> replan_ms;  // planner replanning times
 };
 
@@ -112,6 +113,7 @@ struct MissionMetrics {
   double explored_m3 = 0.0;
   double explored_gt_m3 = 0.0;
   double reachable_m3 = 0.0;
+  double reachable_covered = 0.0;  // observed fraction of the reachable volume
   int32_t total = 0;                         // relevant instances
   std::vector<ThresholdMetrics> thresholds;  // config order
   SampleStats replan_ms;

@@ -127,6 +127,7 @@ RunResult make_run_result(std::string scene, std::string query, std::string plan
   r.explored_m3 = m.explored_m3;
   r.explored_gt_m3 = m.explored_gt_m3;
   r.reachable_m3 = m.reachable_m3;
+  r.reachable_covered = m.reachable_covered;
   r.wall_s = m.wall_s;
   for (const ThresholdMetrics& t : m.thresholds) {
     r.thresholds.push_back({t.threshold_m, t.t_first_s, t.within_at_start, t.reached});
@@ -169,6 +170,16 @@ std::vector<SummaryRow> summarize(const std::vector<RunResult>& runs,
       row.explored_m3 += r->explored_m3 / n;
       row.explored_gt_m3 += r->explored_gt_m3 / n;
       row.reachable_m3 += r->reachable_m3 / n;
+      row.reachable_covered += r->reachable_covered / n;
+      row.min_reachable_covered = r == g.front() ? r->reachable_covered
+                                                 : std::min(row.min_reachable_covered,
+                                                            r->reachable_covered);
+      if (r->replan_ms.p95) {
+        row.replan_p95_ms = std::max(row.replan_p95_ms.value_or(0.0), *r->replan_ms.p95);
+      }
+      if (r->replan_ms.max) {
+        row.replan_max_ms = std::max(row.replan_max_ms.value_or(0.0), *r->replan_ms.max);
+      }
       row.wall_s += r->wall_s / n;
       row.total += r->total / n;
     }
@@ -219,6 +230,7 @@ Json to_json(const RunResult& r) {
   j["explored_m3"] = real(r.explored_m3);
   j["explored_gt_m3"] = real(r.explored_gt_m3);
   j["reachable_m3"] = real(r.reachable_m3);
+  j["reachable_covered"] = real(r.reachable_covered);
   j["wall_s"] = real(r.wall_s);
   Json t_first = Json::object(), at_start = Json::object(), reached = Json::object();
   for (const ThresholdOutcome& t : r.thresholds) {
@@ -250,6 +262,8 @@ Json to_json(const SummaryRow& s) {
   j["explored_m3"] = real(s.explored_m3);
   j["explored_gt_m3"] = real(s.explored_gt_m3);
   j["reachable_m3"] = real(s.reachable_m3);
+  j["reachable_covered"] = real(s.reachable_covered);
+  j["min_reachable_covered"] = real(s.min_reachable_covered);
   j["wall_s"] = real(s.wall_s);
   Json t_first = Json::object(), t_n = Json::object(), at_start = Json::object(),
        reached = Json::object(), all = Json::object();
@@ -309,6 +323,7 @@ common::Result<std::vector<RunResult>> parse_runs_json(std::string_view text) {
     rd.read("explored_m3", r.explored_m3);
     rd.read("explored_gt_m3", r.explored_gt_m3);
     rd.read("reachable_m3", r.reachable_m3);
+    rd.read("reachable_covered", r.reachable_covered);
     rd.read("wall_s", r.wall_s);
     rd.read("total", r.total);
     const Json* t_first = rd.get("t_first_s");
@@ -412,6 +427,20 @@ std::string markdown_table(const std::vector<SummaryRow>& rows) {
          << " |";
     }
     os << "\n";
+  }
+  return os.str();
+}
+
+std::string coverage_table(const std::vector<SummaryRow>& rows) {
+  std::ostringstream os;
+  os << "| Map | Query | Method | Runs | Done | Coll. | Cov. (%) | Cov. min (%) | Replan p95 (ms) "
+        "| Replan max (ms) |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
+  const auto opt = [](const std::optional<double>& v) { return v ? fixed(*v, 1) : "--"; };
+  for (const SummaryRow& r : rows) {
+    os << "| " << r.scene << " | " << r.query << " | " << r.planner << " | " << r.runs << " | "
+       << r.completed << " | " << fixed(r.collisions, 1) << " | "
+       << fixed(100.0 * r.reachable_covered, 1) << " | " << fixed(100.0 * r.min_reachable_covered, 1)
+       << " | " << opt(r.replan_p95_ms) << " | " << opt(r.replan_max_ms) << " |\n";
   }
   return os.str();
 }

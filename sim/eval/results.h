@@ -5,12 +5,13 @@
 // JSON document (keys in this order; thresholds keyed "1.0", "1.5"):
 //   {"runs": [{"scene", "query", "planner", "trial", "seed", "completed", "collisions",
 //              "duration_s", "path_m", "explored_m3", "explored_gt_m3", "reachable_m3",
+//              "reachable_covered" (observed fraction of the reachable volume, 0..1),
 //              "wall_s", "t_first_s": {"1.0": x|null, ...}, "t_first_at_start": {"1.0": b},
 //              "reached": {"1.0": n, ...}, "total": T,
 //              "replan_ms": {"mean": x|null, "p95": x|null, "max": x|null}}],
 //    "summary": [{"scene", "query", "planner", "runs", "completed", "collisions",
 //                 "duration_s", "path_m", "explored_m3", "explored_gt_m3", "reachable_m3",
-//                 "wall_s", "t_first_s": {..: mean|null}, "t_first_n": {..: runs with a
+//                 "reachable_covered", "min_reachable_covered", "wall_s", "t_first_s": {..: mean|null}, "t_first_n": {..: runs with a
 //                 value}, "t_first_at_start": {..: runs within the threshold at start},
 //                 "reached": {..: mean}, "total": mean, "p_over_pf": x|null,
 //                 "all": {..: trials with every relevant instance reached}}]}
@@ -52,6 +53,7 @@ struct RunResult {
   double explored_m3 = 0.0;     // planner's figure
   double explored_gt_m3 = 0.0;  // ground truth (ObservedVolume)
   double reachable_m3 = 0.0;
+  double reachable_covered = 0.0;  // observed fraction of the reachable volume, 0..1
   double wall_s = 0.0;
   std::vector<ThresholdOutcome> thresholds;  // increasing threshold_m
   int32_t total = 0;                         // relevant instances
@@ -76,7 +78,9 @@ struct SummaryRow {
   int32_t completed = 0;    // runs
   double collisions = 0.0;  // mean
   double duration_s = 0.0, path_m = 0.0, explored_m3 = 0.0, explored_gt_m3 = 0.0;
-  double reachable_m3 = 0.0, wall_s = 0.0;  // means
+  double reachable_m3 = 0.0, reachable_covered = 0.0, wall_s = 0.0;  // means
+  double min_reachable_covered = 0.0;  // worst run
+  std::optional<double> replan_p95_ms, replan_max_ms;  // worst run
   std::vector<ThresholdSummary> thresholds;
   double total = 0.0;  // mean
   // Mean path / the reference planner's mean path on the same scene: its group with the same
@@ -114,5 +118,8 @@ common::Status write_results_json(const std::string& path, const std::vector<Run
 // run reached a relevant object. R/T = mean reached (1 decimal) / total. Two decimals
 // elsewhere.
 std::string markdown_table(const std::vector<SummaryRow>& rows);
+// Mission quality per group: Map | Query | Method | Runs | Done | Coll. | Cov. (mean observed
+// fraction of the reachable volume, %) | Cov. min | Replan p95 (ms, worst run) | Replan max.
+std::string coverage_table(const std::vector<SummaryRow>& rows);
 
 }  // namespace sage::sim::eval

@@ -82,7 +82,7 @@ TEST(EvalResultsJson, ShapeAndKeyOrder) {
   EXPECT_EQ(keys, (std::vector<std::string>{
                       "scene", "query", "planner", "trial", "seed", "completed", "collisions",
                       "duration_s", "path_m", "explored_m3", "explored_gt_m3", "reachable_m3",
-                      "wall_s", "t_first_s", "t_first_at_start", "reached", "total", "replan_ms"}));
+                      "reachable_covered", "wall_s", "t_first_s", "t_first_at_start", "reached", "total", "replan_ms"}));
   EXPECT_EQ(r["t_first_s"]["1.0"], 5.0);
   EXPECT_EQ(r["t_first_s"]["1.5"], 3.0);
   EXPECT_EQ(r["reached"]["1.0"], 11);
@@ -90,7 +90,8 @@ TEST(EvalResultsJson, ShapeAndKeyOrder) {
   EXPECT_EQ(r["replan_ms"]["mean"], 12.346);  // rounded to 1e-3
   const auto& s = doc["summary"][0];
   for (const char* k : {"scene", "query", "planner", "runs", "duration_s", "path_m", "explored_m3",
-                        "explored_gt_m3", "reachable_m3", "t_first_s", "t_first_n", "reached",
+                        "explored_gt_m3", "reachable_m3", "reachable_covered",
+                        "min_reachable_covered", "t_first_s", "t_first_n", "reached",
                         "total", "p_over_pf", "all"}) {
     EXPECT_TRUE(s.contains(k)) << k;
   }
@@ -139,5 +140,31 @@ TEST(EvalMarkdownTable, PaperColumns) {
       << md;
 }
 
+}  // namespace
+}  // namespace sage::sim::eval
+
+namespace sage::sim::eval {
+namespace {
+TEST(EvalCoverageTable, MeanMinAndWorstReplanPerGroup) {
+  RunResult a, b;
+  a.scene = b.scene = "s";
+  a.query = b.query = "chair";
+  a.planner = b.planner = "falcon";
+  a.completed = true;
+  a.reachable_covered = 0.99;
+  b.reachable_covered = 0.95;
+  a.replan_ms.p95 = 12.0;
+  b.replan_ms.p95 = 20.0;
+  b.replan_ms.max = 31.0;
+  const auto rows = summarize({a, b});
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_DOUBLE_EQ(rows[0].reachable_covered, 0.97);
+  EXPECT_DOUBLE_EQ(rows[0].min_reachable_covered, 0.95);
+  EXPECT_EQ(rows[0].replan_p95_ms, 20.0);
+  const std::string t = coverage_table(rows);
+  EXPECT_NE(t.find("| s | chair | falcon | 2 | 1 | 0.0 | 97.0 | 95.0 | 20.0 | 31.0 |"),
+            std::string::npos)
+      << t;
+}
 }  // namespace
 }  // namespace sage::sim::eval

@@ -15,6 +15,7 @@
 #include "components/common/args.h"
 #include "components/common/log.h"
 #include "sim/eval/results.h"
+#include "sim/scene/scene.h"
 #include "tests/harness/process_group.h"
 
 namespace {
@@ -25,7 +26,9 @@ headings, through the real processes over DDS, and scores them as the paper does
   --scene S        scene spec (repeatable): builtin:<name> | gen:<seed> | procthor:<file>[,assets=<db>]
   --query Q        text query (repeatable), e.g. chair
   --targets A,B    explicit target categories for every query (default: from the query)
-  --planner P      scripted (repeatable); falcon | sage | semantics arrive with issues 4/7 and 6/7
+  --planner P      falcon | scripted (repeatable); sage | semantics arrive with issue 6/7.
+                   falcon = sage-explorer (the FALCON planner); scripted = a seeded room tour
+                   that reads the scene (the evaluator's test driver, not an explorer)
   --trials N       trials per combination (1); trial k uses seed K + k
   --seed K         base seed (0)
   --max-mission-s  time limit per mission (600)
@@ -39,7 +42,24 @@ struct PlannerProcess {
 
 std::optional<PlannerProcess> planner_process(const std::string& p) {
   if (p == "scripted") return PlannerProcess{"sage-scripted-planner", "sage-scripted-planner"};
+  if (p == "falcon") return PlannerProcess{"sage-explorer", "sage-explorer"};
   return std::nullopt;
+}
+
+// Arguments of the planner process for one mission. The explorer gets what an operator gives
+// it (the task box, planner, query), never the scene.
+std::vector<std::string> planner_args(const std::string& planner, const std::string& scene,
+                                      const std::string& query, const std::string& name,
+                                      uint64_t seed) {
+  if (planner == "scripted") return {"--scene", scene, "--seed", std::to_string(seed), "--lockstep"};
+  auto loaded = sage::sim::load_scene(scene);
+  if (!loaded.ok()) throw std::invalid_argument(loaded.error().message);
+  const auto& b = loaded->task_box;
+  char box[256];
+  std::snprintf(box, sizeof(box), "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f", b.min.x(), b.min.y(), b.min.z(),
+                b.max.x(), b.max.y(), b.max.z());
+  return {"--start",  "--box", box,   "--planner",   planner,         "--query",
+          query,      "--id",  name,  "--lockstep",  "--exit-when-done"};
 }
 
 std::string sanitize(std::string s) {
@@ -94,13 +114,13 @@ int main(int argc, char** argv) {
     }
     if (scenes.empty()) scenes.push_back("builtin:apartment");
     if (queries.empty()) queries.push_back("chair");
-    if (planners.empty()) planners.push_back("scripted");
+    if (planners.empty()) planners.push_back("falcon");
     if (trials < 1) throw std::invalid_argument("--trials must be >= 1");
     for (const auto& p : planners) {
       if (!planner_process(p)) {
         throw std::invalid_argument("planner '" + p +
-                                    "' is not built yet (falcon: issue 4/7; sage, semantics: "
-                                    "issue 6/7); available: scripted");
+                                    "' is not built yet (sage, semantics: "
+                                    "issue 6/7); available: falcon, scripted");
       }
     }
     const std::string bin = self_bin_dir();
@@ -138,7 +158,7 @@ int main(int argc, char** argv) {
             }
             auto& simp = group.start(bin + "/sage-sim", sim_args);
             auto& plan = group.start(bin + "/" + pp.binary,
-                                     {"--scene", scene, "--seed", std::to_string(s), "--lockstep"});
+                                     planner_args(planner, scene, query, name, s));
             const auto t0 = std::chrono::steady_clock::now();
             auto r = simp.wait(std::chrono::seconds(static_cast<int>(std::stod(max_mission_s)) * 3 + 120));
             plan.terminate();
@@ -178,7 +198,9 @@ int main(int argc, char** argv) {
       log->error("{}", st.error().message);
       return 1;
     }
-    const std::string table = sim::eval::markdown_table(sim::eval::summarize(runs));
+    const auto summary = sim::eval::summarize(runs);
+    const std::string table =
+        sim::eval::markdown_table(summary) + "\n" + sim::eval::coverage_table(summary);
     const auto md = out_path.parent_path() / (out_path.stem().string() + ".md");
     std::ofstream(md) << table;
     std::filesystem::remove_all(work);

@@ -375,6 +375,7 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
   in.explored_m3 = explored_m3;
   in.explored_gt_m3 = sim.explored_gt_m3();
   in.reachable_m3 = sim.reachable_m3();
+  in.reachable_covered = sim.reachable_covered();
   in.replan_ms = replan_ms;
   auto metrics = eval::compute_mission_metrics(in);
   if (!metrics.ok()) {

@@ -1,0 +1,102 @@
+// sage-explorer: the exploration process (map, frontiers, FALCON planner, trajectories).
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "components/common/args.h"
+#include "components/common/config.h"
+#include "components/common/log.h"
+#include "components/explorer_node/explorer_node.h"
+#include "components/mission/mission.h"
+
+namespace {
+constexpr const char* kHelp = R"(usage: sage-explorer [options]
+Explores the task box: integrates depth into the voxel map, plans FALCON coverage paths
+(ATSP over zones, SOP over frontier viewpoints) and publishes trajectories, mission status,
+markers and the OctoMap. Missions start by a MissionCommand START (./sage mission start) or
+with --start at the first odometry.
+  --config FILE      explorer YAML (ExplorerConfig; unknown keys are errors); default: built-in
+                     simulator values (EPEE camera, v 2 m/s, a 3 m/s^2)
+  --section S        YAML section holding the config (default: the whole file)
+  --print-config     print the configuration with units and exit
+  --start            start a mission at the first odometry, with:
+    --box X0,Y0,Z0,X1,Y1,Z1   task box, m, world ENU (required with --start)
+    --planner P      falcon (default; sage | semantics arrive with issue 6/7)
+    --query Q        text query (recorded; the falcon planner ignores it)
+    --id NAME        mission id (default "mission")
+  --lockstep         take part in the simulator's lockstep protocol
+  --exit-when-done   exit when the mission has ended (in lockstep: once the sim has gone)
+  --map-out FILE.bt  write the occupancy map as an OctoMap .bt when the mission ends
+  --domain/--tag/--dds-config   DDS settings (else SAGE_DDS_* environment)
+)";
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace sage;  // NOLINT: a short main
+  std::vector<std::string> args(argv + 1, argv + argc);
+  auto log = common::logger("sage-explorer");
+  try {
+    auto dds = transport::DomainOptions::from_environment();
+    dds.consume_flags(args);
+    explorer::ExplorerNodeOptions o;
+    std::string config_file, section, box;
+    bool start = false, print_config = false;
+    explorer::Mission mission;
+    for (common::ArgCursor a(args); a.next();) {
+      if (a.is_help()) {
+        std::cout << kHelp;
+        return 0;
+      } else if (a.is("--config")) {
+        config_file = a.value();
+      } else if (a.is("--section")) {
+        section = a.value();
+      } else if (a.is("--print-config")) {
+        print_config = true;
+      } else if (a.is("--start")) {
+        start = true;
+      } else if (a.is("--box")) {
+        box = a.value();
+      } else if (a.is("--planner")) {
+        mission.planner = a.value();
+      } else if (a.is("--query")) {
+        mission.query = a.value();
+      } else if (a.is("--id")) {
+        mission.id = a.value();
+      } else if (a.is("--lockstep")) {
+        o.lockstep = true;
+      } else if (a.is("--exit-when-done")) {
+        o.exit_when_done = true;
+      } else if (a.is("--map-out")) {
+        o.map_out = a.value();
+      } else {
+        a.unknown();
+      }
+    }
+    if (!config_file.empty()) {
+      auto c = common::load_config_file<explorer::ExplorerConfig>(config_file, section);
+      if (!c.ok()) throw std::invalid_argument(c.error().message);
+      o.config = *c;
+    }
+    if (print_config) {
+      std::cout << common::describe_config(o.config) << "\n";
+      return 0;
+    }
+    if (start) {
+      if (box.empty()) throw std::invalid_argument("--start needs --box X0,Y0,Z0,X1,Y1,Z1");
+      auto b = mission::parse_task_box(box);
+      if (!b.ok()) throw std::invalid_argument("--box: " + b.error().message);
+      if (auto p = mission::parse_planner(mission.planner); !p.ok()) {
+        throw std::invalid_argument("--planner: " + p.error().message);
+      }
+      mission.box_min_m = b->min_m;
+      mission.box_max_m = b->max_m;
+      o.start = mission;
+    } else if (!box.empty()) {
+      throw std::invalid_argument("--box is only used with --start");
+    }
+    return explorer::run_explorer_node(o, dds);
+  } catch (const std::exception& e) {
+    log->error("{}", e.what());
+    return 2;
+  }
+}

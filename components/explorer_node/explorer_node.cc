@@ -1,0 +1,384 @@
+#include "components/explorer_node/explorer_node.h"
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <thread>
+#include <vector>
+
+#include "components/common/geometry.h"
+#include "components/common/log.h"
+#include "components/mapping/octomap_io.h"
+#include "components/mapping_dds/octomap_publisher.h"
+#include "components/mission/mission.h"
+#include "components/transport/convert.h"
+#include "components/transport/endpoint.h"
+#include "components/transport/sequence.h"
+#include "components/transport/topics.h"
+#include "components/transport/waitset.h"
+#include "sim/lockstep/lockstep.h"
+
+namespace sage::explorer {
+
+namespace {
+
+using common::Time;
+using transport::borrow;
+using transport::view_string;
+
+const std::string kNode = "sage-explorer";
+const std::string kWorld = "world";
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop = true; }
+
+// CameraInfo -> intrinsics (k = [fx 0 cx; 0 fy cy; 0 0 1]); validated by the explorer.
+common::PinholeIntrinsics intrinsics(const sensor_msgs_msg_dds__CameraInfo_& m) {
+  common::PinholeIntrinsics K;
+  K.width = static_cast<int>(m.width);
+  K.height = static_cast<int>(m.height);
+  K.fx = m.k[0];
+  K.cx = m.k[2];
+  K.fy = m.k[4];
+  K.cy = m.k[5];
+  return K;
+}
+
+// Owns the strings / sequences a MarkerArray borrows until it is written.
+class MarkerBuilder {
+ public:
+  explicit MarkerBuilder(Time stamp) : stamp_(stamp) {}
+
+  void add(const std::string& ns, int32_t id, int32_t type, double scale, float r, float g,
+           float b, const std::vector<Eigen::Vector3d>& points) {
+    ns_.push_back(std::make_unique<std::string>(ns));
+    auto pts = std::make_unique<std::vector<geometry_msgs_msg_dds__Point_>>();
+    for (const auto& p : points) pts->push_back({p.x(), p.y(), p.z()});
+    visualization_msgs_msg_dds__Marker_ m;
+    std::memset(&m, 0, sizeof(m));
+    m.header.stamp = transport::to_msg(stamp_);
+    m.header.frame_id = borrow(kWorld);
+    m.ns = borrow(*ns_.back());
+    m.id = id;
+    m.type = type;
+    m.action = visualization_msgs_msg_dds__Marker_Constants_ADD;
+    m.pose.orientation.w = 1.0;
+    m.scale = {scale, scale, scale};
+    m.color = {r, g, b, 1.0f};
+    m.text = borrow(empty_);
+    m.texture_resource = borrow(empty_);
+    m.mesh_resource = borrow(empty_);
+    m.texture.header.frame_id = borrow(empty_);
+    m.texture.format = borrow(empty_);
+    transport::borrow(m.points, pts->data(), pts->size());
+    points_.push_back(std::move(pts));
+    markers_.push_back(m);
+  }
+  void delete_all() {
+    add("", 0, visualization_msgs_msg_dds__Marker_Constants_POINTS, 1.0, 0, 0, 0, {});
+    markers_.back().action = visualization_msgs_msg_dds__Marker_Constants_DELETEALL;
+  }
+  visualization_msgs_msg_dds__MarkerArray_ message() {
+    visualization_msgs_msg_dds__MarkerArray_ a;
+    std::memset(&a, 0, sizeof(a));
+    transport::borrow(a.markers, markers_.data(), markers_.size());
+    return a;
+  }
+
+ private:
+  Time stamp_;
+  const std::string empty_;
+  std::vector<std::unique_ptr<std::string>> ns_;
+  std::vector<std::unique_ptr<std::vector<geometry_msgs_msg_dds__Point_>>> points_;
+  std::vector<visualization_msgs_msg_dds__Marker_> markers_;
+};
+
+}  // namespace
+
+int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptions& dds) {
+  auto log = common::logger(kNode);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  // Lockstep: plan durations on the simulated clock (set to each odometry stamp), so they
+  // are 0 and the future offset is the same in every run. Real time: the wall clock.
+  common::ManualClock sim_clock;
+  common::WallClock wall_clock;
+  const common::Clock& planning_clock =
+      o.lockstep ? static_cast<const common::Clock&>(sim_clock) : wall_clock;
+  auto created = Explorer::create(o.config, planning_clock);
+  if (!created.ok()) {
+    log->error("{}", created.error().message);
+    return 2;
+  }
+  Explorer& ex = created.value();
+  log->info("configuration:\n{}", common::describe_config(o.config));
+
+  transport::Participant p(dds);
+  namespace t = transport::topics;
+  transport::Reader<sensor_msgs_msg_dds__Image_> depth_r(p, t::kDepth);
+  transport::Reader<sensor_msgs_msg_dds__CameraInfo_> info_r(p, t::kDepthInfo);
+  transport::Reader<nav_msgs_msg_dds__Odometry_> odom_r(p, t::kOdometry);
+  transport::Reader<sage_msgs_msg_dds__MissionCommand_> cmd_r(p, t::kMissionCommand);
+  transport::Reader<sage_msgs_msg_dds__Heartbeat_> hb_r(p, t::kLockstepHeartbeat);
+  transport::Writer<sage_msgs_msg_dds__Heartbeat_> hb_w(p, t::kLockstepHeartbeat);
+  transport::Writer<sage_msgs_msg_dds__Ack_> ack_w(p, t::kLockstepAck);
+  transport::Writer<sage_msgs_msg_dds__PolyTrajectory_> traj_w(p, t::kTrajectory);
+  transport::Writer<sage_msgs_msg_dds__MissionStatus_> status_w(p, t::kMissionStatus);
+  transport::Writer<visualization_msgs_msg_dds__MarkerArray_> markers_w(p, t::kMarkers);
+  auto octomap = mapping::OctomapPublisher::create(p, {});
+  if (!octomap.ok()) {
+    log->error("{}", octomap.error().message);
+    return 2;
+  }
+  transport::WaitSet ws(p);
+  for (auto* r : {&depth_r.raw(), &info_r.raw(), &odom_r.raw(), &cmd_r.raw(), &hb_r.raw()}) {
+    ws.attach(*r, 0);
+  }
+  common::RejectCounter depth_rejects(log, "depth image");
+  common::RejectCounter info_rejects(log, "camera info");
+  common::RejectCounter odom_rejects(log, "odometry");
+  common::RejectCounter cmd_rejects(log, "mission command");
+  sim::LockstepClient client;
+
+  uint32_t last_traj_id = 0;
+  std::optional<Time> now;  // newest odometry stamp: the explorer's time line
+  Time last_status = Time::from_nanoseconds(0);
+  bool status_sent = false;
+  bool ended = false;
+  bool pending_start = o.start.has_value();
+  uint64_t hb_seq = 0;
+  auto last_hb_wall = std::chrono::steady_clock::now() - std::chrono::hours(1);
+
+  auto publish_status = [&](Time stamp) {
+    const ExplorerStatus& s = ex.status();
+    sage_msgs_msg_dds__MissionStatus_ m;
+    std::memset(&m, 0, sizeof(m));
+    m.header.stamp = transport::to_msg(stamp);
+    m.header.frame_id = borrow(kWorld);
+    m.mission_id = borrow(s.mission_id);
+    m.state = static_cast<uint8_t>(s.state);
+    m.planner = borrow(s.planner);
+    m.query = borrow(s.query);
+    m.elapsed_s = s.elapsed_s;
+    m.explored_m3 = s.explored_m3;
+    m.frontier_count = s.frontier_count;
+    m.replan_count = s.replan_count;
+    m.last_replan_ms = static_cast<float>(s.last_replan_ms);
+    std::vector<sage_msgs_msg_dds__StageTiming_> st(s.last_stages.size());
+    for (size_t i = 0; i < st.size(); ++i) {
+      st[i].name = borrow(s.last_stages[i].stage);
+      st[i].duration_ms = static_cast<float>(s.last_stages[i].ms);
+    }
+    transport::borrow(m.stage_timings, st.data(), st.size());
+    m.message = borrow(s.message);
+    status_w.write(m);
+    last_status = stamp;
+    status_sent = true;
+  };
+  auto publish_trajectory = [&](const trajectory::PolyTrajectory& tr) {
+    sage_msgs_msg_dds__PolyTrajectory_ m;
+    std::memset(&m, 0, sizeof(m));
+    m.header.stamp = transport::to_msg(tr.t0);
+    m.header.frame_id = borrow(kWorld);
+    m.trajectory_id = tr.id;
+    std::vector<sage_msgs_msg_dds__PolySegment_> segs(tr.segments.size());
+    for (size_t i = 0; i < segs.size(); ++i) {
+      const auto& s = tr.segments[i];
+      segs[i].duration_s = s.duration_s;
+      transport::borrow(segs[i].coef_x, s.cx.data(), s.cx.size());
+      transport::borrow(segs[i].coef_y, s.cy.data(), s.cy.size());
+      transport::borrow(segs[i].coef_z, s.cz.data(), s.cz.size());
+      transport::borrow(segs[i].coef_yaw, s.cyaw.data(), s.cyaw.size());
+    }
+    transport::borrow(m.segments, segs.data(), segs.size());
+    traj_w.write(m);
+    last_traj_id = tr.id;
+  };
+  auto publish_markers = [&](Time stamp) {
+    const auto* mgr = ex.manager();
+    if (mgr == nullptr) return;
+    MarkerBuilder b(stamp);
+    b.delete_all();
+    std::vector<Eigen::Vector3d> vps;
+    int32_t id = 0;
+    for (const planning::Frontier* f : mgr->frontiers().frontiers()) {
+      const float hue = static_cast<float>((f->id * 37) % 100) / 100.0f;
+      b.add("frontiers", id++, visualization_msgs_msg_dds__Marker_Constants_CUBE_LIST, 0.1, hue,
+            1.0f - hue, 0.5f, f->downsampled_m);
+      if (!f->viewpoints.empty()) vps.push_back(f->viewpoints.front().position_m);
+    }
+    b.add("viewpoints", 0, visualization_msgs_msg_dds__Marker_Constants_SPHERE_LIST, 0.2, 0.1f,
+          0.4f, 1.0f, vps);
+    if (const auto& c = ex.last_cycle()) {
+      std::vector<Eigen::Vector3d> cov;
+      for (const auto& n : c->coverage_path) cov.push_back(n.position_m);
+      b.add("coverage_path", 0, visualization_msgs_msg_dds__Marker_Constants_LINE_STRIP, 0.05,
+            1.0f, 0.6f, 0.0f, cov);
+      b.add("goal_path", 0, visualization_msgs_msg_dds__Marker_Constants_LINE_STRIP, 0.05, 0.0f,
+            0.9f, 0.2f, c->path);
+    }
+    markers_w.write(b.message());
+  };
+  auto on_end = [&](Time stamp) {
+    ended = true;
+    const ExplorerStatus& s = ex.status();
+    log->info("mission '{}' {}: {} (t = {:.1f} s, explored {:.1f} m^3, {} replans)", s.mission_id,
+              to_string(s.state), s.message, s.elapsed_s, s.explored_m3, s.replan_count);
+    if (!o.map_out.empty() && ex.map() != nullptr) {
+      if (auto st = mapping::export_bt(*ex.map(), o.map_out); !st.ok()) {
+        log->error("map export: {}", st.error().message);
+      } else {
+        log->info("wrote {}", o.map_out);
+      }
+    }
+    if (ex.map() != nullptr) (void)(*octomap)->maybe_publish(*ex.map(), stamp);
+  };
+
+  log->info("{}; lockstep {}; {}", dds.describe(), o.lockstep,
+            o.start ? "mission '" + o.start->id + "' starts at the first odometry"
+                    : std::string("waiting for a START command"));
+  while (!g_stop) {
+    // Register for lockstep once every input is matched (a volatile frame published before
+    // matching would be lost and never acknowledged).
+    const bool inputs_matched = odom_r.raw().matched_writers() > 0 &&
+                                depth_r.raw().matched_writers() > 0 &&
+                                hb_r.raw().matched_writers() > 0;
+    if (o.lockstep && inputs_matched && !ended &&
+        std::chrono::steady_clock::now() - last_hb_wall > std::chrono::milliseconds(500)) {
+      sage_msgs_msg_dds__Heartbeat_ hb;
+      std::memset(&hb, 0, sizeof(hb));
+      hb.node = borrow(kNode);
+      hb.header.frame_id = borrow(kWorld);
+      hb.sequence = ++hb_seq;
+      hb.lockstep = true;
+      hb_w.write(hb);
+      last_hb_wall = std::chrono::steady_clock::now();
+    }
+    ws.wait(std::chrono::milliseconds(50));
+    // Frame announcements first: the simulator writes them after the frame's data, so the
+    // data of every frame seen here is already in the readers below.
+    hb_r.take([&](const sage_msgs_msg_dds__Heartbeat_& m, const dds_sample_info_t&) {
+      if (view_string(m.node) == "sage-sim") {
+        client.on_frame(m.sequence, transport::from_msg(m.header.stamp));
+      }
+    });
+    cmd_r.take([&](const sage_msgs_msg_dds__MissionCommand_& m, const dds_sample_info_t&) {
+      const auto stamp = now.value_or(transport::from_msg(m.header.stamp));
+      if (m.command == sage_msgs_msg_dds__MissionCommand_Constants_START) {
+        Mission mi;
+        mi.id = std::string(view_string(m.mission_id));
+        mi.planner = std::string(view_string(m.planner));
+        mi.query = std::string(view_string(m.query));
+        mi.box_min_m = {m.task_box_min.x, m.task_box_min.y, m.task_box_min.z};
+        mi.box_max_m = {m.task_box_max.x, m.task_box_max.y, m.task_box_max.z};
+        if (auto s = ex.start(mi, stamp); !s.ok()) {
+          cmd_rejects.reject("START refused", s.error().message);
+        } else {
+          ended = false;
+          log->info("mission '{}' started ({}, query '{}')", mi.id, mi.planner, mi.query);
+          publish_status(stamp);
+        }
+      } else if (m.command == sage_msgs_msg_dds__MissionCommand_Constants_STOP) {
+        if (auto tr = ex.stop(stamp, "stopped by command")) publish_trajectory(*tr);
+        publish_status(stamp);
+      } else if (m.command == sage_msgs_msg_dds__MissionCommand_Constants_SET_QUERY) {
+        log->info("query '{}' (the falcon planner ignores it)", view_string(m.query));
+      } else {
+        cmd_rejects.reject("unknown command", std::to_string(m.command));
+      }
+    });
+    info_r.take([&](const sensor_msgs_msg_dds__CameraInfo_& m, const dds_sample_info_t&) {
+      if (auto s = ex.on_camera_info(intrinsics(m), transport::from_msg(m.header.stamp));
+          !s.ok()) {
+        info_rejects.reject("invalid intrinsics", s.error().message);
+      }
+    });
+    // Depth before odometry: a frame's image is integrated with poses up to its stamp.
+    std::vector<std::pair<common::Image, Time>> frames;
+    depth_r.take([&](const sensor_msgs_msg_dds__Image_& m, const dds_sample_info_t&) {
+      auto c = transport::from_msg(m);
+      if (!c.ok()) {
+        depth_rejects.reject(c.rejection.reason, c.rejection.detail);
+        return;
+      }
+      frames.push_back({std::move(*c.value), transport::from_msg(m.header.stamp)});
+    });
+    std::optional<Time> newest_odom;
+    odom_r.take([&](const nav_msgs_msg_dds__Odometry_& m, const dds_sample_info_t&) {
+      auto c = transport::from_msg(m);
+      if (!c.ok()) {
+        odom_rejects.reject(c.rejection.reason, c.rejection.detail);
+        return;
+      }
+      if (auto s = ex.on_odometry(*c.value); !s.ok()) {
+        odom_rejects.reject("odometry refused", s.error().message);
+        return;
+      }
+      newest_odom = c.value->stamp;
+    }, 64);
+    if (newest_odom) {
+      now = *newest_odom;
+      sim_clock.set(*now);
+      if (pending_start) {
+        pending_start = false;
+        if (auto s = ex.start(*o.start, *now); !s.ok()) {
+          log->error("cannot start the mission: {}", s.error().message);
+          return 2;
+        }
+        log->info("mission '{}' started ({}, query '{}')", o.start->id, o.start->planner,
+                  o.start->query);
+        publish_status(*now);
+      }
+    }
+    for (auto& [img, stamp] : frames) {
+      if (auto s = ex.on_depth(img, stamp); !s.ok()) {
+        depth_rejects.reject("frame rejected", s.error().message);
+      }
+    }
+    if (now) {
+      const bool was_running = ex.running();
+      ExplorerStep st = ex.step(*now);
+      if (st.trajectory) publish_trajectory(*st.trajectory);
+      if (st.replanned) {
+        log->debug("replan #{} ({}): {:.1f} ms", ex.status().replan_count, st.reason,
+                   ex.status().last_replan_ms);
+        publish_markers(*now);
+      }
+      if (st.state_changed || st.replanned || !status_sent ||
+          (*now - last_status).seconds() >= 1.0 / o.status_rate_hz) {
+        publish_status(*now);
+      }
+      if (ex.map() != nullptr && ex.running()) {
+        auto r = (*octomap)->maybe_publish(*ex.map(), *now);
+        if (!r.ok()) log->warn("octomap: {}", r.error().message);
+      }
+      if (was_running && !ex.running()) on_end(*now);
+      client.on_processed(*now);
+    }
+    if (o.lockstep) {
+      if (auto frame = client.frame_to_ack()) {
+        sage_msgs_msg_dds__Ack_ ack;
+        std::memset(&ack, 0, sizeof(ack));
+        ack.node = borrow(kNode);
+        ack.header.frame_id = borrow(kWorld);
+        ack.frame = *frame;
+        ack.last_command_id = last_traj_id;
+        ack_w.write(ack);
+      }
+    }
+    if (o.exit_when_done && ended) {
+      // Lockstep: keep acking until the simulator has gone (it ends after our status).
+      if (!o.lockstep || odom_r.raw().matched_writers() == 0) break;
+    }
+  }
+  depth_rejects.log_summary();
+  odom_rejects.log_summary();
+  info_rejects.log_summary();
+  cmd_rejects.log_summary();
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  return 0;
+}
+
+}  // namespace sage::explorer
