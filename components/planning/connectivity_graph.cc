@@ -115,25 +115,31 @@ std::optional<double> ConnectivityGraph::cost(ZoneId from, ZoneId to) const {
   return p->cost_s;
 }
 
-Result<std::optional<double>> ConnectivityGraph::edge_cost(const VoxelMap& map, const Zone& a,
-                                                           const Zone& b, Traversable mode,
-                                                           const VoxelBox& bounds,
-                                                           GraphUpdateStats& stats) {
-  AstarRequest req;
-  req.start_m = a.centre_m;
-  req.goal_m = b.centre_m;
+Result<std::vector<std::optional<double>>> ConnectivityGraph::edge_costs(
+    const VoxelMap& map, const Zone& from, const std::vector<const Zone*>& to, Traversable mode,
+    const VoxelBox& bounds, GraphUpdateStats& stats) {
+  std::vector<std::optional<double>> out(to.size());
+  if (to.empty()) return out;
+  MultiGoalRequest req;
+  req.start_m = from.centre_m;
   req.mode = mode;
   req.bounds = bounds;
-  Result<AstarResult> r = astar_.search(map, req);
+  for (const Zone* z : to) req.goals_m.push_back(z->centre_m);
+  Result<MultiGoalResult> r = astar_.search_many(map, req);
   if (!r.ok()) return r.error();
-  ++stats.searches;
+  stats.searches += r->searches;
   stats.expansions += r->expansions;
-  if (!r->found()) return std::optional<double>{};
-  Result<PathCost> c =
-      cost_.evaluate(config_.shorten_paths ? shorten_path(map, r->path, req) : r->path);
-  if (!c.ok()) return c.error();
-  if (!(c->total_s <= config_.max_edge_cost_s)) return std::optional<double>{};
-  return std::optional<double>{c->total_s};
+  stats.reach_visits += r->reach_visits;
+  stats.pairs += static_cast<int>(to.size());
+  for (size_t i = 0; i < to.size(); ++i) {
+    const AstarResult& a = r->results[i];
+    if (!a.found()) continue;
+    Result<PathCost> c = cost_.evaluate(
+        config_.shorten_paths ? shorten_path(map, a.path, req.request_for(i)) : a.path);
+    if (!c.ok()) return c.error();
+    if (c->total_s <= config_.max_edge_cost_s) out[i] = c->total_s;
+  }
+  return out;
 }
 
 Result<GraphUpdateStats> ConnectivityGraph::update(const VoxelMap& map,
@@ -190,18 +196,22 @@ Result<GraphUpdateStats> ConnectivityGraph::update(const VoxelMap& map,
   };
   for (CellId c : cells) {
     const Cell& cell = dec.cell(c);
-    // PORTAL edges inside the cell.
-    for (int fi = 0; fi < cell.free_zone_count; ++fi) {
-      for (size_t ui = static_cast<size_t>(cell.free_zone_count); ui < cell.zones.size(); ++ui) {
-        const Zone& f = cell.zones[static_cast<size_t>(fi)];
-        const Zone& u = cell.zones[ui];
-        Result<std::optional<double>> e =
-            edge_cost(map, f, u, Traversable::kFreeOrUnknown, cell.box, stats);
-        if (!e.ok()) return e.error();
-        if (e.value()) add_edge(f.id, u.id, EdgeKind::kPortal, *e.value());
+    // PORTAL edges inside the cell: one search per free zone to all unknown zones.
+    std::vector<const Zone*> targets;
+    for (size_t ui = static_cast<size_t>(cell.free_zone_count); ui < cell.zones.size(); ++ui) {
+      targets.push_back(&cell.zones[ui]);
+    }
+    for (int fi = 0; fi < cell.free_zone_count && !targets.empty(); ++fi) {
+      const Zone& f = cell.zones[static_cast<size_t>(fi)];
+      Result<std::vector<std::optional<double>>> e =
+          edge_costs(map, f, targets, Traversable::kFreeOrUnknown, cell.box, stats);
+      if (!e.ok()) return e.error();
+      for (size_t i = 0; i < targets.size(); ++i) {
+        if (e.value()[i]) add_edge(f.id, targets[i]->id, EdgeKind::kPortal, *e.value()[i]);
       }
     }
-    // FREE / UNKNOWN edges with neighbours (each pair once).
+    // FREE / UNKNOWN edges with neighbours (each pair of cells once): one search per zone of
+    // the lower cell to all zones of the same kind in the higher cell.
     for (CellId nb : cell.neighbours) {
       if (updated[nb] && nb < c) continue;
       const Cell& other = dec.cell(nb);
@@ -210,14 +220,20 @@ Result<GraphUpdateStats> ConnectivityGraph::update(const VoxelMap& map,
       const Cell& lo = c < nb ? cell : other;  // search from the smaller zone id
       const Cell& hi = c < nb ? other : cell;
       for (const Zone& a : lo.zones) {
+        targets.clear();
         for (const Zone& b : hi.zones) {
-          if (a.kind != b.kind) continue;
-          const bool free = a.kind == ZoneKind::kFree;
-          Result<std::optional<double>> e =
-              edge_cost(map, a, b, free ? Traversable::kFree : Traversable::kUnknown, box, stats);
-          if (!e.ok()) return e.error();
-          if (e.value())
-            add_edge(a.id, b.id, free ? EdgeKind::kFree : EdgeKind::kUnknown, *e.value());
+          if (b.kind == a.kind) targets.push_back(&b);
+        }
+        if (targets.empty()) continue;
+        const bool free = a.kind == ZoneKind::kFree;
+        Result<std::vector<std::optional<double>>> e = edge_costs(
+            map, a, targets, free ? Traversable::kFree : Traversable::kUnknown, box, stats);
+        if (!e.ok()) return e.error();
+        for (size_t i = 0; i < targets.size(); ++i) {
+          if (e.value()[i]) {
+            add_edge(a.id, targets[i]->id, free ? EdgeKind::kFree : EdgeKind::kUnknown,
+                     *e.value()[i]);
+          }
         }
       }
     }

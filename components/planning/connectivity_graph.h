@@ -6,16 +6,24 @@
 //   std::optional<GraphPath> p = g->shortest_path(a, b);   // Dijkstra/A*, not BFS
 //   dec.activate(map, viewpoints, g->holes());
 //
-// Nodes are zones (id = cell * 10 + index). Undirected edges, each found by one A* between
-// the two zone centres (from the smaller id to the larger; the same cost is stored on both
-// ends):
-//   PORTAL   free <-> unknown zone of the same cell, A* over FREE + UNKNOWN in the cell box;
-//   FREE     free <-> free zones of face-adjacent cells, A* over FREE in the union of the two
+// Nodes are zones (id = cell * 10 + index). Undirected edges, searched from the smaller zone
+// id to the larger (the same cost is stored on both ends):
+//   PORTAL   free <-> unknown zone of the same cell, over FREE + UNKNOWN in the cell box;
+//   FREE     free <-> free zones of face-adjacent cells, over FREE in the union of the two
 //            cell boxes (a box, since the cells are face-adjacent);
-//   UNKNOWN  unknown <-> unknown zones of face-adjacent cells, A* over UNKNOWN in the union.
+//   UNKNOWN  unknown <-> unknown zones of face-adjacent cells, over UNKNOWN in the union.
+// Search: one VoxelAstar::search_many per source zone and box, to all its candidate partners
+// (a breadth-first reachability pass rejects unreachable partners without a heap search;
+// then one A* or one Dijkstra). Default grid: 0.3 m nodes with conservative_coarse_nodes (a
+// node is open only if all its voxels are; the end segments to the zone centres must be
+// clear), 27x fewer nodes than the voxel grid and no stepping over thin walls; passages
+// narrower than about 0.3-0.5 m do not connect zones. astar.grid_step_m unset and
+// conservative_coarse_nodes = false restore the voxel grid (the edge set and optimal grid
+// costs are then those of one voxel A* per pair).
 // Edge cost = PathCostModel time (entered at cruise speed, no yaw) of the line-of-sight
-// shortened A* path; no edge when the search finds no path, hits a cap, or the cost exceeds
-// max_edge_cost_s (499 s). With a deterministic A* cap the graph is deterministic.
+// shortened path (shorten_path checks every voxel); no edge when the search finds no path,
+// hits a cap, or the cost exceeds max_edge_cost_s (499 s). With a deterministic cap the graph
+// is deterministic.
 //
 // Incremental: update(map, dec, updated_cells) drops every edge touching a zone of an
 // updated cell (their zone ids may now name other zones) and recomputes the edges of those
@@ -70,6 +78,8 @@ struct ConnectivityGraphConfig {
   VoxelAstarConfig astar = [] {    // edge searches; deterministic cap only
     VoxelAstarConfig c;
     c.max_expansions = 1000000;
+    c.grid_step_m = 0.3;                 // 3 voxels at 0.1 m: 27x fewer nodes than the voxel grid
+    c.conservative_coarse_nodes = true;  // a node is open only if all its voxels are
     return c;
   }();
   PathCostConfig cost;
@@ -77,10 +87,12 @@ struct ConnectivityGraphConfig {
 void declare_config(ConnectivityGraphConfig& c, common::ConfigDeclarer& d);
 
 struct GraphUpdateStats {
-  int cells = 0;        // updated cells processed
-  int searches = 0;     // A* runs
-  int edges_added = 0;  // undirected
-  uint64_t expansions = 0;
+  int cells = 0;              // updated cells processed
+  int pairs = 0;              // zone pairs evaluated
+  int searches = 0;           // A* / Dijkstra runs (unreachable pairs need none)
+  int edges_added = 0;        // undirected
+  uint64_t expansions = 0;    // search-phase expansions
+  uint64_t reach_visits = 0;  // reachability-pass node visits
 };
 
 // Shortest path over an adjacency list indexed by zone id (Dijkstra; A* with `heuristic` if
@@ -125,11 +137,11 @@ class ConnectivityGraph {
   ConnectivityGraph(const ConnectivityGraphConfig& config, VoxelAstar astar, PathCostModel cost)
       : config_(config), astar_(std::move(astar)), cost_(cost) {}
 
-  // One A* + cost; nullopt = no edge.
-  common::Result<std::optional<double>> edge_cost(const mapping::VoxelMap& map, const Zone& a,
-                                                  const Zone& b, Traversable mode,
-                                                  const mapping::VoxelBox& bounds,
-                                                  GraphUpdateStats& stats);
+  // One search_many from `from` to every zone of `to`, then the shortened-path cost of each;
+  // nullopt = no edge.
+  common::Result<std::vector<std::optional<double>>> edge_costs(
+      const mapping::VoxelMap& map, const Zone& from, const std::vector<const Zone*>& to,
+      Traversable mode, const mapping::VoxelBox& bounds, GraphUpdateStats& stats);
   void recompute_components(const SpaceDecomposition& dec);
 
   ConnectivityGraphConfig config_;

@@ -374,6 +374,80 @@ TEST(ConnectivityGraph, IncrementalEqualsFromScratch2D) {
 
 TEST(ConnectivityGraph, IncrementalEqualsFromScratch3D) { run_incremental(false, 23u); }
 
+// Oracle: the graph's edges against one independent VoxelAstar::search per zone pair (the
+// pre-search_many implementation) with the same A* config, on scanned random rooms.
+void expect_matches_per_pair_astar(const ConnectivityGraphConfig& cfg, uint32_t seed,
+                                   int& edges_checked, int& pairs_without_edge) {
+  const testing::ScanSequence seq = testing::make_scan_sequence(seed, 11.0, 7.0, 6, 4);
+  VoxelMap map = std::move(VoxelMap::create(seq.map_config)).value();
+  auto astar = VoxelAstar::create(cfg.astar);
+  ASSERT_TRUE(astar.ok());
+  auto cost = PathCostModel::create(cfg.cost);
+  ASSERT_TRUE(cost.ok());
+  for (size_t f = 0; f < seq.frames.size(); ++f) {
+    ASSERT_TRUE(map.integrate_depth(seq.frames[f], seq.K, seq.poses[f]).ok());
+    map.update_esdf();
+    SpaceDecomposition dec = make_dec(map);
+    ConnectivityGraph g = make_graph(map, dec, cfg);
+    const auto check = [&](const Zone& a, const Zone& b, Traversable mode, const VoxelBox& box) {
+      AstarRequest req;
+      req.start_m = a.centre_m;
+      req.goal_m = b.centre_m;
+      req.mode = mode;
+      req.bounds = box;
+      auto r = astar->search(map, req);
+      ASSERT_TRUE(r.ok());
+      std::optional<double> want;
+      if (r->found()) {
+        auto c = cost->evaluate(shorten_path(map, r->path, req));
+        ASSERT_TRUE(c.ok());
+        if (c->total_s <= cfg.max_edge_cost_s) want = c->total_s;
+      }
+      const GraphEdge* e = find_edge(g, a.id, b.id);
+      ASSERT_EQ(e != nullptr, want.has_value()) << "frame " << f << " " << a.id << "-" << b.id;
+      if (!want) {
+        ++pairs_without_edge;
+        return;
+      }
+      ++edges_checked;
+      // The same optimal grid cost; the path may differ between equal-cost alternatives, so
+      // the shortened path's time may too (a little).
+      EXPECT_NEAR(e->cost_s, *want, 0.05 * *want) << "frame " << f << " " << a.id << "-" << b.id;
+    };
+    for (const Cell& c : dec.cells()) {
+      for (int fi = 0; fi < c.free_zone_count; ++fi) {
+        for (size_t ui = static_cast<size_t>(c.free_zone_count); ui < c.zones.size(); ++ui) {
+          check(c.zones[static_cast<size_t>(fi)], c.zones[ui], Traversable::kFreeOrUnknown, c.box);
+        }
+      }
+      for (CellId nb : c.neighbours) {
+        if (nb < c.id) continue;
+        VoxelBox box = c.box;
+        box.expand(dec.cell(nb).box);
+        for (const Zone& a : c.zones) {
+          for (const Zone& b : dec.cell(nb).zones) {
+            if (a.kind != b.kind) continue;
+            check(a, b, a.kind == ZoneKind::kFree ? Traversable::kFree : Traversable::kUnknown,
+                  box);
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(ConnectivityGraph, MatchesPerPairAstarOracle) {
+  int edges = 0, none = 0;
+  ConnectivityGraphConfig coarse;  // defaults: 0.3 m conservative grid
+  for (uint32_t seed : {31u, 32u}) expect_matches_per_pair_astar(coarse, seed, edges, none);
+  ConnectivityGraphConfig fine;  // the voxel grid, centre rule (the old default)
+  fine.astar.grid_step_m.reset();
+  fine.astar.conservative_coarse_nodes = false;
+  expect_matches_per_pair_astar(fine, 33u, edges, none);
+  EXPECT_GT(edges, 30);
+  EXPECT_GT(none, 3);
+}
+
 TEST(ConnectivityGraph, Errors) {
   VoxelMap map = two_rooms(true);
   SpaceDecomposition dec = make_dec(map);

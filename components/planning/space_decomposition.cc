@@ -429,11 +429,55 @@ Result<ActivationResult> SpaceDecomposition::activate(const VoxelMap& map,
   }
   ActivationResult out;
   out.assignments.resize(viewpoints.size());
+  // Viewpoints by cell (cells with several free zones need searches).
+  std::vector<std::optional<CellId>> cell_ids(viewpoints.size());
+  std::vector<std::pair<CellId, size_t>> by_cell;
+  for (size_t vi = 0; vi < viewpoints.size(); ++vi) {
+    cell_ids[vi] = cell_of(viewpoints[vi].position_m);
+    if (cell_ids[vi] && cells_[*cell_ids[vi]].free_zone_count > 1) {
+      by_cell.emplace_back(*cell_ids[vi], vi);
+    }
+  }
+  std::sort(by_cell.begin(), by_cell.end());
+  // cost[vi * kZoneIdsPerCell + zi]: PathCostModel time viewpoint -> free zone zi (inf: none).
+  std::vector<double> cost(viewpoints.size() * kZoneIdsPerCell,
+                           std::numeric_limits<double>::infinity());
+  for (size_t i = 0; i < by_cell.size();) {
+    size_t j = i;
+    while (j < by_cell.size() && by_cell[j].first == by_cell[i].first) ++j;
+    const Cell& cell = cells_[by_cell[i].first];
+    // One search per free zone, from its centre to every viewpoint of the cell.
+    MultiGoalRequest req;
+    req.mode = Traversable::kFree;
+    req.bounds = cell.box;
+    for (size_t k = i; k < j; ++k) req.goals_m.push_back(viewpoints[by_cell[k].second].position_m);
+    for (int zi = 0; zi < cell.free_zone_count; ++zi) {
+      const Zone& z = cell.zones[static_cast<size_t>(zi)];
+      req.start_m = z.centre_m;
+      Result<MultiGoalResult> r = astar_.search_many(map, req);
+      if (!r.ok()) return Error{"activation: " + r.error().message};
+      out.astar_expansions += r->expansions;
+      out.reach_visits += r->reach_visits;
+      out.searches += r->searches;
+      for (size_t k = i; k < j; ++k) {
+        const AstarResult& a = r->results[k - i];
+        if (!a.found()) continue;
+        // Costed from the viewpoint to the centre (the path reversed).
+        std::vector<Vector3d> path(a.path.rbegin(), a.path.rend());
+        AstarRequest rule = req.request_for(k - i);
+        std::swap(rule.start_m, rule.goal_m);
+        Result<PathCost> c = cost_.evaluate(shorten_path(map, path, rule));
+        if (!c.ok()) return c.error();
+        cost[by_cell[k].second * kZoneIdsPerCell + static_cast<size_t>(zi)] = c->total_s;
+      }
+    }
+    i = j;
+  }
   // Sum of owned viewpoint positions per zone (for the active centre).
   std::vector<std::pair<ZoneId, Vector3d>> owned;
   for (size_t vi = 0; vi < viewpoints.size(); ++vi) {
     const ViewpointRef& vp = viewpoints[vi];
-    const std::optional<CellId> cid = cell_of(vp.position_m);
+    const std::optional<CellId> cid = cell_ids[vi];
     if (!cid || cells_[*cid].free_zone_count == 0) {
       ++out.unassigned;
       continue;
@@ -449,20 +493,9 @@ Result<ActivationResult> SpaceDecomposition::activate(const VoxelMap& map,
       best_zone = 0;
     }
     for (int zi = 0; zi < cell.free_zone_count && cell.free_zone_count > 1; ++zi) {
-      const Zone& z = cell.zones[static_cast<size_t>(zi)];
-      AstarRequest req;
-      req.start_m = vp.position_m;
-      req.goal_m = z.centre_m;
-      req.mode = Traversable::kFree;
-      req.bounds = cell.box;
-      Result<AstarResult> r = astar_.search(map, req);
-      if (!r.ok()) return Error{"activation: " + r.error().message};
-      out.astar_expansions += r->expansions;
-      if (!r->found()) continue;
-      Result<PathCost> c = cost_.evaluate(shorten_path(map, r->path, req));
-      if (!c.ok()) return c.error();
-      if (c->total_s < best) {
-        best = c->total_s;
+      const double c = cost[vi * kZoneIdsPerCell + static_cast<size_t>(zi)];
+      if (c < best) {
+        best = c;
         best_zone = zi;
       }
     }

@@ -40,12 +40,15 @@
 // map's accumulated update box). Relabelled cells lose their activation.
 //
 // Activation (§2 end): activate(map, viewpoints, holes) assigns each viewpoint to the free
-// zone of its cell with the lowest PathCostModel time of the (shortened) A* path from the
-// viewpoint to the zone centre (FREE voxels, bounded to the cell box; ties: lower index). If
-// every such time is > unreachable_cost_s (499 s; no path and A* caps count as unreachable)
-// it goes to every free zone of the cell. A free zone is active iff it owns viewpoints; its
-// active centre is the mean of its viewpoints snapped to the nearest zone sample. UNKNOWN
-// zones are active unless their id is in `hole_zones`; their active centre is the centre.
+// zone of its cell with the lowest PathCostModel time of the (shortened) path from the
+// viewpoint to the zone centre (FREE voxels, bounded to the cell box; ties: lower index). The
+// paths come from one VoxelAstar::search_many per free zone (from its centre to every
+// viewpoint of the cell, reversed), on the astar grid (default 0.3 m conservative nodes, see
+// voxel_astar.h). If every such time is > unreachable_cost_s (499 s; no path and caps count
+// as unreachable) it goes to every free zone of the cell; a cell with one free zone needs no
+// search. A free zone is active iff it owns viewpoints; its active centre is the mean of its
+// viewpoints snapped to the nearest zone sample. UNKNOWN zones are active unless their id is
+// in `hole_zones`; their active centre is the centre.
 //
 // Not thread-safe.
 #pragma once
@@ -86,6 +89,8 @@ struct SpaceDecompositionConfig {
   VoxelAstarConfig astar = [] {            // activation searches; deterministic cap only
     VoxelAstarConfig c;
     c.max_expansions = 1000000;
+    c.grid_step_m = 0.3;                 // 3 voxels at 0.1 m
+    c.conservative_coarse_nodes = true;  // a node is open only if all its voxels are
     return c;
   }();
   PathCostConfig cost;
@@ -128,9 +133,11 @@ struct ActivationResult {
   // Per input viewpoint: the free zones it was assigned to (empty: outside the task box or
   // no free zone in its cell).
   std::vector<std::vector<ZoneId>> assignments;
-  int unreachable = 0;  // viewpoints assigned to every free zone of their cell
-  int unassigned = 0;   // empty assignments
-  uint64_t astar_expansions = 0;
+  int unreachable = 0;            // viewpoints assigned to every free zone of their cell
+  int unassigned = 0;             // empty assignments
+  uint64_t astar_expansions = 0;  // search-phase expansions
+  uint64_t reach_visits = 0;      // reachability-pass node visits
+  int searches = 0;               // A* / Dijkstra runs
 };
 
 class SpaceDecomposition {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -325,6 +326,182 @@ TEST(VoxelAstar, CoarseGridUsesCentreVoxelRule) {
   ASSERT_EQ(r2->path.size(), 3u);
   EXPECT_TRUE(r2->path[1].isApprox(Vector3d(1.55, 0.55, 0.05)));
   EXPECT_NEAR(r2->grid_cost_m, 2.0, 1e-12);
+}
+
+// Brute-force check of the conservative node rule: every voxel of the node inside the
+// bounds is traversable.
+bool node_all_traversable(const VoxelMap& map, const Vector3i& node, int s, const VoxelBox& clip,
+                          Traversable mode, const std::optional<double>& clearance) {
+  for (int z = node.z() * s; z < node.z() * s + s; ++z) {
+    for (int y = node.y() * s; y < node.y() * s + s; ++y) {
+      for (int x = node.x() * s; x < node.x() * s + s; ++x) {
+        const Vector3i v(x, y, z);
+        if (clip.contains(v) && !is_traversable(map, v, mode, clearance)) return false;
+      }
+    }
+  }
+  return true;
+}
+
+TEST(VoxelAstar, SearchManyMatchesPerGoalSearchOnRandomGrids) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  int found = 0, no_path = 0, dijkstra = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const Vector3i n(6 + static_cast<int>(rng() % 14), 6 + static_cast<int>(rng() % 14),
+                     1 + static_cast<int>(rng() % 6));
+    VoxelMap map = make_map(Vector3d::Zero(), n.cast<double>() * 0.1);
+    const double p_occ = 0.05 + 0.3 * u01(rng);
+    const double p_unk = 0.2 * u01(rng);
+    for (int k = 0; k < n.z(); ++k) {
+      for (int j = 0; j < n.y(); ++j) {
+        for (int i = 0; i < n.x(); ++i) {
+          const double x = u01(rng);
+          map.set_state(Vector3i(i, j, k), x < p_occ           ? VoxelState::kOccupied
+                                           : x < p_occ + p_unk ? VoxelState::kUnknown
+                                                               : VoxelState::kFree);
+        }
+      }
+    }
+    map.update_esdf();
+    VoxelAstarConfig cfg;
+    const int s = 1 + static_cast<int>(rng() % 3);
+    if (s > 1) cfg.grid_step_m = 0.1 * s;
+    cfg.conservative_coarse_nodes = rng() % 2 == 0;
+    VoxelAstar many = make_astar(cfg);
+    VoxelAstar single = make_astar(cfg);
+    MultiGoalRequest req;
+    req.mode = static_cast<Traversable>(rng() % 3);
+    if (rng() % 4 == 0) req.min_clearance_m = 0.1;
+    VoxelBox clip;
+    clip.min = Vector3i::Zero();
+    clip.max = n - Vector3i::Ones();
+    if (rng() % 2 == 0) {
+      clip.min.x() = static_cast<int>(rng() % 3);
+      clip.max.y() = n.y() - 1 - static_cast<int>(rng() % 3);
+      req.bounds = clip;
+    }
+    auto random_point = [&] {
+      Vector3d p;
+      for (int a = 0; a < 3; ++a) {
+        p[a] = 0.1 * (clip.min[a] + u01(rng) * (clip.max[a] - clip.min[a] + 1 - 1e-6));
+      }
+      return p;
+    };
+    req.start_m = random_point();
+    const int goals = 1 + static_cast<int>(rng() % 6);
+    for (int g = 0; g < goals; ++g) req.goals_m.push_back(random_point());
+    if (rng() % 5 == 0) req.goals_m.push_back(req.goals_m.front());  // duplicate goal
+    auto r = many.search_many(map, req);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    ASSERT_EQ(r->results.size(), req.goals_m.size());
+    int reachable = 0;
+    for (size_t i = 0; i < req.goals_m.size(); ++i) {
+      const AstarRequest one = req.request_for(i);
+      auto o = single.search(map, one);
+      ASSERT_TRUE(o.ok());
+      const AstarResult& m = r->results[i];
+      ASSERT_EQ(m.found(), o->found()) << "trial " << trial << " goal " << i;
+      if (!o->found()) {
+        ++no_path;
+        EXPECT_EQ(m.status, AstarStatus::kNoPath);
+        continue;
+      }
+      ++found;
+      ++reachable;
+      EXPECT_NEAR(m.grid_cost_m, o->grid_cost_m, 1e-9) << "trial " << trial << " goal " << i;
+      ASSERT_GE(m.path.size(), 2u);
+      EXPECT_EQ(m.path.front(), req.start_m);
+      EXPECT_EQ(m.path.back(), req.goals_m[i]);
+      EXPECT_NEAR(polyline_length_m(m.path), m.length_m, 1e-12);
+      for (size_t q = 1; q + 1 < m.path.size(); ++q) {
+        const Vector3i v = map.voxel_of(m.path[q]);
+        EXPECT_TRUE(clip.contains(v));
+        EXPECT_TRUE(is_traversable(map, v, req.mode, req.min_clearance_m));
+        if (cfg.conservative_coarse_nodes) {
+          EXPECT_TRUE(
+              node_all_traversable(map, node_of(v, s), s, clip, req.mode, req.min_clearance_m));
+        }
+      }
+      // Conservative coarse grid: the end segments are clear.
+      if (cfg.conservative_coarse_nodes && s > 1) {
+        EXPECT_TRUE(segment_is_clear(map, m.path[0], m.path[1], one));
+        EXPECT_TRUE(segment_is_clear(map, m.path[m.path.size() - 2], m.path.back(), one));
+      }
+    }
+    if (reachable >= 2) ++dijkstra;
+    // Deterministic: a second call gives the same paths.
+    auto again = many.search_many(map, req);
+    ASSERT_TRUE(again.ok());
+    for (size_t i = 0; i < req.goals_m.size(); ++i) {
+      EXPECT_EQ(again->results[i].path, r->results[i].path);
+    }
+    EXPECT_EQ(again->expansions, r->expansions);
+    EXPECT_EQ(again->reach_visits, r->reach_visits);
+  }
+  EXPECT_GT(found, 100);
+  EXPECT_GT(no_path, 50);
+  EXPECT_GT(dijkstra, 20);
+}
+
+TEST(VoxelAstar, ConservativeCoarseNodesDoNotStepOverThinWalls) {
+  // A one-voxel wall across a 3 x 1.2 m corridor at x = 1.5 m (voxel 15, not a centre voxel of
+  // the 0.3 m grid: 3I + 1): the centre rule steps over it, the conservative rule does not.
+  VoxelMap map = make_map(Vector3d(0, 0, 0), Vector3d(3, 1.2, 0.3));
+  fill_free(map);
+  fill(map, Vector3d(1.5, 0, 0), Vector3d(1.6, 1.2, 0.3), VoxelState::kOccupied);
+  map.update_esdf();
+  VoxelAstarConfig cfg;
+  cfg.grid_step_m = 0.3;
+  AstarRequest req;
+  req.start_m = Vector3d(0.45, 0.45, 0.15);
+  req.goal_m = Vector3d(2.55, 0.45, 0.15);
+  VoxelAstar centre = make_astar(cfg);
+  auto a = centre.search(map, req);
+  ASSERT_TRUE(a.ok());
+  EXPECT_TRUE(a->found());  // through the wall: the known weakness of the centre rule
+  cfg.conservative_coarse_nodes = true;
+  VoxelAstar cons = make_astar(cfg);
+  auto b = cons.search(map, req);
+  ASSERT_TRUE(b.ok());
+  EXPECT_EQ(b->status, AstarStatus::kNoPath);
+  MultiGoalRequest mreq;
+  mreq.start_m = req.start_m;
+  mreq.goals_m = {req.goal_m, Vector3d(2.85, 1.05, 0.15)};
+  auto m = cons.search_many(map, mreq);
+  ASSERT_TRUE(m.ok());
+  EXPECT_FALSE(m->results[0].found());
+  EXPECT_FALSE(m->results[1].found());
+  EXPECT_EQ(m->searches, 0);  // rejected by the reachability pass alone
+  // A 0.6 m door (y 0.3 - 0.9): found, and every path segment is clear at voxel level.
+  fill(map, Vector3d(1.5, 0.3, 0), Vector3d(1.6, 0.9, 0.3), VoxelState::kFree);
+  map.update_esdf();
+  auto c = cons.search(map, req);
+  ASSERT_TRUE(c.ok());
+  ASSERT_TRUE(c->found());
+  for (size_t i = 1; i < c->path.size(); ++i) {
+    EXPECT_TRUE(segment_is_clear(map, c->path[i - 1], c->path[i], req)) << i;
+  }
+  // A viewpoint walled into a one-voxel-thick pocket whose node touches free nodes outside:
+  // the node is accepted as an endpoint, but the segment into it is not clear.
+  VoxelMap pocket = make_map(Vector3d(0, 0, 0), Vector3d(1.5, 1.5, 0.3));
+  fill_free(pocket);
+  fill(pocket, Vector3d(0.0, 0.0, 0), Vector3d(0.6, 0.6, 0.3), VoxelState::kOccupied);
+  fill(pocket, Vector3d(0.1, 0.1, 0), Vector3d(0.5, 0.5, 0.3), VoxelState::kFree);
+  pocket.update_esdf();
+  AstarRequest p;
+  p.start_m = Vector3d(1.2, 1.2, 0.15);
+  p.goal_m = Vector3d(0.35, 0.35, 0.15);
+  auto pr = cons.search(pocket, p);
+  ASSERT_TRUE(pr.ok());
+  EXPECT_EQ(pr->status, AstarStatus::kNoPath);
+  MultiGoalRequest pm;
+  pm.start_m = p.start_m;
+  pm.goals_m = {p.goal_m, Vector3d(1.0, 0.2, 0.15)};
+  auto pmr = cons.search_many(pocket, pm);
+  ASSERT_TRUE(pmr.ok());
+  EXPECT_FALSE(pmr->results[0].found());
+  EXPECT_TRUE(pmr->results[1].found());
 }
 
 TEST(VoxelAstar, ExpansionCapIsDeterministicWithFallback) {
