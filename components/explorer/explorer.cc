@@ -57,6 +57,10 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
   d.field("retry_interval_s", c.retry_interval_s, "s").greater_than(0.0);
   d.field("max_consecutive_failures", c.max_consecutive_failures).at_least(1);
   d.field("start_free_radius_m", c.start_free_radius_m, "m").at_least(0.0);
+  d.field("look_around_turns", c.look_around_turns).in_range(0, 16);
+  d.field("escape_safety_radius_m", c.escape_safety_radius_m, "m").greater_than(0.0);
+  d.check(c.escape_safety_radius_m <= c.trajectory.collision.safety_radius_m,
+          "escape_safety_radius_m must be <= trajectory.collision.safety_radius_m");
   d.field("mission_time_limit_s", c.mission_time_limit_s, "s").at_least(0.0);
   d.check(c.fast_plan_ms <= c.slow_plan_ms, "fast_plan_ms must be <= slow_plan_ms");
 }
@@ -101,10 +105,16 @@ Status Explorer::start(const Mission& mission, Time now,
   if (!mgr.ok()) return Error{"exploration: " + mgr.error().message};
   auto tp = trajectory::TrajectoryPlanner::create(config_.trajectory);
   if (!tp.ok()) return Error{"trajectory: " + tp.error().message};
+  auto escape_cfg = config_.trajectory;
+  escape_cfg.collision.safety_radius_m = config_.escape_safety_radius_m;
+  auto etp = trajectory::TrajectoryPlanner::create(escape_cfg);
+  if (!etp.ok()) return Error{"trajectory: " + etp.error().message};
   map_ = std::make_unique<mapping::VoxelMap>(std::move(*map));
   integrator_ = std::make_unique<mapping::DepthIntegrator>(std::move(*integ));
   manager_ = std::make_unique<planning::ExplorationManager>(std::move(*mgr));
   planner_ = std::make_unique<trajectory::TrajectoryPlanner>(std::move(*tp));
+  escape_planner_ = std::make_unique<trajectory::TrajectoryPlanner>(std::move(*etp));
+  last_failed_frontier_ = planning::kNoFrontier;
   policy_ = std::move(policy);
   map_dirty_ = false;
   bubble_done_ = false;
@@ -115,6 +125,8 @@ Status Explorer::start(const Mission& mission, Time now,
   goal_frontiers_.clear();
   mission_start_ = now;
   next_retry_ = now;
+  look_arounds_ = 0;
+  blacklist_retried_ = false;
   status_ = ExplorerStatus{};
   status_.mission_id = mission.id;
   status_.planner = mission.planner;
@@ -220,8 +232,9 @@ std::optional<std::string> Explorer::replan_trigger(Time now) const {
   }
   const double from_s = std::max(0.0, (now - trajectory_->t0).seconds());
   if (from_s < trajectory_->duration_s()) {
-    const auto c = trajectory::check_collision(*trajectory_, *map_, config_.trajectory.collision,
-                                               from_s);
+    trajectory::CollisionCheckConfig cc = config_.trajectory.collision;
+    cc.safety_radius_m = config_.escape_safety_radius_m;
+    const auto c = trajectory::check_collision(*trajectory_, *map_, cc, from_s);
     if (c.collides) return "predicted collision: " + c.describe();
   }
   return std::nullopt;
@@ -259,6 +272,54 @@ ExplorerStep Explorer::step(Time now) {
   out.reason = *why;
   replan(now, out, std::move(stages));
   return out;
+}
+
+void Explorer::look_around(Time now, Time t0, const trajectory::BoundaryState& start,
+                           double yaw, int frontiers, ExplorerStep& out) {
+  if (look_arounds_ < config_.look_around_turns) {
+    if (start.velocity.norm() > 0.1) {  // brake first, then turn
+      out.trajectory = stop_trajectory(now);
+      next_retry_ = now + common::Duration::from_seconds(config_.retry_interval_s);
+      set_state(State::kPlanTraj, "braking to look around", out);
+      return;
+    }
+    ++look_arounds_;
+    // Quintic yaw profile (zero rate and acceleration at both ends): peak rate 1.875 d / T.
+    const double d = M_PI / 2.0;
+    const double T =
+        std::max(1.0, 1.2 * 1.875 * d / config_.trajectory.limits.max_yaw_rate_rad_s());
+    trajectory::PolyTrajectory tr;
+    tr.t0 = t0;
+    tr.id = next_trajectory_id_++;
+    trajectory::PolySegment s;
+    s.duration_s = T;
+    s.cx = {start.position.x()};
+    s.cy = {start.position.y()};
+    s.cz = {start.position.z()};
+    s.cyaw = {yaw, 0.0, 0.0, 10.0 * d / std::pow(T, 3), -15.0 * d / std::pow(T, 4),
+              6.0 * d / std::pow(T, 5)};
+    tr.segments.push_back(s);
+    trajectory_ = tr;
+    out.trajectory = tr;
+    set_state(State::kExecTraj,
+              "looking around (" + std::to_string(look_arounds_) + "/" +
+                  std::to_string(config_.look_around_turns) + "): " + std::to_string(frontiers) +
+                  " frontiers without a usable viewpoint",
+              out);
+    return;
+  }
+  if (!blacklist_retried_ && manager_->blacklist_size() > 0) {
+    manager_->clear_blacklist();
+    blacklist_retried_ = true;
+    look_arounds_ = 0;
+    set_state(State::kPlanTraj, "retrying the blacklisted frontiers", out);
+    return;
+  }
+  out.trajectory = stop_trajectory(now);
+  set_state(State::kFinished,
+            "exploration complete: " + std::to_string(frontiers) +
+                " frontiers left without a reachable viewpoint",
+            out);
 }
 
 void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTime> stages) {
@@ -327,7 +388,11 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
   if (cycle->outcome != planning::CycleOutcome::kGoal) {
     finish_timing(stages);
     last_cycle_ = *cycle;
-    fail(cycle->message);
+    if (cycle->unplannable_frontiers > 0) {
+      look_around(now, t0, start, yaw, cycle->unplannable_frontiers, out);
+    } else {
+      fail(cycle->message);
+    }
     return;
   }
   const auto t_traj = common::WallClock::steady_now();
@@ -341,18 +406,26 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
   rq.path.front() = start.position;
   // Unwrap the goal yaw next to the start yaw (the yaw polynomial is not wrapped).
   rq.goal_yaw_rad = yaw + std::remainder(cycle->goal_yaw_rad - yaw, 2.0 * M_PI);
-  auto plan = planner_->plan(rq, *map_);
+  const auto start_clearance = map_->distance(start.position);
+  const bool escape =
+      start_clearance && *start_clearance < config_.trajectory.collision.safety_radius_m;
+  auto plan = (escape ? escape_planner_ : planner_)->plan(rq, *map_);
   stages.push_back({"trajectory", ms_since(t_traj)});
   finish_timing(stages);
   last_cycle_ = *cycle;
   if (!plan.ok() || plan->status == trajectory::PlanStatus::kStop) {
-    if (cycle->goal_frontier != planning::kNoFrontier) {
+    if (cycle->goal_frontier != planning::kNoFrontier &&
+        cycle->goal_frontier == last_failed_frontier_) {
       manager_->blacklist(cycle->goal_frontier);
     }
+    last_failed_frontier_ = cycle->goal_frontier;
     fail("trajectory: " + (plan.ok() ? plan->reason : plan.error().message));
     return;
   }
   failures_ = 0;
+  last_failed_frontier_ = planning::kNoFrontier;
+  look_arounds_ = 0;
+  blacklist_retried_ = false;
   ++next_trajectory_id_;
   trajectory_ = plan->trajectory;
   out.trajectory = plan->trajectory;

@@ -22,8 +22,12 @@
 // Each plan starts from the commanded trajectory's state future_offset_s ahead (0.05 /
 // 0.1 / 0.2 s when the previous plan took < 50 ms / < 200 ms / longer on the planning
 // clock), or from odometry (at rest) without one. A plan that fails (no reachable viewpoint
-// or the trajectory planner stops) publishes a stop trajectory and blacklists the goal's
-// frontier; planning is retried at retry_interval_s.
+// or the trajectory planner stops) publishes a stop trajectory; a frontier whose trajectory
+// failed twice in a row is blacklisted; planning is retried at retry_interval_s. When frontiers exist but none has a
+// usable viewpoint (all dormant or blacklisted), the vehicle turns in place by 90 deg up to
+// look_around_turns times (new views give new viewpoints), then the blacklist is cleared
+// once, and only then the mission finishes ("N frontiers left without a reachable
+// viewpoint").
 //
 // Determinism: decisions use only input stamps and the injected planning clock (in lockstep
 // a simulated clock, so planning takes 0 s on it); stage timings are steady-clock figures.
@@ -69,6 +73,11 @@ struct ExplorerConfig {
   double retry_interval_s = 0.5;
   int max_consecutive_failures = 40;
   double start_free_radius_m = 0.5;  // box around the first pose marked FREE (the vehicle)
+  int look_around_turns = 4;         // 90 deg turns in place when no frontier is plannable
+  // Hard clearance (vehicle radius): trajectories from a start closer to an obstacle than the
+  // trajectory collision check's safety radius are checked against this one instead (so the
+  // vehicle can leave), and the predicted-collision replan trigger uses it.
+  double escape_safety_radius_m = 0.15;
   double mission_time_limit_s = 0.0;  // 0 = none; FAILED past this
 };
 void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d);
@@ -158,6 +167,10 @@ class Explorer {
   std::optional<std::string> replan_trigger(common::Time now) const;
   void replan(common::Time now, ExplorerStep& out, std::vector<planning::StageTime> stages);
   trajectory::PolyTrajectory stop_trajectory(common::Time now);
+  // Every frontier dormant / blacklisted: turn in place, then retry the blacklisted ones,
+  // then finish.
+  void look_around(common::Time now, common::Time t0, const trajectory::BoundaryState& start,
+                   double yaw, int frontiers, ExplorerStep& out);
 
   ExplorerConfig config_;
   const common::Clock* clock_;
@@ -166,6 +179,8 @@ class Explorer {
   std::unique_ptr<mapping::DepthIntegrator> integrator_;
   std::unique_ptr<planning::ExplorationManager> manager_;
   std::unique_ptr<trajectory::TrajectoryPlanner> planner_;
+  std::unique_ptr<trajectory::TrajectoryPlanner> escape_planner_;
+  planning::FrontierId last_failed_frontier_ = planning::kNoFrontier;
   std::unique_ptr<planning::CostPolicy> policy_;
   std::optional<common::PinholeIntrinsics> K_;
   common::Time K_stamp_;
@@ -178,6 +193,8 @@ class Explorer {
   bool have_plan_ = false;
   double last_plan_duration_ms_ = 0.0;  // on the planning clock
   int failures_ = 0;
+  int look_arounds_ = 0;
+  bool blacklist_retried_ = false;
   uint32_t next_trajectory_id_ = 1;
   std::optional<trajectory::PolyTrajectory> trajectory_;
   std::optional<planning::CycleResult> last_cycle_;

@@ -273,6 +273,10 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
         mi.query = std::string(view_string(m.query));
         mi.box_min_m = {m.task_box_min.x, m.task_box_min.y, m.task_box_min.z};
         mi.box_max_m = {m.task_box_max.x, m.task_box_max.y, m.task_box_max.z};
+        if (mi.box_min_m.isZero() && mi.box_max_m.isZero()) {  // no box: the configured one
+          mi.box_min_m = o.config.map.box_min_m;
+          mi.box_max_m = o.config.map.box_max_m;
+        }
         if (auto s = ex.start(mi, stamp); !s.ok()) {
           cmd_rejects.reject("START refused", s.error().message);
         } else {

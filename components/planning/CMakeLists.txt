@@ -67,7 +67,7 @@ target_compile_definitions(sage-bench-tsp PRIVATE SAGE_SHARED_DATA_DIR="${SAGE_S
 if(SAGE_BUILD_SIM)
   sage_executable(NAME sage-bench-planning
     SOURCES bench_planning_main.cc
-    DEPS sage_planning_frontiers sage_planning_search sage_sim_core)
+    DEPS sage_planning_frontiers sage_planning_search sage_explorer sage_sim_core)
 endif()
 
 # sage_planning_exploration: FALCON's replanning cycle (activation, coverage ATSP, local SOP,

@@ -13,33 +13,49 @@
 // SpaceDecomposition::rebuild and a graph update over every cell (what a planner without
 // incremental structures pays per frame). Every --baseline-every-th frame runs the baselines
 // (default 1 = every frame); ratios compare p50s over those frames.
+//
+// Second part (--mission-s > 0): replanning latency over a whole FALCON mission. The simulator
+// core and the explorer core run in one process in lockstep (no DDS): every sim tick feeds
+// odometry, every camera frame is integrated, and each replanning cycle's stage times
+// (steady clock: map update stages of that frame, activation, coverage ATSP, local SOP,
+// refinement, goal path, trajectory) are collected; reported as p50 / p95 / max per stage
+// and for the whole cycle, against the 30 ms budget of issue 4/7 (a target, not a measured
+// baseline).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <iostream>
+#include <map>
 #include <numeric>
 #include <string>
 #include <vector>
 
 #include "components/common/args.h"
 #include "components/common/bench_report.h"
+#include "components/explorer/explorer.h"
 #include "components/mapping/voxel_map.h"
 #include "components/planning/connectivity_graph.h"
 #include "components/planning/frontiers.h"
 #include "components/planning/space_decomposition.h"
 #include "sim/core/depth_tour.h"
+#include "sim/core/simulator.h"
 
 namespace sage::planning {
 namespace {
 
 constexpr const char* kHelp = R"(sage-bench-planning: exploration preprocessing per frame, incremental vs from scratch
 
-usage: sage-bench-planning [--frames N] [--scene SPEC] [--baseline-every K] [--out FILE.json]
+usage: sage-bench-planning [--frames N] [--scene SPEC] [--baseline-every K] [--mission-s S]
+                           [--out FILE.json]
 
   --frames N          depth frames along the scripted tour (default 60)
   --scene SPEC        simulator scene (default builtin:apartment)
   --baseline-every K  run the from-scratch baselines every K-th frame (default 1)
+  --mission-s S       then fly a FALCON mission of at most S sim seconds (default 300; 0 = skip)
+                      and report the replanning latency per stage
   --out FILE.json     also write the BenchReport JSON
 Times are thread CPU ms per frame on one thread: p50 / p95 / max.
 )";
@@ -82,8 +98,109 @@ struct Series {
   std::string note;
 };
 
+// One in-process lockstep FALCON mission (sim core + explorer core); per-stage replan times.
+std::string run_mission(const std::string& spec, double max_s, common::BenchReport& report) {
+  sim::Scene scene = must(sim::load_scene(spec), "scene");
+  sim::SimConfig sc;
+  sc.max_mission_s = max_s;
+  const sim::StartPose start = must(sim::seeded_start(scene, 0, sc.start_height_m), "start");
+  const auto box = scene.task_box;
+  auto simulator = must(sim::Simulator::create(std::move(scene), start, sc, 0), "simulator");
+  common::ManualClock clock;  // lockstep: plan durations are 0 on it, as in sage-explorer
+  explorer::ExplorerConfig ec;
+  auto ex = must(explorer::Explorer::create(ec, clock), "explorer");
+  explorer::Mission m;
+  m.box_min_m = box.min;
+  m.box_max_m = box.max;
+  const auto& cam = simulator->rig().depth;
+  common::PinholeIntrinsics K;
+  K.width = cam.width;
+  K.height = cam.height;
+  K.fx = cam.fx;
+  K.fy = cam.fy;
+  K.cx = cam.cx;
+  K.cy = cam.cy;
+  std::map<std::string, std::vector<double>> stages;
+  std::vector<std::string> order;
+  std::vector<double> total;
+  std::cout << "\nflying a FALCON mission on " << spec << " (at most " << max_s << " s) ...\n";
+  bool started = false;
+  while (true) {
+    const sim::SimFrame& f = simulator->step();
+    clock.set(f.stamp);
+    if (!started) {
+      if (auto st = ex.start(m, f.stamp); !st.ok()) {
+        throw std::runtime_error("mission: " + st.error().message);
+      }
+      (void)ex.on_camera_info(K, common::Time());
+      started = true;
+    }
+    (void)ex.on_odometry(f.odometry);
+    if (f.has_camera) {
+      const auto& d = f.images.depth.depth_mm;
+      common::Image img = common::Image::create(static_cast<uint32_t>(d.width),
+                                                static_cast<uint32_t>(d.height),
+                                                common::Encoding::kDepth16UC1, f.stamp);
+      for (int y = 0; y < d.height; ++y) {
+        std::memcpy(img.row_bytes(static_cast<uint32_t>(y)).data(),
+                    d.data.data() + static_cast<size_t>(y) * static_cast<size_t>(d.step),
+                    static_cast<size_t>(d.width) * 2);
+      }
+      (void)ex.on_depth(img, f.stamp);
+    }
+    const explorer::ExplorerStep st = ex.step(f.stamp);
+    if (st.trajectory) (void)simulator->command(*st.trajectory);
+    if (st.state_changed && std::getenv("SAGE_BENCH_VERBOSE") != nullptr) {
+      std::printf("  t %6.2f s  %s: %s (%s)\n", (f.stamp - simulator->start_time()).seconds(),
+                  std::string(explorer::to_string(ex.state())).c_str(), ex.status().message.c_str(),
+                  st.reason.c_str());
+    }
+    if (st.replanned) {
+      total.push_back(ex.status().last_replan_ms);
+      for (const auto& s : ex.status().last_stages) {
+        if (!stages.count(s.stage)) order.push_back(s.stage);
+        stages[s.stage].push_back(s.ms);
+      }
+      if (total.size() % 20 == 0) {
+        std::printf("  t %6.1f s  replans %4zu  explored %6.1f m3  frontiers %3u\n",
+                    (f.stamp - simulator->start_time()).seconds(), total.size(),
+                    ex.status().explored_m3, ex.status().frontier_count);
+      }
+    }
+    if (!ex.running() || simulator->timed_out()) break;
+  }
+  const auto add = [&](const std::string& name, const std::vector<double>& v, bool budget) {
+    for (const auto& [q, label] : {std::pair{0.5, "p50"}, std::pair{0.95, "p95"}, std::pair{1.0, "max"}}) {
+      common::BenchResult r;
+      r.name = "replan_" + name + "_" + label;
+      r.value = percentile(v, q);
+      r.unit = "ms";
+      r.better = common::Better::kLower;
+      if (budget && q == 0.95) {
+        r.baseline_name = "budget_30ms";
+        r.baseline_value = 30.0;
+        r.note = "issue 4/7 target, not a measurement";
+      }
+      report.add(r);
+    }
+  };
+  add("total", total, true);
+  for (const auto& name : order) add(name, stages[name], false);
+  char buf[512];
+  std::snprintf(buf, sizeof(buf),
+                "mission on %s: %s (%s) after %.1f s sim, %zu replans, observed %.1f %% of the reachable "
+                "volume, %d collisions; steady-clock ms per replanning cycle (stages that did not "
+                "run in a cycle are absent from it)",
+                spec.c_str(), std::string(explorer::to_string(ex.state())).c_str(),
+                ex.status().message.c_str(),
+                (simulator->now() - simulator->start_time()).seconds(), total.size(),
+                100.0 * simulator->reachable_covered(), simulator->collisions());
+  return buf;
+}
+
 int run(const std::vector<std::string>& args) {
   int frames = 60, baseline_every = 1;
+  double mission_s = 300.0;
   std::string scene = "builtin:apartment", out;
   for (common::ArgCursor a(args); a.next();) {
     if (a.is_help()) {
@@ -93,6 +210,8 @@ int run(const std::vector<std::string>& args) {
       frames = std::stoi(a.value());
     } else if (a.is("--scene")) {
       scene = a.value();
+    } else if (a.is("--mission-s")) {
+      mission_s = std::stod(a.value());
     } else if (a.is("--baseline-every")) {
       baseline_every = std::max(1, std::stoi(a.value()));
     } else if (a.is("--out")) {
@@ -202,6 +321,13 @@ int run(const std::vector<std::string>& args) {
   }
   std::cout << "\n" << where << "; thread CPU ms per frame, one thread\n";
   report.print_table(std::cout);
+  if (mission_s > 0.0) {
+    common::BenchReport mission_report("replanning");
+    const std::string mission_where = run_mission(scene, mission_s, mission_report);
+    std::cout << "\n" << mission_where << "\n";
+    mission_report.print_table(std::cout);
+    for (const auto& r : mission_report.results()) report.add(r);
+  }
   if (!out.empty()) {
     report.write_json(out);
     std::cout << "wrote " << out << "\n";

@@ -28,9 +28,11 @@ struct CoverageNode {
 };
 
 // A node of the local path (SOP): the robot (first), a frontier viewpoint, an extra viewpoint
-// from the policy (e.g. SAGE's object frontiers), or a coverage-path node (last ones).
+// from the policy (e.g. SAGE's object frontiers), or a coverage-path node (last ones; a free
+// end node when there is none).
 struct LocalNode {
-  enum class Kind : uint8_t { kRobot, kFrontier, kExtra, kCoverage };
+  // kEnd: a free end (cost 0 to it) when the coverage path has no node after the robot.
+  enum class Kind : uint8_t { kRobot, kFrontier, kExtra, kCoverage, kEnd };
   Kind kind = Kind::kRobot;
   FrontierId frontier = kNoFrontier;  // kFrontier
   int extra_index = -1;               // kExtra: index into the policy's extra viewpoints

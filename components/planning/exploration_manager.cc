@@ -93,6 +93,8 @@ void declare_config(ExplorationManagerConfig& c, common::ConfigDeclarer& d) {
   d.nested("local_astar", c.local_astar);
   d.nested("goal_astar", c.goal_astar);
   d.field("goal_clearance_m", c.goal_clearance_m, "m").at_least(0.0);
+  d.field("goal_min_height_m", c.goal_min_height_m, "m").at_least(0.0);
+  d.field("goal_ceiling_margin_m", c.goal_ceiling_margin_m, "m").at_least(0.0);
   d.field("unknown_penalty", c.unknown_penalty).at_least(1.0);
   d.field("robot_unknown_offset_s", c.robot_unknown_offset_s, "s").at_least(0.0);
   d.field("unreachable_offset_s", c.unreachable_offset_s, "s").at_least(0.0);
@@ -173,6 +175,8 @@ Result<MapUpdateReport> ExplorationManager::update_map(VoxelMap& map) {
   initialised_ = true;
   return rep;
 }
+
+void ExplorationManager::clear_blacklist() { blacklist_.clear(); }
 
 void ExplorationManager::blacklist(FrontierId id) {
   if (const Frontier* f = frontiers_.find(id)) blacklist_[id] = f->last_changed_update;
@@ -267,9 +271,15 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
   }
   out.frontier_count = static_cast<int>(valid.size());
   if (valid.empty()) {
-    out.outcome = CycleOutcome::kFinished;
-    out.message = frontiers_.frontiers().empty() ? "no frontier left"
-                                                 : "no reachable frontier left";
+    if (frontiers_.frontiers().empty()) {
+      out.outcome = CycleOutcome::kFinished;
+      out.message = "no frontier left";
+    } else {
+      out.outcome = CycleOutcome::kNoReachableGoal;
+      out.unplannable_frontiers = static_cast<int>(frontiers_.frontiers().size());
+      out.message = std::to_string(out.unplannable_frontiers) +
+                    " frontiers, none with a usable viewpoint (dormant or blacklisted)";
+    }
     return out;
   }
   auto act = decomposition_.activate(map, refs, graph_.holes());
@@ -297,11 +307,6 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
     }
   }
   out.active_zones = static_cast<int>(nodes.size()) - 1;
-  if (nodes.size() <= 1) {
-    out.outcome = CycleOutcome::kFinished;
-    out.message = "coverage path has one node";
-    return out;
-  }
   // Robot -> graph: free zones of the robot's cell and its neighbours, nearest first.
   std::vector<std::pair<ZoneId, double>> robot_sources;
   if (auto rc = decomposition_.cell_of(robot.position_m)) {
@@ -373,7 +378,9 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
     }
   }
   std::vector<int> tour;
-  if (N == 2) {
+  if (N == 1) {  // no active zone (e.g. every viewpoint in cells without a free zone)
+    tour = {0};
+  } else if (N == 2) {
     tour = {0, 1};
   } else {
     auto r = atsp_.solve(atsp_cost, *clock_, AtspMode::kOpenPath, 0);
@@ -390,6 +397,15 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
   t = common::WallClock::steady_now();
   std::map<ZoneId, std::vector<FrontierId>> zone_frontiers;
   for (const auto& [fid, z] : owner) zone_frontiers[z].push_back(fid);
+  // Frontiers whose viewpoint has no free zone (narrow spaces: no sample with the clearance)
+  // still need visiting: they join the local path of the cell their viewpoint is in.
+  std::map<CellId, std::vector<FrontierId>> unassigned;
+  for (size_t i = 0; i < refs.size(); ++i) {
+    if (!act->assignments[i].empty()) continue;
+    if (auto c = decomposition_.cell_of(refs[i].position_m)) {
+      unassigned[*c].push_back(static_cast<FrontierId>(refs[i].frontier_id));
+    }
+  }
   std::set<FrontierId> chosen_set;
   std::vector<const Frontier*> local;
   auto add_zone = [&](ZoneId z) {
@@ -403,11 +419,17 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
     for (const Zone& z : decomposition_.cell(c).zones) {
       if (z.kind == ZoneKind::kFree) add_zone(z.id);
     }
+    if (auto it = unassigned.find(c); it != unassigned.end()) {
+      for (FrontierId id : it->second) {
+        if (chosen_set.insert(id).second) local.push_back(frontiers_.find(id));
+      }
+    }
   };
-  const CoverageNode& c1 = out.coverage_path[1];
-  if (c1.kind == CoverageNode::Kind::kUnknownZone) {
+  const bool has_c1 = out.coverage_path.size() >= 2;
+  const CoverageNode c1 = has_c1 ? out.coverage_path[1] : CoverageNode{};
+  if (has_c1 && c1.kind == CoverageNode::Kind::kUnknownZone) {
     add_cell(cell_of_zone(c1.zone));
-  } else {
+  } else if (has_c1) {
     add_zone(c1.zone);
   }
   if (auto rc = decomposition_.cell_of(robot.position_m)) add_cell(*rc);
@@ -446,6 +468,7 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
     const auto& cn = out.coverage_path[static_cast<size_t>(k)];
     ln.push_back({LocalNode::Kind::kCoverage, kNoFrontier, -1, cn.zone, cn.position_m, 0.0});
   }
+  if (K == 0) ln.push_back({LocalNode::Kind::kEnd, kNoFrontier, -1, 0, robot.position_m, 0.0});
   const int n = static_cast<int>(ln.size());
   // Graph distance from a viewpoint (through its owning zone) to coverage node k (1-based).
   auto vp_to_cov = [&](const LocalNode& a, int k) {
@@ -470,7 +493,9 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
       double c;
       const bool a_cov = a.kind == LocalNode::Kind::kCoverage;
       const bool b_cov = b.kind == LocalNode::Kind::kCoverage;
-      if (a_cov && b_cov) {
+      if (a.kind == LocalNode::Kind::kEnd || b.kind == LocalNode::Kind::kEnd) {
+        c = 0.0;
+      } else if (a_cov && b_cov) {
         const int ka = i - first_cov + 1, kb = j - first_cov + 1;
         if (kb < ka) {
           c = kForbidden;
@@ -528,7 +553,7 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
                        (c1.kind == CoverageNode::Kind::kUnknownZone
                             ? cell_of_zone(a.zone) == cell_of_zone(c1.zone)
                             : a.zone == c1.zone);
-    if (in_c1 && first_cov + 1 < n) sp.precedences.push_back({j, first_cov});
+    if (has_c1 && in_c1 && first_cov + 1 < n) sp.precedences.push_back({j, first_cov});
   }
   std::vector<int> order;
   if (n == 2) {
@@ -541,7 +566,8 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
   for (int i : order) out.local_path.push_back(ln[static_cast<size_t>(i)]);
   std::vector<int> sel;  // local node indices before the first coverage node
   for (size_t k = 1; k < order.size(); ++k) {
-    if (ln[static_cast<size_t>(order[k])].kind == LocalNode::Kind::kCoverage) break;
+    const auto kind = ln[static_cast<size_t>(order[k])].kind;
+    if (kind == LocalNode::Kind::kCoverage || kind == LocalNode::Kind::kEnd) break;
     sel.push_back(order[k]);
   }
   if (sel.empty()) {  // straight to a coverage node: take the cheapest-to-reach viewpoint
@@ -594,7 +620,10 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
   std::optional<Vector3d> end_p;
   {
     auto it = std::find(order.begin(), order.end(), layer_node.back());
-    if (it != order.end() && it + 1 != order.end()) end_p = ln[static_cast<size_t>(*(it + 1))].position_m;
+    if (it != order.end() && it + 1 != order.end() &&
+        ln[static_cast<size_t>(*(it + 1))].kind != LocalNode::Kind::kEnd) {
+      end_p = ln[static_cast<size_t>(*(it + 1))].position_m;
+    }
   }
   std::vector<std::vector<double>> best(layers.size());
   std::vector<std::vector<int>> parent(layers.size());
@@ -663,10 +692,19 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
     } else {
       cands.push_back({a.position_m, a.yaw_rad});
     }
+    // Flight band: goals and goal paths stay between box min z + goal_min_height_m and box
+    // max z - goal_ceiling_margin_m (the start may be outside it).
+    const double band_lo = map.origin_m().z() + cfg.goal_min_height_m;
+    const double band_hi =
+        map.origin_m().z() + map.dims().z() * map.resolution_m() - cfg.goal_ceiling_margin_m;
+    for (auto& c : cands) {
+      if (band_lo < band_hi) c.p.z() = std::clamp(c.p.z(), band_lo, band_hi);
+    }
     bool reached = false;
     for (size_t k = 0; k < cands.size() && k < 3 && attempts < kMaxGoalAttempts && !reached;
          ++k) {
       ++attempts;
+      if (map.state_at(cands[k].p) != mapping::VoxelState::kFree) continue;
       for (double clearance : {cfg.goal_clearance_m, 0.0}) {
         AstarRequest rq;
         rq.start_m = robot.position_m;
@@ -674,6 +712,13 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
         rq.mode = Traversable::kFree;
         if (clearance > 0.0) rq.min_clearance_m = clearance;
         rq.bounds = box_around(map, robot.position_m, cands[k].p, 3.0);
+        if (band_lo < band_hi) {
+          const Vector3d& r0 = robot.position_m;
+          const int z_lo = map.voxel_of(Vector3d(r0.x(), r0.y(), std::min(band_lo, r0.z()))).z();
+          const int z_hi = map.voxel_of(Vector3d(r0.x(), r0.y(), std::max(band_hi, r0.z()))).z();
+          rq.bounds->min.z() = std::max(rq.bounds->min.z(), z_lo);
+          rq.bounds->max.z() = std::min(rq.bounds->max.z(), z_hi);
+        }
         ++out.searches;
         auto r = goal_astar_.search(map, rq);
         if (!r.ok()) return r.error();

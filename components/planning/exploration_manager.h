@@ -21,7 +21,9 @@
 //                  coverage node (the whole cell when it is an unknown zone) and by the
 //                  robot's cell (at most sop_max_frontiers, nearest first), the policy's extra
 //                  viewpoints, then the next sop_coverage_nodes coverage nodes in order
-//                  (precedence; the last one ends the path; the frontiers the first one
+//                  (none: a free end node) (precedence; the last one ends the path; the
+//                  frontiers whose viewpoint got no free zone (narrow spaces) join with the
+//                  cell their viewpoint is in; the frontiers the first one
 //                  stands for precede it, so it cannot be entered before its frontiers
 //                  are seen). Arcs: robot/viewpoint ->
 //                  viewpoint = PathCostModel time incl. yaw of the straight segment when it is
@@ -34,13 +36,18 @@
 //  4. refinement   first <= refine_max_frontiers selected frontiers (stop past
 //                  refine_distance_m once refine_min_frontiers are in): layered graph robot ->
 //                  top viewpoints of each -> next node; Dijkstra on straight-line times with yaw.
-//  5. goal path    A* over FREE from the robot to the chosen viewpoint with
+//  5. goal path    viewpoints clamped into the flight band (goal_min_height_m above the
+//                  box floor .. goal_ceiling_margin_m below its top; must be FREE there);
+//                  A* over FREE, inside the band, from the robot to the chosen viewpoint with
 //                  goal_clearance_m (then without), shortened. A viewpoint that cannot be
 //                  reached is skipped (next viewpoint of that frontier, then next frontier);
 //                  a frontier none of whose viewpoints is reachable is blacklisted until its
 //                  voxels change.
-//  Finished when no regular frontier with a viewpoint is left (blacklisted ones excluded) or
-//  the coverage path has one node (the robot).
+//  Finished when no regular frontier is left. (FALCON also stops when the coverage path has
+//  one node; here a frontier that no zone owns still gets visited, so it does not.)
+//  Frontiers that exist but are all dormant / blacklisted give kNoReachableGoal with
+//  unplannable_frontiers set: the caller decides (the explorer looks around, then retries
+//  the blacklisted ones, then finishes).
 //
 // Determinism: every search has a deterministic cap, the solvers run with their
 // deterministic caps (time limits only if configured, on the injected clock); stage timings
@@ -90,6 +97,10 @@ struct ExplorationManagerConfig {
     return c;
   }();
   double goal_clearance_m = 0.4;        // ESDF along the goal path (retried without)
+  // Flight band (goals clamped into it, goal paths bounded by it): from task-box min z + this
+  double goal_min_height_m = 0.5;
+  // ... to task-box max z - this (the camera sees little of the ceiling it flies under)
+  double goal_ceiling_margin_m = 0.6;
   double unknown_penalty = 2.0;         // factor on costs that involve unknown space
   double robot_unknown_offset_s = 1000.0;
   double unreachable_offset_s = 1000.0;  // + distance / v_max for pairs without a path
@@ -138,6 +149,8 @@ struct CycleResult {
   std::vector<StageTime> timings;            // activation, coverage, local, refine, goal
   int active_zones = 0;
   int frontier_count = 0;  // regular frontiers with a viewpoint, not blacklisted
+  int unplannable_frontiers = 0;  // kNoReachableGoal because every frontier is dormant or
+                                  // blacklisted: how many there are
   uint64_t searches = 0;   // A* runs in this cycle
 };
 
@@ -167,6 +180,8 @@ class ExplorationManager {
   // viewpoint could not be planned).
   void blacklist(FrontierId id);
   bool is_blacklisted(const Frontier& f) const;
+  void clear_blacklist();
+  size_t blacklist_size() const { return blacklist_.size(); }
 
   const FrontierMap& frontiers() const { return frontiers_; }
   const SpaceDecomposition& decomposition() const { return decomposition_; }

@@ -173,8 +173,9 @@ TEST(ExplorationManager, BlacklistLastsUntilTheFrontierChanges) {
   for (const Frontier* f : m->frontiers().frontiers()) m->blacklist(f->id);
   auto p = m->plan(map, r, policy);
   ASSERT_TRUE(p.ok());
-  EXPECT_EQ(p->outcome, CycleOutcome::kFinished);
-  EXPECT_EQ(p->message, "no reachable frontier left");
+  EXPECT_EQ(p->outcome, CycleOutcome::kNoReachableGoal);
+  EXPECT_EQ(p->unplannable_frontiers, static_cast<int>(m->frontiers().frontiers().size()));
+  EXPECT_GT(m->blacklist_size(), 0u);
   // Reveal more free space: the frontier voxels change, the blacklist no longer applies.
   fill(map, Vector3d(4, 0, 0.2), Vector3d(6, 4, 3), VoxelState::kFree);
   ASSERT_TRUE(m->update_map(map).ok());
@@ -227,6 +228,7 @@ LoopResult explore(const mapping::testing::Scene& scene, const Vector3d& box_min
   RobotState r;
   r.position_m = start;
   LoopResult out;
+  int stuck = 0;
   for (; out.cycles < max_cycles; ++out.cycles) {
     auto u = m.update_map(map);
     EXPECT_TRUE(u.ok());
@@ -237,7 +239,17 @@ LoopResult explore(const mapping::testing::Scene& scene, const Vector3d& box_min
       out.finished = true;
       break;
     }
+    if (p->outcome == CycleOutcome::kNoReachableGoal && p->unplannable_frontiers > 0) {
+      // As the explorer does: look around; after that, give up on what is left.
+      if (++stuck > 2) {
+        out.finished = true;
+        break;
+      }
+      for (int k = 0; k < 4; ++k) scan(r.position_m, r.yaw_rad + k * M_PI / 2);
+      continue;
+    }
     if (p->outcome != CycleOutcome::kGoal) continue;  // blacklisted something; try again
+    stuck = 0;
     out.goals.push_back(p->goal_m);
     for (size_t i = 1; i < p->path.size(); ++i) {
       const Vector3d a = p->path[i - 1], b = p->path[i];

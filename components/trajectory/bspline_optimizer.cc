@@ -148,13 +148,11 @@ Result<OptimizedSpline> BsplineOptimizer::optimize(const UniformBspline& initial
   if (!std::isfinite(dt) || !std::isfinite(E[0]) || !std::isfinite(E[1]) || !std::isfinite(E[2])) {
     return Error{"optimiser: non-finite solution"};
   }
-  std::vector<Vec3> points(static_cast<size_t>(N));
+  std::vector<Vec3> points(static_cast<size_t>(N), Vec3::Zero());
   for (int i = 3; i < N - 3; ++i)
     points[static_cast<size_t>(i)] =
         Vec3(x[static_cast<size_t>(3 * i)], x[static_cast<size_t>(3 * i + 1)],
              x[static_cast<size_t>(3 * i + 2)]);
-  Result<UniformBspline> spline = UniformBspline::create(std::move(points), dt);
-  if (!spline.ok()) return Error{"optimiser: " + spline.error().message};
   // The eliminated boundary points, from the model (exactly as the optimiser saw them).
   BoundaryState end_state;
   end_state.position = Vec3(E[0], E[1], E[2]);
@@ -165,9 +163,11 @@ Result<OptimizedSpline> BsplineOptimizer::optimize(const UniformBspline& initial
   const std::array<Vec3, 3> tail =
       boundary_control_points(end_state.position, end.velocity, end.acceleration, dt);
   for (int k = 0; k < 3; ++k) {
-    spline->set_control_point(k, head[static_cast<size_t>(k)]);
-    spline->set_control_point(N - 3 + k, tail[static_cast<size_t>(k)]);
+    points[static_cast<size_t>(k)] = head[static_cast<size_t>(k)];
+    points[static_cast<size_t>(N - 3 + k)] = tail[static_cast<size_t>(k)];
   }
+  Result<UniformBspline> spline = UniformBspline::create(std::move(points), dt);
+  if (!spline.ok()) return Error{"optimiser: " + spline.error().message};
 
   OptimizerStats stats;
   // summary.iterations holds iteration 0 (the initial point) too.

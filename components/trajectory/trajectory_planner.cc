@@ -134,8 +134,14 @@ CandidateReport TrajectoryPlanner::finish(UniformBspline spline, const BoundaryS
       return rep;
     }
     yaw = std::move(yp->spline);
-    rep.feasibility =
-        check_feasibility(spline, &*yaw, config_.limits, config_.feasibility_tolerance);
+    // The start state is kept exactly and re-timing cannot change it: the limits checked are
+    // never below what the start state already has (e.g. a replan during braking).
+    DynamicLimits lim = config_.limits;
+    lim.max_velocity_m_s = std::max(lim.max_velocity_m_s, req.start.velocity.norm());
+    lim.max_acceleration_m_s2 = std::max(lim.max_acceleration_m_s2, req.start.acceleration.norm());
+    lim.max_yaw_rate_deg_s =
+        std::max(lim.max_yaw_rate_deg_s, std::abs(req.start_yaw_rate_rad_s) * 180.0 / common::kPi);
+    rep.feasibility = check_feasibility(spline, &*yaw, lim, config_.feasibility_tolerance);
     if (rep.feasibility.feasible) break;
     if (it >= config_.max_retime_iterations) {
       rep.failure = "infeasible after re-timing x" + num(rep.time_scale, 3) + ": max |v| " +

@@ -3,7 +3,9 @@
 //   path (A* / shortened) -> InitialSplineBuilder (truncate 7 m, min-jerk, B-spline fit)
 //     -> BsplineOptimizer (Ceres) -> candidate "optimised"
 //   each candidate: yaw plan (YawOptimizer, retimed first if the turn needs more time),
-//     feasibility check (max |v|, |a|, yaw rate <= limits x (1 + feasibility_tolerance))
+//     feasibility check (max |v|, |a|, yaw rate <= limits x (1 + feasibility_tolerance),
+//     each limit raised to the start state's own |v|, |a|, yaw rate: the start is kept
+//     exactly, so no re-timing could bring a replan during braking below it)
 //     and re-timing (dt x s, up to max_retime_iterations, reported), conversion to one
 //     PolyTrajectory (<= 20 segments), collision check (CollisionCheckConfig).
 //   Fallback chain (PlanStatus):
