@@ -24,6 +24,7 @@ usage: ./sage <verb> [options]        ./sage <verb> --help for details
   test       install, build and run every test (what CI runs)
   eval       batch evaluation: scenes x queries x planners x trials (lockstep, JSON + table)
   bench      performance benchmarks: transport, render, mapping, planning, tsp, sop
+  explorer   run the exploration process on the current DDS domain (sage-explorer --help)
   mission    start / stop / re-query / watch a mission over DDS (sage-mission --help)
   tsp        solve a TSPLIB ATSP file (FULL_MATRIX): tour length as JSON
   sop        solve a TSPLIB sequential-ordering (.sop) file: cost as JSON
@@ -137,24 +138,27 @@ EOF
 cmd_demo() {
   case "${1:-}" in -h|--help)
     cat <<EOF
-usage: ./sage demo [--scene SPEC] [--query Q] [--seed K] [--transport]
+usage: ./sage demo [--scene SPEC] [--query Q] [--planner P] [--seed K] [--transport]
 Builds if needed, then runs one simulated mission as separate processes over
 DDS on a private domain, in lockstep: sage-sim renders the house and flies the
-vehicle, the planner commands it, and the evaluator prints the paper's metrics
-table and writes a top-down picture (build/demo/run_pictures/*.png).
-The planner is the seeded scripted tour until the exploration planner lands
-(issue 4/7); the query scores the relevant objects (default chair).
+vehicle, sage-explorer maps it and plans FALCON coverage paths until no frontier
+is left, and the evaluator prints the paper's metrics table, the coverage table
+and writes a top-down picture (build/demo/run_pictures/*.png). The query scores
+the relevant objects (default chair); the falcon planner does not use it.
   --scene SPEC   builtin:apartment (default) | builtin:house | builtin:office | gen:<seed> |
                  procthor:<house.json>[,assets=<db.json>]
+  --planner P    falcon (default) | scripted (a seeded room tour, the evaluator's test
+                 driver); sage | semantics arrive with issue 6/7
   --transport    instead, the transport demo: synthetic depth + odometry between
                  processes, checked bit-exact, malformed inputs rejected, topic echo
 EOF
     return;;
   esac
-  local scene="builtin:apartment" query="chair" seed=1 transport=0
+  local scene="builtin:apartment" query="chair" seed=1 transport=0 planner=falcon
   while [ $# -gt 0 ]; do
     case "$1" in
       --scene) scene="${2:?--scene needs a value}"; shift 2;;
+      --planner) planner="${2:?--planner needs a value}"; shift 2;;
       --query) query="${2:?--query needs a value}"; shift 2;;
       --seed) seed="${2:?--seed needs a value}"; shift 2;;
       --transport) transport=1; shift;;
@@ -163,10 +167,10 @@ EOF
   done
   if [ $transport = 1 ]; then demo_transport; return; fi
   need_bin sage-eval
-  say "demo: one lockstep mission on $scene, query '$query', scripted planner (the exploration"
-  say "demo: planner arrives with issue 4/7); sim + planner run as separate processes over DDS"
+  say "demo: one lockstep mission on $scene, query '$query', planner $planner;"
+  say "demo: sage-sim and the planner run as separate processes over DDS (private domain)"
   rm -rf "$BUILD/demo"
-  "$BIN/sage-eval" --scene "$scene" --query "$query" --planner scripted --trials 1 --seed "$seed" \
+  "$BIN/sage-eval" --scene "$scene" --query "$query" --planner "$planner" --trials 1 --seed "$seed" \
     --out "$BUILD/demo/run.json"
   local pic
   pic="$(ls "$BUILD"/demo/run_pictures/*.png 2>/dev/null | head -1)"
@@ -227,8 +231,10 @@ SAGE beats the baseline measured in the same run):
   render      Embree RGB-D rendering frames/s vs a brute-force caster
   mapping     640x480 depth integration ms/frame (stride 1 and 4) and ESDF update vs
               OctoMap's insertPointCloud on the same frames and poses
-  planning    frontier, decomposition and graph update times per frame during a
-              simulated mission (p50/p95/max) vs from-scratch recomputation
+  planning    frontier, decomposition, graph update and activation times per frame
+              along a scripted tour (p50/p95/max) vs from-scratch recomputation, then
+              the replanning latency per stage over a whole FALCON mission
+              (in-process lockstep) vs the 30 ms budget
   tsp         ATSP solver on TSPLIB instances (gap to the optimum, time) and
               exploration-size instances vs the exact solver
   sop         SOP solver on TSPLIB instances vs best-known costs
@@ -295,6 +301,7 @@ case "$verb" in
   bench) cmd_bench "$@";;
   topic) cmd_topic "$@";;
   mission) cmd_solver sage-mission "$@";;
+  explorer) cmd_solver sage-explorer "$@";;
   tsp) cmd_solver sage-tsp "$@";;
   sop) cmd_solver sage-sop "$@";;
   *) usage >&2; die "unknown verb '$verb'";;

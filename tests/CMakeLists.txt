@@ -30,5 +30,12 @@ if(SAGE_BUILD_SIM)
     SOURCES integration/sim_eval_test.cc
     DEPS sage_testing nlohmann_json::nlohmann_json
     LABELS integration)
-  add_dependencies(sim_eval_multiprocess_test sage-eval sage-sim sage-scripted-planner)
+  add_dependencies(sim_eval_multiprocess_test sage-eval sage-sim sage-scripted-planner
+    sage-explorer)
+
+  sage_test(NAME explorer_multiprocess_test
+    SOURCES integration/explorer_mission_test.cc
+    DEPS sage_testing sage_mapping sage_sim_scene nlohmann_json::nlohmann_json
+    LABELS integration)
+  add_dependencies(explorer_multiprocess_test sage-explorer sage-sim sage-mission)
 endif()

@@ -151,6 +151,7 @@ class Explorer {
   const ExplorerStatus& status() const { return status_; }
   State state() const { return status_.state; }
   bool running() const;
+  bool has_camera_info() const { return K_.has_value(); }
   const mapping::VoxelMap* map() const { return map_.get(); }
   const planning::ExplorationManager* manager() const { return manager_.get(); }
   const std::optional<planning::CycleResult>& last_cycle() const { return last_cycle_; }

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstring>
+#include <map>
 #include <thread>
 #include <vector>
 
@@ -17,7 +18,6 @@
 #include "components/transport/sequence.h"
 #include "components/transport/topics.h"
 #include "components/transport/waitset.h"
-#include "sim/lockstep/lockstep.h"
 
 namespace sage::explorer {
 
@@ -140,7 +140,14 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
   common::RejectCounter info_rejects(log, "camera info");
   common::RejectCounter odom_rejects(log, "odometry");
   common::RejectCounter cmd_rejects(log, "mission command");
-  sim::LockstepClient client;
+  struct Announced {
+    uint64_t frame = 0;
+    bool has_camera = false;
+  };
+  std::map<int64_t, Announced> announced;  // lockstep: sim frames by stamp (ns)
+  std::map<int64_t, std::optional<common::Odometry>> odom_q;
+  std::map<int64_t, std::optional<common::Image>> depth_q;
+  bool start_failed = false;
 
   uint32_t last_traj_id = 0;
   std::optional<Time> now;  // newest odometry stamp: the explorer's time line
@@ -244,7 +251,7 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
     // matching would be lost and never acknowledged).
     const bool inputs_matched = odom_r.raw().matched_writers() > 0 &&
                                 depth_r.raw().matched_writers() > 0 &&
-                                hb_r.raw().matched_writers() > 0;
+                                hb_r.raw().matched_writers() > 0 && ex.has_camera_info();
     if (o.lockstep && inputs_matched && !ended &&
         std::chrono::steady_clock::now() - last_hb_wall > std::chrono::milliseconds(500)) {
       sage_msgs_msg_dds__Heartbeat_ hb;
@@ -257,11 +264,9 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
       last_hb_wall = std::chrono::steady_clock::now();
     }
     ws.wait(std::chrono::milliseconds(50));
-    // Frame announcements first: the simulator writes them after the frame's data, so the
-    // data of every frame seen here is already in the readers below.
     hb_r.take([&](const sage_msgs_msg_dds__Heartbeat_& m, const dds_sample_info_t&) {
-      if (view_string(m.node) == "sage-sim") {
-        client.on_frame(m.sequence, transport::from_msg(m.header.stamp));
+      if (o.lockstep && view_string(m.node) == "sage-sim") {
+        announced[transport::from_msg(m.header.stamp).nanoseconds()] = {m.sequence, m.has_camera};
       }
     });
     cmd_r.take([&](const sage_msgs_msg_dds__MissionCommand_& m, const dds_sample_info_t&) {
@@ -299,49 +304,57 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
         info_rejects.reject("invalid intrinsics", s.error().message);
       }
     });
-    // Depth before odometry: a frame's image is integrated with poses up to its stamp.
-    std::vector<std::pair<common::Image, Time>> frames;
+    // Inputs are queued by stamp. A depth frame whose image failed conversion is queued
+    // empty: its tick still counts as delivered.
     depth_r.take([&](const sensor_msgs_msg_dds__Image_& m, const dds_sample_info_t&) {
+      const Time stamp = transport::from_msg(m.header.stamp);
       auto c = transport::from_msg(m);
       if (!c.ok()) {
         depth_rejects.reject(c.rejection.reason, c.rejection.detail);
+        depth_q[stamp.nanoseconds()] = std::nullopt;
         return;
       }
-      frames.push_back({std::move(*c.value), transport::from_msg(m.header.stamp)});
+      depth_q[stamp.nanoseconds()] = std::move(*c.value);
     });
-    std::optional<Time> newest_odom;
     odom_r.take([&](const nav_msgs_msg_dds__Odometry_& m, const dds_sample_info_t&) {
       auto c = transport::from_msg(m);
       if (!c.ok()) {
         odom_rejects.reject(c.rejection.reason, c.rejection.detail);
+        // Lockstep: the tick is still processed (without a pose update).
+        odom_q[transport::from_msg(m.header.stamp).nanoseconds()] = std::nullopt;
         return;
       }
-      if (auto s = ex.on_odometry(*c.value); !s.ok()) {
-        odom_rejects.reject("odometry refused", s.error().message);
-        return;
-      }
-      newest_odom = c.value->stamp;
+      odom_q[c.value->stamp.nanoseconds()] = std::move(*c.value);
     }, 64);
-    if (newest_odom) {
-      now = *newest_odom;
+
+    // One tick: odometry, then its depth frame (poses up to the image stamp are in), then
+    // the explorer step at the tick's stamp.
+    auto process_tick = [&](Time t, std::optional<common::Odometry> odom,
+                            std::optional<std::optional<common::Image>> depth) {
+      if (odom) {
+        if (auto s = ex.on_odometry(*odom); !s.ok()) {
+          odom_rejects.reject("odometry refused", s.error().message);
+        }
+      }
+      now = now ? std::max(*now, t) : t;
       sim_clock.set(*now);
       if (pending_start) {
         pending_start = false;
         if (auto s = ex.start(*o.start, *now); !s.ok()) {
           log->error("cannot start the mission: {}", s.error().message);
-          return 2;
+          g_stop = true;
+          start_failed = true;
+          return;
         }
         log->info("mission '{}' started ({}, query '{}')", o.start->id, o.start->planner,
                   o.start->query);
         publish_status(*now);
       }
-    }
-    for (auto& [img, stamp] : frames) {
-      if (auto s = ex.on_depth(img, stamp); !s.ok()) {
-        depth_rejects.reject("frame rejected", s.error().message);
+      if (depth && *depth) {
+        if (auto s = ex.on_depth(**depth, t); !s.ok()) {
+          depth_rejects.reject("frame rejected", s.error().message);
+        }
       }
-    }
-    if (now) {
       const bool was_running = ex.running();
       ExplorerStep st = ex.step(*now);
       if (st.trajectory) publish_trajectory(*st.trajectory);
@@ -359,17 +372,64 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
         if (!r.ok()) log->warn("octomap: {}", r.error().message);
       }
       if (was_running && !ex.running()) on_end(*now);
-      client.on_processed(*now);
-    }
-    if (o.lockstep) {
-      if (auto frame = client.frame_to_ack()) {
+    };
+
+    if (!o.lockstep) {
+      // Real time: everything received, in stamp order; images after the poses.
+      std::optional<Time> newest;
+      for (auto& [ns, od] : odom_q) {
+        if (od) {
+          if (auto s = ex.on_odometry(*od); !s.ok()) {
+            odom_rejects.reject("odometry refused", s.error().message);
+          }
+        }
+        newest = Time::from_nanoseconds(ns);
+      }
+      odom_q.clear();
+      if (newest) {
+        auto depths = std::move(depth_q);
+        depth_q.clear();
+        // Depth frames newer than the newest pose wait for the next round.
+        for (auto it = depths.begin(); it != depths.end();) {
+          if (it->first > newest->nanoseconds()) {
+            depth_q.insert(*it);
+            it = depths.erase(it);
+          } else {
+            ++it;
+          }
+        }
+        bool first = true;
+        for (auto& [ns, img] : depths) {
+          process_tick(Time::from_nanoseconds(ns), std::nullopt,
+                       std::optional<std::optional<common::Image>>(std::move(img)));
+          first = false;
+        }
+        if (first) process_tick(*newest, std::nullopt, std::nullopt);
+      }
+    } else {
+      // Lockstep: ticks in order, each once its announcement, its odometry and (when it has
+      // camera images) its depth frame are in - whatever order DDS delivered them in - so
+      // a mission does not depend on delivery timing.
+      while (!announced.empty() && !g_stop) {
+        const auto [ns, info] = *announced.begin();
+        auto od = odom_q.find(ns);
+        if (od == odom_q.end()) break;
+        auto dp = depth_q.find(ns);
+        if (info.has_camera && dp == depth_q.end()) break;
+        std::optional<std::optional<common::Image>> depth;
+        if (dp != depth_q.end()) depth = std::move(dp->second);
+        process_tick(Time::from_nanoseconds(ns), std::move(od->second), std::move(depth));
+        odom_q.erase(odom_q.begin(), std::next(od));
+        depth_q.erase(depth_q.begin(), depth_q.upper_bound(ns));
         sage_msgs_msg_dds__Ack_ ack;
         std::memset(&ack, 0, sizeof(ack));
-        ack.node = borrow(kNode);
+        ack.header.stamp = transport::to_msg(Time::from_nanoseconds(ns));
         ack.header.frame_id = borrow(kWorld);
-        ack.frame = *frame;
+        ack.node = borrow(kNode);
+        ack.frame = info.frame;
         ack.last_command_id = last_traj_id;
         ack_w.write(ack);
+        announced.erase(announced.begin());
       }
     }
     if (o.exit_when_done && ended) {
@@ -377,6 +437,7 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
       if (!o.lockstep || odom_r.raw().matched_writers() == 0) break;
     }
   }
+  if (start_failed) return 2;
   depth_rejects.log_summary();
   odom_rejects.log_summary();
   info_rejects.log_summary();

@@ -1,9 +1,13 @@
 // DDS adapter of the explorer (not core): subscribes depth + camera info + odometry +
 // mission commands, drives explorer::Explorer, publishes PolyTrajectory, MissionStatus,
 // MarkerArray (frontiers, viewpoints, coverage path, goal path) and the OctoMap; writes the
-// map as .bt when a mission ends. Real time or lockstep (sim/lockstep protocol: heartbeat
-// registration once the inputs are matched, one Ack per consumed frame carrying the newest
-// trajectory id).
+// map as .bt when a mission ends.
+// Real time: inputs are processed as they arrive (images once a pose at their stamp is in).
+// Lockstep (sim/lockstep/lockstep.h protocol): heartbeat registration once the inputs are
+// matched and the camera info is in; then tick by tick in stamp order, each once its frame
+// announcement, its odometry and (when the announcement says it has images) its depth frame
+// have all arrived, whatever order DDS delivered them in; one Ack per tick with the newest
+// trajectory id.
 #pragma once
 
 #include <optional>

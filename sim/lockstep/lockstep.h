@@ -5,7 +5,8 @@
 // Wire protocol (topics in components/transport/topics.h):
 //   consumers -> rt/sage/lockstep/heartbeat  Heartbeat{node, lockstep=true}   (register, 2 Hz)
 //   sim       -> rt/sage/lockstep/heartbeat  Heartbeat{node="sage-sim", sequence=N,
-//                                            stamp=t_N}  after frame N's messages
+//                                            stamp=t_N, has_camera}  after frame N's
+//                                            messages (odometry, and images iff has_camera)
 //   consumers -> rt/sage/lockstep/ack        Ack{node, frame=N}  once frame N's inputs are
 //                                            consumed and their outputs published
 // A consumer that stays silent longer than the ack timeout is dropped (reported once)

@@ -312,6 +312,7 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
     hb.node = borrow(me);
     hb.sequence = f.tick;
     hb.lockstep = false;
+    hb.has_camera = f.has_camera;
     hb_w.write(hb);
     ++hb_seq;
 

@@ -1,5 +1,6 @@
 // End to end: sage-eval runs lockstep missions through the real processes
-// (sage-sim + sage-scripted-planner over DDS) and writes the paper's metrics.
+// (sage-sim + sage-explorer, or + sage-scripted-planner, over DDS) and writes the paper's
+// metrics.
 // The same arguments must give the same JSON, apart from wall-clock fields.
 #include <filesystem>
 #include <fstream>
@@ -19,8 +20,9 @@ std::string test_name() {
   return std::string(info->test_suite_name()) + "_" + info->name();
 }
 
-nlohmann::json run_eval(ProcessGroup& g, const std::string& scene, const std::string& out) {
-  auto& p = g.start("sage-eval", {"--scene", scene, "--query", "chair", "--planner", "scripted",
+nlohmann::json run_eval(ProcessGroup& g, const std::string& scene, const std::string& planner,
+                        const std::string& out) {
+  auto& p = g.start("sage-eval", {"--scene", scene, "--query", "chair", "--planner", planner,
                                   "--trials", "1", "--seed", "4", "--out", out});
   auto r = p.wait(std::chrono::minutes(10));
   EXPECT_TRUE(r.has_value());
@@ -41,12 +43,12 @@ nlohmann::json without_wall_clock(nlohmann::json j) {
   return j;
 }
 
-void check_twice(const std::string& scene) {
+void check_twice(const std::string& scene, const std::string& planner = "scripted") {
   ProcessGroup g(DdsTestEnv::make_private(test_name()));
   const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
   std::filesystem::create_directories(dir);
-  const auto a = run_eval(g, scene, (dir / "a.json").string());
-  const auto b = run_eval(g, scene, (dir / "b.json").string());
+  const auto a = run_eval(g, scene, planner, (dir / "a.json").string());
+  const auto b = run_eval(g, scene, planner, (dir / "b.json").string());
   ASSERT_EQ(a["runs"].size(), 1u) << a.dump(2);
   const auto& run = a["runs"][0];
   EXPECT_TRUE(run["completed"].get<bool>()) << run.dump();
@@ -55,8 +57,13 @@ void check_twice(const std::string& scene) {
   EXPECT_GT(run["total"].get<int>(), 0);
   EXPECT_LE(run["reached"]["1.0"].get<int>(), run["reached"]["1.5"].get<int>());
   EXPECT_LE(run["reached"]["1.5"].get<int>(), run["total"].get<int>());
-  // The tour visits every room: most of the reachable volume is observed.
-  EXPECT_GT(run["explored_gt_m3"].get<double>(), 0.6 * run["reachable_m3"].get<double>());
+  if (planner == "scripted") {
+    // The tour visits every room: most of the reachable volume is observed.
+    EXPECT_GT(run["reachable_covered"].get<double>(), 0.6) << run.dump();
+  } else {
+    // The explorer finishes on its own with the reachable volume observed (issue 4/7).
+    EXPECT_GE(run["reachable_covered"].get<double>(), 0.95) << run.dump();
+  }
   EXPECT_EQ(without_wall_clock(a), without_wall_clock(b))
       << a.dump(2) << "\n---\n" << b.dump(2);
   EXPECT_TRUE(std::filesystem::exists(dir / "a_pictures"));
@@ -72,9 +79,16 @@ TEST(SimEval, ScriptedMissionOnAProcthorHouseIsDeterministic) {
   check_twice("procthor:" + house + ",assets=" + data + "/procthor/asset-database.json");
 }
 
+TEST(SimEval, FalconMissionOnAProcthorHouseCoversItAndIsDeterministic) {
+  const std::string data = SAGE_SHARED_DATA_DIR;
+  const std::string house = data + "/procthor/houses/mq_temp_4room.json";
+  if (!std::filesystem::exists(house)) GTEST_SKIP() << "no ProcTHOR data at " << data;
+  check_twice("procthor:" + house + ",assets=" + data + "/procthor/asset-database.json", "falcon");
+}
+
 TEST(SimEval, UnknownPlannerAndSceneAreClearErrors) {
   ProcessGroup g(DdsTestEnv::make_private(test_name()));
-  auto& p = g.start("sage-eval", {"--planner", "falcon", "--out", "/tmp/never.json"});
+  auto& p = g.start("sage-eval", {"--planner", "sage", "--out", "/tmp/never.json"});
   auto r = p.wait(std::chrono::seconds(20));
   ASSERT_TRUE(r.has_value());
   EXPECT_EQ(r->exit_code, 2);

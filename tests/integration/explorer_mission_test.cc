@@ -1,0 +1,121 @@
+// sage-explorer as a process: driven by sage-mission over DDS, alone (commands, refusals,
+// stop) and against the lockstep simulator (a whole FALCON mission started from the CLI,
+// the map written as an OctoMap .bt that loads back).
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "components/mapping/octomap_io.h"
+#include "sim/scene/scene.h"
+#include "tests/harness/process_group.h"
+
+namespace sage::testing {
+namespace {
+
+std::string test_name() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  return std::string(info->test_suite_name()) + "_" + info->name();
+}
+
+// Latest status as JSON (sage-mission status --json prints one object per line).
+nlohmann::json status(ProcessGroup& g) {
+  auto& p = g.start("sage-mission", {"status", "--json", "--timeout-s", "10"});
+  auto r = p.wait(std::chrono::seconds(30));
+  EXPECT_TRUE(r && r->exit_code == 0) << p.stderr_text();
+  std::istringstream lines(p.stdout_text());
+  std::string line, last;
+  while (std::getline(lines, line)) {
+    if (!line.empty()) last = line;
+  }
+  return last.empty() ? nlohmann::json{} : nlohmann::json::parse(last);
+}
+
+int run(ProcessGroup& g, const std::vector<std::string>& args, std::string* err = nullptr) {
+  auto& p = g.start("sage-mission", args);
+  auto r = p.wait(std::chrono::seconds(60));
+  if (err) *err = p.stderr_text() + p.stdout_text();
+  return r ? r->exit_code : -1;
+}
+
+TEST(ExplorerProcess, CommandsRefusalsAndStop) {
+  ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  auto& ex = g.start("sage-explorer", {});
+  ASSERT_TRUE(ex.wait_for_output("waiting for a START command", std::chrono::seconds(20)))
+      << ex.stderr_text();
+  // A planner this build does not have: refused, logged once, the explorer keeps running.
+  EXPECT_EQ(run(g, {"start", "--query", "chair", "--planner", "sage", "--id", "bad",
+                    "--timeout-s", "10"}),
+            0);
+  ASSERT_TRUE(ex.wait_for_output("START refused", std::chrono::seconds(20))) << ex.stderr_text();
+  EXPECT_EQ(status(g)["state"], 0);  // IDLE
+  // A valid mission without sensors waits in INIT; STOP ends it.
+  EXPECT_EQ(run(g, {"start", "--query", "chair", "--planner", "falcon", "--id", "m1", "--box",
+                    "0,0,0,6,6,3", "--timeout-s", "10"}),
+            0);
+  ASSERT_TRUE(ex.wait_for_output("mission 'm1' started", std::chrono::seconds(20)));
+  auto s = status(g);
+  EXPECT_EQ(s["mission_id"], "m1");
+  EXPECT_EQ(s["planner"], "falcon");
+  EXPECT_EQ(s["state"], 1) << s.dump();  // INIT
+  EXPECT_EQ(run(g, {"stop", "--id", "m1", "--timeout-s", "10"}), 0);
+  ASSERT_TRUE(ex.wait_for_output("STOPPED", std::chrono::seconds(20))) << ex.stderr_text();
+  EXPECT_EQ(status(g)["state"], 6);  // STOPPED
+  EXPECT_FALSE(ex.wait(std::chrono::milliseconds(100)).has_value());  // still running
+}
+
+TEST(ExplorerProcess, CliStartsAFalconMissionAgainstTheSimulator) {
+  ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string scene = "builtin:apartment";
+  auto loaded = sim::load_scene(scene);
+  ASSERT_TRUE(loaded.ok());
+  const auto& b = loaded->task_box;
+  std::ostringstream box;
+  box << b.min.x() << "," << b.min.y() << "," << b.min.z() << "," << b.max.x() << ","
+      << b.max.y() << "," << b.max.z();
+  const auto result = dir / "run.json";
+  const auto map = dir / "map.bt";
+  auto& simp = g.start("sage-sim", {"--scene", scene, "--planner", "falcon", "--lockstep",
+                                    "--require", "sage-explorer", "--max-mission-s", "400",
+                                    "--result-out", result.string()});
+  auto& ex = g.start("sage-explorer",
+                     {"--lockstep", "--exit-when-done", "--map-out", map.string()});
+  ASSERT_TRUE(ex.wait_for_output("waiting for a START command", std::chrono::seconds(30)));
+  std::string out;
+  const int rc = run(g,
+                     {"start", "--query", "chair", "--planner", "falcon", "--id", "cli", "--box",
+                      box.str(), "--wait", "--timeout-s", "30"},
+                     &out);
+  EXPECT_EQ(rc, 0) << out;  // 0 = FINISHED
+  auto sr = simp.wait(std::chrono::minutes(5));
+  ASSERT_TRUE(sr.has_value());
+  EXPECT_EQ(sr->exit_code, 0) << simp.stderr_text();
+  auto er = ex.wait(std::chrono::seconds(30));
+  ASSERT_TRUE(er.has_value()) << "explorer did not exit after the mission";
+  EXPECT_EQ(er->exit_code, 0) << ex.stderr_text();
+  std::ifstream f(result);
+  ASSERT_TRUE(f.good());
+  const auto run_json = nlohmann::json::parse(f)["runs"][0];
+  EXPECT_TRUE(run_json["completed"].get<bool>()) << run_json.dump();
+  EXPECT_EQ(run_json["collisions"], 0);
+  EXPECT_GE(run_json["reachable_covered"].get<double>(), 0.95) << run_json.dump();
+  // The map at mission end loads back with OctoMap's format.
+  mapping::VoxelMapConfig mc;
+  mc.box_min_m = b.min;
+  mc.box_max_m = b.max;
+  auto loaded_map = mapping::VoxelMap::create(mc);
+  ASSERT_TRUE(loaded_map.ok());
+  auto st = mapping::load_bt(map.string(), *loaded_map);
+  ASSERT_TRUE(st.ok()) << st.error().message;
+  EXPECT_GT(loaded_map->known_voxel_count(), 10000);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace sage::testing
