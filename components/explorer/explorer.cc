@@ -123,8 +123,10 @@ Status Explorer::start(const Mission& mission, Time now,
   trajectory_.reset();
   last_cycle_.reset();
   goal_frontiers_.clear();
-  mission_start_ = now;
-  next_retry_ = now;
+  // The mission clock starts at the first step(): a START may arrive (stamped on another time
+  // line, e.g. the operator's wall clock) before the first sensor input of a simulation.
+  (void)now;
+  time_started_ = false;
   look_arounds_ = 0;
   blacklist_retried_ = false;
   status_ = ExplorerStatus{};
@@ -161,7 +163,7 @@ std::optional<trajectory::PolyTrajectory> Explorer::stop(Time now, const std::st
   ExplorerStep ignored;
   std::optional<trajectory::PolyTrajectory> t;
   if (trajectory_ || odom_) t = stop_trajectory(now);
-  status_.elapsed_s = (now - mission_start_).seconds();
+  status_.elapsed_s = time_started_ ? (now - mission_start_).seconds() : 0.0;
   set_state(State::kStopped, why, ignored);
   return t;
 }
@@ -243,6 +245,11 @@ std::optional<std::string> Explorer::replan_trigger(Time now) const {
 ExplorerStep Explorer::step(Time now) {
   ExplorerStep out;
   if (!running()) return out;
+  if (!time_started_) {
+    mission_start_ = now;
+    next_retry_ = now;
+    time_started_ = true;
+  }
   status_.elapsed_s = (now - mission_start_).seconds();
   if (config_.mission_time_limit_s > 0.0 && status_.elapsed_s > config_.mission_time_limit_s) {
     if (trajectory_ || odom_) out.trajectory = stop_trajectory(now);

@@ -133,7 +133,8 @@ class Explorer {
   Explorer& operator=(Explorer&&) = default;
 
   // Errors: a mission while one runs, an empty / non-finite task box, an unknown planner
-  // (falcon only until the SAGE policies exist: pass `policy` to override).
+  // (falcon only until the SAGE policies exist: pass `policy` to override). The mission
+  // clock (elapsed_s) starts at the first step() after it.
   common::Status start(const Mission& mission, common::Time now,
                        std::unique_ptr<planning::CostPolicy> policy = nullptr);
   // Stops the running mission: returns a stop trajectory from the current command.
@@ -189,6 +190,7 @@ class Explorer {
   bool map_dirty_ = false;
   bool bubble_done_ = false;
   common::Time mission_start_;
+  bool time_started_ = false;
   common::Time last_plan_;
   common::Time next_retry_;
   bool have_plan_ = false;

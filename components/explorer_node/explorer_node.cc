@@ -148,6 +148,7 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
   std::map<int64_t, std::optional<common::Odometry>> odom_q;
   std::map<int64_t, std::optional<common::Image>> depth_q;
   bool start_failed = false;
+  auto last_status_wall = std::chrono::steady_clock::now() - std::chrono::hours(1);
 
   uint32_t last_traj_id = 0;
   std::optional<Time> now;  // newest odometry stamp: the explorer's time line
@@ -182,6 +183,7 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
     m.message = borrow(s.message);
     status_w.write(m);
     last_status = stamp;
+    last_status_wall = std::chrono::steady_clock::now();
     status_sent = true;
   };
   auto publish_trajectory = [&](const trajectory::PolyTrajectory& tr) {
@@ -290,8 +292,10 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
           publish_status(stamp);
         }
       } else if (m.command == sage_msgs_msg_dds__MissionCommand_Constants_STOP) {
+        const bool was_running = ex.running();
         if (auto tr = ex.stop(stamp, "stopped by command")) publish_trajectory(*tr);
         publish_status(stamp);
+        if (was_running) on_end(stamp);
       } else if (m.command == sage_msgs_msg_dds__MissionCommand_Constants_SET_QUERY) {
         log->info("query '{}' (the falcon planner ignores it)", view_string(m.query));
       } else {
@@ -431,6 +435,11 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
         ack_w.write(ack);
         announced.erase(announced.begin());
       }
+    }
+    // Without inputs (no simulator / vehicle yet) the status still goes out at its rate.
+    if (std::chrono::steady_clock::now() - last_status_wall >
+        std::chrono::duration<double>(1.0 / o.status_rate_hz)) {
+      publish_status(now.value_or(wall_clock.now()));
     }
     if (o.exit_when_done && ended) {
       // Lockstep: keep acking until the simulator has gone (it ends after our status).

@@ -711,7 +711,7 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
         rq.goal_m = cands[k].p;
         rq.mode = Traversable::kFree;
         if (clearance > 0.0) rq.min_clearance_m = clearance;
-        rq.bounds = box_around(map, robot.position_m, cands[k].p, 3.0);
+        rq.bounds = box_around(map, robot.position_m, cands[k].p, 1e3);  // the whole map
         if (band_lo < band_hi) {
           const Vector3d& r0 = robot.position_m;
           const int z_lo = map.voxel_of(Vector3d(r0.x(), r0.y(), std::min(band_lo, r0.z()))).z();

@@ -38,7 +38,8 @@
 //                  top viewpoints of each -> next node; Dijkstra on straight-line times with yaw.
 //  5. goal path    viewpoints clamped into the flight band (goal_min_height_m above the
 //                  box floor .. goal_ceiling_margin_m below its top; must be FREE there);
-//                  A* over FREE, inside the band, from the robot to the chosen viewpoint with
+//                  A* over FREE (0.2 m conservative grid, the whole band: doors may be far
+//                  off the straight line), from the robot to the chosen viewpoint with
 //                  goal_clearance_m (then without), shortened. A viewpoint that cannot be
 //                  reached is skipped (next viewpoint of that frontier, then next frontier);
 //                  a frontier none of whose viewpoints is reachable is blacklisted until its
@@ -91,8 +92,10 @@ struct ExplorationManagerConfig {
     c.max_expansions = 6000;
     return c;
   }();
-  VoxelAstarConfig goal_astar = [] {  // robot -> goal (the flown path)
+  VoxelAstarConfig goal_astar = [] {  // robot -> goal (the flown path), whole flight band
     VoxelAstarConfig c;
+    c.grid_step_m = 0.2;
+    c.conservative_coarse_nodes = true;  // no stepping over thin walls
     c.max_expansions = 150000;
     return c;
   }();
