@@ -63,6 +63,12 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
           "escape_safety_radius_m must be <= trajectory.collision.safety_radius_m");
   d.field("mission_time_limit_s", c.mission_time_limit_s, "s").at_least(0.0);
   d.check(c.fast_plan_ms <= c.slow_plan_ms, "fast_plan_ms must be <= slow_plan_ms");
+  d.check(c.map.esdf_max_distance_m >= c.trajectory.optimizer.clearance_m &&
+              c.map.esdf_max_distance_m >= c.exploration.decomposition.free_clearance_m &&
+              c.map.esdf_max_distance_m >= c.exploration.goal_clearance_m,
+          "map.esdf_max_distance_m must cover every clearance the planner asks for "
+          "(trajectory.optimizer.clearance_m, exploration.decomposition.free_clearance_m, "
+          "exploration.goal_clearance_m)");
 }
 
 Result<Explorer> Explorer::create(const ExplorerConfig& config, const common::Clock& clock) {

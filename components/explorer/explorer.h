@@ -56,7 +56,11 @@
 namespace sage::explorer {
 
 struct ExplorerConfig {
-  mapping::VoxelMapConfig map;  // the task box comes from the mission
+  mapping::VoxelMapConfig map = [] {  // the task box comes from the mission
+    mapping::VoxelMapConfig c;
+    c.esdf_max_distance_m = 1.0;  // every consumer looks at most 0.7 m out (optimiser hinge)
+    return c;
+  }();
   mapping::DepthIntegratorConfig integrator;
   mapping::PoseBufferConfig poses;
   planning::ExplorationManagerConfig exploration;

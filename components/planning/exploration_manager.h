@@ -84,8 +84,17 @@ struct ExplorationManagerConfig {
   SpaceDecompositionConfig decomposition;
   ConnectivityGraphConfig graph;
   PathCostConfig cost;  // used by the cycle; graph / decomposition have their own copies
-  AtspSolverConfig atsp;
-  SopSolverConfig sop;
+  AtspSolverConfig atsp = [] {  // replanning: a good tour in a few ms, not the last 0.1 %
+    AtspSolverConfig c;
+    c.max_kicks = 300;
+    return c;
+  }();
+  SopSolverConfig sop = [] {  // exact DP up to 12 nodes (2^n n^2), local search beyond
+    SopSolverConfig c;
+    c.exact_max_nodes = 12;
+    c.max_kicks = 300;
+    return c;
+  }();
   VoxelAstarConfig local_astar = [] {  // robot <-> zone, viewpoint <-> viewpoint searches
     VoxelAstarConfig c;
     c.grid_step_m = 0.2;
