@@ -59,6 +59,7 @@ struct ExplorerConfig {
   mapping::VoxelMapConfig map = [] {  // the task box comes from the mission
     mapping::VoxelMapConfig c;
     c.esdf_max_distance_m = 1.0;  // every consumer looks at most 0.7 m out (optimiser hinge)
+    c.esdf_box_faces_are_obstacles = true;  // never fly along the unmapped outer walls
     return c;
   }();
   mapping::DepthIntegratorConfig integrator;

@@ -29,6 +29,7 @@ void declare_config(VoxelMapConfig& c, common::ConfigDeclarer& d) {
   d.field("occupied_sdf_voxels", c.occupied_sdf_voxels, "voxels").in_range(-20.0, 20.0);
   d.field("esdf_max_distance_m", c.esdf_max_distance_m, "m").greater_than(0.0);
   d.field("early_ray_termination", c.early_ray_termination);
+  d.field("esdf_box_faces_are_obstacles", c.esdf_box_faces_are_obstacles);
   d.check((c.box_min_m.array() < c.box_max_m.array()).all(), "box_min_m must be < box_max_m");
   d.check(c.min_ray_length_m < c.max_ray_length_m, "min_ray_length_m must be < max_ray_length_m");
   d.check(c.min_known_weight < c.max_weight, "min_known_weight must be < max_weight");
@@ -82,6 +83,23 @@ VoxelMap::VoxelMap(const VoxelMapConfig& config) : config_(config) {
   weight_.assign(n, 0.0f);
   state_.assign(n, static_cast<uint8_t>(VoxelState::kUnknown));
   esdf_.assign(n, static_cast<float>(config_.esdf_max_distance_m));
+  if (config_.esdf_box_faces_are_obstacles) {
+    for (int k = 0; k < dims_.z(); ++k) {
+      for (int j = 0; j < dims_.y(); ++j) {
+        for (int i = 0; i < dims_.x(); ++i) {
+          const Vector3i v(i, j, k);
+          esdf_[linear_index(v)] = std::min(esdf_[linear_index(v)], face_distance(v));
+        }
+      }
+    }
+  }
+}
+
+float VoxelMap::face_distance(const Vector3i& v) const {
+  const Vector3d c = center_of(v);
+  const Vector3d lo = c - config_.box_min_m;
+  const Vector3d hi = config_.box_max_m - c;
+  return static_cast<float>(std::max(0.0, std::min(lo.minCoeff(), hi.minCoeff())));
 }
 
 bool VoxelMap::is_in_box(const Vector3d& p_world) const {
@@ -646,6 +664,10 @@ VoxelBox VoxelMap::update_esdf() {
         float d = dmax;
         if (d2 < kInf)
           d = std::min(dmax, static_cast<float>(std::sqrt(static_cast<double>(d2)) * res));
+        if (config_.esdf_box_faces_are_obstacles) {
+          d = std::min(d, face_distance(Vector3i(out.min.x() + i - o.x(), src.min.y() + j,
+                                                 src.min.z() + k)));
+        }
         esdf_[base + static_cast<size_t>(i - o.x())] = d;
       }
     }

@@ -80,6 +80,11 @@ struct VoxelMapConfig {
   // Stop a ray's free part (inside its stop radius, see above) at the first voxel another
   // ray's free part cleared this frame. false: every ray goes to the camera (exact union).
   bool early_ray_termination = true;
+  // The ESDF also counts the task-box faces as obstacles: distance = min(distance to the
+  // nearest OCCUPIED voxel, distance from the voxel centre to the nearest box face). For a
+  // planner whose box is the space it may fly in (outer walls at or just beyond the box are
+  // never mapped, so their clearance would be unknown). Off: the exact voxel ESDF.
+  bool esdf_box_faces_are_obstacles = false;
 };
 
 void declare_config(VoxelMapConfig& c, common::ConfigDeclarer& d);
@@ -204,6 +209,7 @@ class VoxelMap {
 
  private:
   explicit VoxelMap(const VoxelMapConfig& config);
+  float face_distance(const Eigen::Vector3i& voxel) const;  // centre to the nearest box face
 
   // Per-frame observation of a voxel (valid while its tag is this frame's).
   struct FrameObservation {

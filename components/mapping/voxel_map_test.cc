@@ -623,3 +623,46 @@ TEST(VoxelMapSetState, HandBuiltVoxelsKeepCountsBoxesAndEsdfConsistent) {
 
 }  // namespace
 }  // namespace sage::mapping
+
+namespace sage::mapping {
+namespace {
+
+// With esdf_box_faces_are_obstacles the ESDF is min(exact voxel ESDF, distance to the box
+// faces), before any update and after updates; off, the faces do not count.
+TEST(VoxelMapEsdf, BoxFacesAsObstacles) {
+  VoxelMapConfig c;
+  c.box_min_m = Eigen::Vector3d(0, 0, 0);
+  c.box_max_m = Eigen::Vector3d(4, 4, 3);
+  c.esdf_max_distance_m = 1.0;
+  VoxelMapConfig off = c;
+  c.esdf_box_faces_are_obstacles = true;
+  auto on_map = std::move(VoxelMap::create(c)).value();
+  auto off_map = std::move(VoxelMap::create(off)).value();
+  const Eigen::Vector3i near_wall(2, 20, 15);  // centre x = 0.25 m: 0.25 m from the x-min face
+  EXPECT_FLOAT_EQ(on_map.esdf_at(near_wall), 0.25f);
+  EXPECT_FLOAT_EQ(off_map.esdf_at(near_wall), 1.0f);
+  EXPECT_FLOAT_EQ(on_map.esdf_at({20, 20, 15}), 1.0f);  // > 1 m from every face: saturated
+  for (VoxelMap* m : {&on_map, &off_map}) {
+    m->set_state(Eigen::Vector3i(6, 20, 15), VoxelState::kOccupied);  // x = 0.65 m
+    m->update_esdf();
+  }
+  // Obstacle at 0.4 m, face at 0.25 m: the face wins; further in, the obstacle.
+  EXPECT_FLOAT_EQ(on_map.esdf_at(near_wall), 0.25f);
+  EXPECT_FLOAT_EQ(off_map.esdf_at(near_wall), 0.4f);
+  EXPECT_NEAR(on_map.esdf_at({9, 20, 15}), 0.3f, 1e-6);
+  EXPECT_NEAR(off_map.esdf_at({9, 20, 15}), 0.3f, 1e-6);
+  // Every voxel: on = min(off, face distance).
+  for (int k = 0; k < on_map.dims().z(); k += 3) {
+    for (int j = 0; j < on_map.dims().y(); j += 3) {
+      for (int i = 0; i < on_map.dims().x(); i += 3) {
+        const Eigen::Vector3i v(i, j, k);
+        const Eigen::Vector3d p = on_map.center_of(v);
+        const double face = std::min((p - c.box_min_m).minCoeff(), (c.box_max_m - p).minCoeff());
+        EXPECT_NEAR(on_map.esdf_at(v), std::min<double>(off_map.esdf_at(v), face), 1e-6) << v;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace sage::mapping

@@ -119,3 +119,40 @@ TEST(ExplorerProcess, CliStartsAFalconMissionAgainstTheSimulator) {
 
 }  // namespace
 }  // namespace sage::testing
+
+namespace sage::testing {
+namespace {
+
+// Real time (no lockstep): the explorer flies the simulator on the wall clock. Timing varies
+// between runs, so only the behaviour is checked: it plans, moves, does not collide.
+TEST(ExplorerProcess, RealTimeModeFlies) {
+  ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  auto loaded = sim::load_scene("builtin:apartment");
+  ASSERT_TRUE(loaded.ok());
+  const auto& b = loaded->task_box;
+  std::ostringstream box;
+  box << b.min.x() << "," << b.min.y() << "," << b.min.z() << "," << b.max.x() << ","
+      << b.max.y() << "," << b.max.z();
+  auto& ex = g.start("sage-explorer", {"--start", "--box", box.str(), "--planner", "falcon"});
+  ASSERT_TRUE(ex.wait_for_output("starts at the first odometry", std::chrono::seconds(30)));
+  const auto result = dir / "run.json";
+  auto& simp = g.start("sage-sim", {"--scene", "builtin:apartment", "--planner", "falcon",
+                                    "--max-mission-s", "20", "--result-out", result.string()});
+  auto sr = simp.wait(std::chrono::seconds(120));
+  ASSERT_TRUE(sr.has_value());
+  EXPECT_EQ(sr->exit_code, 0) << simp.stderr_text();
+  std::ifstream f(result);
+  ASSERT_TRUE(f.good());
+  const auto run_json = nlohmann::json::parse(f)["runs"][0];
+  EXPECT_EQ(run_json["collisions"], 0) << run_json.dump();
+  EXPECT_GT(run_json["path_m"].get<double>(), 5.0) << run_json.dump();
+  EXPECT_GT(run_json["explored_m3"].get<double>(), 20.0) << run_json.dump();
+  EXPECT_FALSE(ex.wait(std::chrono::milliseconds(100)).has_value());  // still running
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace sage::testing
