@@ -128,10 +128,20 @@ Result<ExplorationManager> ExplorationManager::create(const ExplorationManagerCo
   if (common::Status s = common::validate(config); !s.ok()) {
     return common::Error{"exploration manager config: " + s.error().message};
   }
-  auto f = FrontierMap::create(config.frontier, layout);
-  if (!f.ok()) return f.error();
   auto d = SpaceDecomposition::create(config.decomposition, layout);
   if (!d.ok()) return d.error();
+  // FALCON skips frontier voxels near cell-layer boundaries: with a 3-D decomposition the
+  // boundaries come from it (unless configured explicitly).
+  FrontierConfig fc = config.frontier;
+  if (!config.decomposition.two_d && fc.layer_boundaries_m.empty()) {
+    std::set<double> z;
+    for (const Cell& c : d->cells()) {
+      if (c.layer > 0) z.insert(layout.origin_m().z() + c.box.min.z() * layout.resolution_m());
+    }
+    fc.layer_boundaries_m.assign(z.begin(), z.end());
+  }
+  auto f = FrontierMap::create(fc, layout);
+  if (!f.ok()) return f.error();
   auto g = ConnectivityGraph::create(config.graph);
   if (!g.ok()) return g.error();
   auto atsp = AtspSolver::create(config.atsp);

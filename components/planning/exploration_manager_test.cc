@@ -57,6 +57,21 @@ TEST(ExplorationManager, InvalidConfigIsAnError) {
   EXPECT_NE(m.error().message.find("unknown_penalty"), std::string::npos);
 }
 
+TEST(ExplorationManager, ThreeDDecompositionGivesTheFrontierLayerBoundaries) {
+  auto map = make_map(Vector3d(0, 0, 0), Vector3d(6, 6, 6));  // 6 m high: 3 layers
+  auto c = test_config();
+  c.decomposition.two_d = false;
+  auto m = ExplorationManager::create(c, map, test_clock());
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  const auto& b = m->frontiers().config().layer_boundaries_m;
+  ASSERT_EQ(b.size(), 2u);
+  EXPECT_NEAR(b[0], 2.0, 1e-9);
+  EXPECT_NEAR(b[1], 4.0, 1e-9);
+  auto two_d = ExplorationManager::create(test_config(), map, test_clock());
+  ASSERT_TRUE(two_d.ok());
+  EXPECT_TRUE(two_d->frontiers().config().layer_boundaries_m.empty());
+}
+
 TEST(ExplorationManager, FullyKnownMapIsFinished) {
   auto map = make_map(Vector3d(0, 0, 0), Vector3d(6, 6, 3));
   testing::fill_free(map);
