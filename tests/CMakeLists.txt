@@ -37,5 +37,5 @@ if(SAGE_BUILD_SIM)
     SOURCES integration/explorer_mission_test.cc
     DEPS sage_testing sage_mapping sage_sim_scene nlohmann_json::nlohmann_json
     LABELS integration)
-  add_dependencies(explorer_multiprocess_test sage-explorer sage-sim sage-mission)
+  add_dependencies(explorer_multiprocess_test sage-explorer sage-sim sage-mission sage-topic)
 endif()

@@ -27,6 +27,9 @@ with --start at the first odometry.
   --lockstep         take part in the simulator's lockstep protocol
   --exit-when-done   exit when the mission has ended (in lockstep: once the sim has gone)
   --map-out FILE.bt  write the occupancy map as an OctoMap .bt when the mission ends
+  --setpoint-rate-hz R  also publish sampled setpoints of the current trajectory on
+                     rt/sage/planner/setpoint at up to R Hz (default 0 = off; trajectories
+                     are always published)
   --domain/--tag/--dds-config   DDS settings (else SAGE_DDS_* environment)
 )";
 }  // namespace
@@ -68,6 +71,11 @@ int main(int argc, char** argv) {
         o.exit_when_done = true;
       } else if (a.is("--map-out")) {
         o.map_out = a.value();
+      } else if (a.is("--setpoint-rate-hz")) {
+        o.setpoint_rate_hz = std::stod(a.value());
+        if (!(o.setpoint_rate_hz >= 0.0 && o.setpoint_rate_hz <= 1000.0)) {
+          throw std::invalid_argument("--setpoint-rate-hz must be in [0, 1000]");
+        }
       } else {
         a.unknown();
       }

@@ -125,6 +125,9 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
   transport::Writer<sage_msgs_msg_dds__Heartbeat_> hb_w(p, t::kLockstepHeartbeat);
   transport::Writer<sage_msgs_msg_dds__Ack_> ack_w(p, t::kLockstepAck);
   transport::Writer<sage_msgs_msg_dds__PolyTrajectory_> traj_w(p, t::kTrajectory);
+  std::optional<transport::Writer<sage_msgs_msg_dds__Setpoint_>> setpoint_w;
+  if (o.setpoint_rate_hz > 0.0) setpoint_w.emplace(p, t::kSetpoint);
+  std::optional<Time> last_setpoint;
   transport::Writer<sage_msgs_msg_dds__MissionStatus_> status_w(p, t::kMissionStatus);
   transport::Writer<visualization_msgs_msg_dds__MarkerArray_> markers_w(p, t::kMarkers);
   auto octomap = mapping::OctomapPublisher::create(p, {});
@@ -376,6 +379,23 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
         if (!r.ok()) log->warn("octomap: {}", r.error().message);
       }
       if (was_running && !ex.running()) on_end(*now);
+      if (setpoint_w && ex.current_trajectory() &&
+          (!last_setpoint || (*now - *last_setpoint).seconds() >= 1.0 / o.setpoint_rate_hz)) {
+        const auto& tr = *ex.current_trajectory();
+        const trajectory::Setpoint sp = tr.sample(*now);
+        sage_msgs_msg_dds__Setpoint_ m;
+        std::memset(&m, 0, sizeof(m));
+        m.header.stamp = transport::to_msg(*now);
+        m.header.frame_id = borrow(kWorld);
+        m.trajectory_id = tr.id;
+        m.position = {sp.position.x(), sp.position.y(), sp.position.z()};
+        m.velocity = {sp.velocity.x(), sp.velocity.y(), sp.velocity.z()};
+        m.acceleration = {sp.acceleration.x(), sp.acceleration.y(), sp.acceleration.z()};
+        m.yaw_rad = sp.yaw_rad;
+        m.yaw_rate_rad_s = sp.yaw_rate_rad_s;
+        setpoint_w->write(m);
+        last_setpoint = *now;
+      }
     };
 
     if (!o.lockstep) {

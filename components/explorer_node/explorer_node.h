@@ -25,6 +25,10 @@ struct ExplorerNodeOptions {
   bool exit_when_done = false;  // exit after the mission ends (and, in lockstep, the sim left)
   std::string map_out;          // .bt written at mission end (empty = none)
   double status_rate_hz = 2.0;
+  // Sampled setpoints of the current trajectory on rt/sage/planner/setpoint, for controllers
+  // that take setpoints rather than polynomials (0 = off). Stamped on the input time line,
+  // at most once per input tick.
+  double setpoint_rate_hz = 0.0;
 };
 
 // Runs until SIGINT/SIGTERM (or, with exit_when_done, the end of the mission). Returns the

@@ -136,8 +136,12 @@ TEST(ExplorerProcess, RealTimeModeFlies) {
   std::ostringstream box;
   box << b.min.x() << "," << b.min.y() << "," << b.min.z() << "," << b.max.x() << ","
       << b.max.y() << "," << b.max.z();
-  auto& ex = g.start("sage-explorer", {"--start", "--box", box.str(), "--planner", "falcon"});
+  auto& ex = g.start("sage-explorer", {"--start", "--box", box.str(), "--planner", "falcon",
+                                       "--setpoint-rate-hz", "10"});
   ASSERT_TRUE(ex.wait_for_output("starts at the first odometry", std::chrono::seconds(30)));
+  // Sampled setpoints of the flown trajectory come out too.
+  auto& echo = g.start("sage-topic", {"echo", "rt/sage/planner/setpoint", "--count", "3",
+                                      "--json", "--timeout-s", "60"});
   const auto result = dir / "run.json";
   auto& simp = g.start("sage-sim", {"--scene", "builtin:apartment", "--planner", "falcon",
                                     "--max-mission-s", "20", "--result-out", result.string()});
@@ -151,6 +155,19 @@ TEST(ExplorerProcess, RealTimeModeFlies) {
   EXPECT_GT(run_json["path_m"].get<double>(), 5.0) << run_json.dump();
   EXPECT_GT(run_json["explored_m3"].get<double>(), 20.0) << run_json.dump();
   EXPECT_FALSE(ex.wait(std::chrono::milliseconds(100)).has_value());  // still running
+  auto er = echo.wait(std::chrono::seconds(30));
+  ASSERT_TRUE(er.has_value());
+  EXPECT_EQ(er->exit_code, 0) << echo.stderr_text();
+  std::istringstream lines(echo.stdout_text());
+  std::string line;
+  int setpoints = 0;
+  while (std::getline(lines, line)) {
+    if (line.empty()) continue;
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_GT(j["trajectory_id"].get<int>(), 0) << line;
+    ++setpoints;
+  }
+  EXPECT_EQ(setpoints, 3);
   std::filesystem::remove_all(dir);
 }
 
