@@ -85,8 +85,7 @@ bool Explorer::running() const {
          status_.state == State::kPlanTraj || status_.state == State::kExecTraj;
 }
 
-Status Explorer::start(const Mission& mission, Time now,
-                       std::unique_ptr<planning::CostPolicy> policy) {
+Status Explorer::start(const Mission& mission, std::unique_ptr<planning::CostPolicy> policy) {
   if (running()) return Error{"a mission is running ('" + status_.mission_id + "'); stop it first"};
   if (!mission.box_min_m.allFinite() || !mission.box_max_m.allFinite() ||
       !(mission.box_min_m.array() < mission.box_max_m.array()).all()) {
@@ -131,7 +130,6 @@ Status Explorer::start(const Mission& mission, Time now,
   goal_frontiers_.clear();
   // The mission clock starts at the first step(): a START may arrive (stamped on another time
   // line, e.g. the operator's wall clock) before the first sensor input of a simulation.
-  (void)now;
   time_started_ = false;
   look_arounds_ = 0;
   blacklist_retried_ = false;
@@ -336,7 +334,6 @@ void Explorer::look_around(Time now, Time t0, const trajectory::BoundaryState& s
 }
 
 void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTime> stages) {
-  const auto wall0 = common::WallClock::steady_now();
   const Time clock0 = clock_->now();
   const double offset_s = last_plan_duration_ms_ < config_.fast_plan_ms  ? config_.future_offset_fast_s
                           : last_plan_duration_ms_ < config_.slow_plan_ms ? config_.future_offset_mid_s
@@ -368,7 +365,6 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
     status_.last_stages = std::move(st);
     status_.last_replan_ms = 0.0;
     for (const auto& s : status_.last_stages) status_.last_replan_ms += s.ms;
-    (void)wall0;
     last_plan_duration_ms_ = (clock_->now() - clock0).milliseconds();
   };
 

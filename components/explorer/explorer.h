@@ -1,7 +1,7 @@
 // Explorer: the mission state machine of sage-explorer (docs/exploration.md), no DDS.
 //
 //   Result<Explorer> e = Explorer::create(config, planning_clock);
-//   e->start(mission, now);                 // START: map over the task box, INIT
+//   e->start(mission);                      // START: map over the task box, INIT
 //   e->on_odometry(odom);                   // inputs as they arrive
 //   e->on_camera_info(K, stamp);
 //   e->on_depth(depth, stamp);              // integrates into the map
@@ -140,7 +140,7 @@ class Explorer {
   // Errors: a mission while one runs, an empty / non-finite task box, an unknown planner
   // (falcon only until the SAGE policies exist: pass `policy` to override). The mission
   // clock (elapsed_s) starts at the first step() after it.
-  common::Status start(const Mission& mission, common::Time now,
+  common::Status start(const Mission& mission,
                        std::unique_ptr<planning::CostPolicy> policy = nullptr);
   // Stops the running mission: returns a stop trajectory from the current command.
   std::optional<trajectory::PolyTrajectory> stop(common::Time now, const std::string& why);

@@ -49,16 +49,16 @@ TEST(Explorer, MissionLifeCycleAndBadInput) {
   Mission m;
   m.box_min_m = Vector3d(0, 0, 0);
   m.box_max_m = Vector3d(0, 5, 3);  // empty in x
-  EXPECT_FALSE(e->start(m, Time::from_seconds(1)).ok());
+  EXPECT_FALSE(e->start(m).ok());
   m.box_max_m = Vector3d(5, 5, 3);
   m.planner = "sage";
-  auto s = e->start(m, Time::from_seconds(1));
+  auto s = e->start(m);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.error().message.find("sage"), std::string::npos);
   m.planner = "falcon";
-  ASSERT_TRUE(e->start(m, Time::from_seconds(1)).ok());
+  ASSERT_TRUE(e->start(m).ok());
   EXPECT_EQ(e->state(), State::kInit);
-  EXPECT_FALSE(e->start(m, Time::from_seconds(1)).ok());  // already running
+  EXPECT_FALSE(e->start(m).ok());  // already running
   // A depth frame before camera info is an error and changes nothing.
   common::Image depth = common::Image::create(160, 120, common::Encoding::kDepth32FC1);
   EXPECT_FALSE(e->on_depth(depth, Time::from_seconds(1)).ok());
@@ -109,7 +109,7 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
   m.box_min_m = box_min;
   m.box_max_m = box_max;
   const Time t_start = Time::from_seconds(100);
-  EXPECT_TRUE(e.start(m, t_start).ok());
+  EXPECT_TRUE(e.start(m).ok());
   EXPECT_TRUE(e.on_camera_info(K, Time()).ok());
   std::optional<trajectory::PolyTrajectory> traj;
   MissionOutcome out;

@@ -190,24 +190,10 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
     status_sent = true;
   };
   auto publish_trajectory = [&](const trajectory::PolyTrajectory& tr) {
-    sage_msgs_msg_dds__PolyTrajectory_ m;
-    std::memset(&m, 0, sizeof(m));
-    m.header.stamp = transport::to_msg(tr.t0);
-    m.header.frame_id = borrow(kWorld);
-    m.trajectory_id = tr.id;
-    std::vector<sage_msgs_msg_dds__PolySegment_> segs(tr.segments.size());
-    for (size_t i = 0; i < segs.size(); ++i) {
-      const auto& s = tr.segments[i];
-      segs[i].duration_s = s.duration_s;
-      transport::borrow(segs[i].coef_x, s.cx.data(), s.cx.size());
-      transport::borrow(segs[i].coef_y, s.cy.data(), s.cy.size());
-      transport::borrow(segs[i].coef_z, s.cz.data(), s.cz.size());
-      transport::borrow(segs[i].coef_yaw, s.cyaw.data(), s.cyaw.size());
-    }
-    transport::borrow(m.segments, segs.data(), segs.size());
-    traj_w.write(m);
+    traj_w.write(transport::PolyTrajectoryMsg(tr, kWorld).get());
     last_traj_id = tr.id;
   };
+
   auto publish_markers = [&](Time stamp) {
     const auto* mgr = ex.manager();
     if (mgr == nullptr) return;
@@ -287,7 +273,7 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
           mi.box_min_m = o.config.map.box_min_m;
           mi.box_max_m = o.config.map.box_max_m;
         }
-        if (auto s = ex.start(mi, stamp); !s.ok()) {
+        if (auto s = ex.start(mi); !s.ok()) {
           cmd_rejects.reject("START refused", s.error().message);
         } else {
           ended = false;
@@ -347,7 +333,7 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
       sim_clock.set(*now);
       if (pending_start) {
         pending_start = false;
-        if (auto s = ex.start(*o.start, *now); !s.ok()) {
+        if (auto s = ex.start(*o.start); !s.ok()) {
           log->error("cannot start the mission: {}", s.error().message);
           g_stop = true;
           start_failed = true;

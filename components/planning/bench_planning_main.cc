@@ -129,7 +129,7 @@ std::string run_mission(const std::string& spec, double max_s, common::BenchRepo
     const sim::SimFrame& f = simulator->step();
     clock.set(f.stamp);
     if (!started) {
-      if (auto st = ex.start(m, f.stamp); !st.ok()) {
+      if (auto st = ex.start(m); !st.ok()) {
         throw std::runtime_error("mission: " + st.error().message);
       }
       (void)ex.on_camera_info(K, common::Time());

@@ -140,4 +140,24 @@ std::optional<Rejection> validate(const sage_msgs_msg_dds__PatchEmbeddings_& m) 
   return std::nullopt;
 }
 
+PolyTrajectoryMsg::PolyTrajectoryMsg(const trajectory::PolyTrajectory& t,
+                                     const std::string& frame_id)
+    : segments_(t.segments.size()) {
+  std::memset(&msg_, 0, sizeof(msg_));
+  msg_.header.stamp = to_msg(t.t0);
+  msg_.header.frame_id = borrow(frame_id);
+  msg_.trajectory_id = t.id;
+  for (size_t i = 0; i < segments_.size(); ++i) {
+    const auto& s = t.segments[i];
+    auto& m = segments_[i];
+    std::memset(&m, 0, sizeof(m));
+    m.duration_s = s.duration_s;
+    borrow(m.coef_x, s.cx.data(), s.cx.size());
+    borrow(m.coef_y, s.cy.data(), s.cy.size());
+    borrow(m.coef_z, s.cz.data(), s.cz.size());
+    borrow(m.coef_yaw, s.cyaw.data(), s.cyaw.size());
+  }
+  borrow(msg_.segments, segments_.data(), segments_.size());
+}
+
 }  // namespace sage::transport

@@ -6,10 +6,12 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "components/common/image.h"
 #include "components/common/odometry.h"
 #include "components/common/time.h"
+#include "components/trajectory/poly_trajectory.h"
 #include "sage_msgs/builtin_interfaces.h"
 #include "sage_msgs/nav_msgs.h"
 #include "sage_msgs/sage_msgs.h"
@@ -49,6 +51,22 @@ sensor_msgs_msg_dds__Image_ borrow_msg(const common::Image& img);
 Checked<common::Odometry> from_msg(const nav_msgs_msg_dds__Odometry_& m);
 // Borrows the frame id strings of `o`.
 nav_msgs_msg_dds__Odometry_ borrow_msg(const common::Odometry& o);
+
+// ---- trajectories ----
+// A PolyTrajectory_ message (header.stamp = t0, frame_id = `frame_id`) that BORROWS the
+// coefficient buffers of `t` and the `frame_id` string, which must outlive it; it owns the
+// segment array.
+class PolyTrajectoryMsg {
+ public:
+  PolyTrajectoryMsg(const trajectory::PolyTrajectory& t, const std::string& frame_id);
+  PolyTrajectoryMsg(const PolyTrajectoryMsg&) = delete;
+  PolyTrajectoryMsg& operator=(const PolyTrajectoryMsg&) = delete;
+  const sage_msgs_msg_dds__PolyTrajectory_& get() const { return msg_; }
+
+ private:
+  std::vector<sage_msgs_msg_dds__PolySegment_> segments_;
+  sage_msgs_msg_dds__PolyTrajectory_ msg_;
+};
 
 // ---- patch embeddings ----
 // Rejects: empty grid (rows, cols or dim zero), patches length != rows*cols*dim,

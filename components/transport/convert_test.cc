@@ -154,3 +154,38 @@ TEST(PatchValidation, RejectsEmptyGridsAndBadLengths) {
 
 }  // namespace
 }  // namespace sage::transport
+
+namespace sage::transport {
+namespace {
+TEST(ConvertTrajectory, MessageBorrowsEverySegment) {
+  trajectory::PolyTrajectory t;
+  t.t0 = common::Time::from_seconds(2.5);
+  t.id = 7;
+  for (int i = 0; i < 3; ++i) {
+    trajectory::PolySegment s;
+    s.duration_s = 0.5 + i;
+    s.cx = {1.0 * i, 2.0};
+    s.cy = {3.0};
+    s.cz = {4.0, 5.0, 6.0};
+    s.cyaw = {0.1 * i};
+    t.segments.push_back(s);
+  }
+  const std::string frame = "world";
+  PolyTrajectoryMsg msg(t, frame);
+  const auto& m = msg.get();
+  EXPECT_EQ(from_msg(m.header.stamp), t.t0);
+  EXPECT_EQ(std::string(view_string(m.header.frame_id)), "world");
+  EXPECT_EQ(m.trajectory_id, 7u);
+  ASSERT_EQ(m.segments._length, 3u);
+  for (uint32_t i = 0; i < 3; ++i) {
+    const auto& s = m.segments._buffer[i];
+    EXPECT_EQ(s.duration_s, 0.5 + i);
+    ASSERT_EQ(s.coef_x._length, 2u);
+    EXPECT_EQ(s.coef_x._buffer[0], 1.0 * i);
+    EXPECT_EQ(s.coef_z._length, 3u);
+    EXPECT_EQ(s.coef_z._buffer[2], 6.0);
+    EXPECT_EQ(s.coef_yaw._buffer[0], 0.1 * i);
+  }
+}
+}  // namespace
+}  // namespace sage::transport

@@ -91,23 +91,8 @@ int main(int argc, char** argv) {
       status_w.write(st);
     };
     auto publish_chunk = [&](const sim::PolyTrajectory& tr) {
-      sage_msgs_msg_dds__PolyTrajectory_ m;
-      std::memset(&m, 0, sizeof(m));
       const std::string world = "world";
-      m.header.stamp = transport::to_msg(tr.t0);
-      m.header.frame_id = transport::borrow(world);
-      m.trajectory_id = tr.id;
-      std::vector<sage_msgs_msg_dds__PolySegment_> segs(tr.segments.size());
-      for (size_t i = 0; i < segs.size(); ++i) {
-        const auto& s = tr.segments[i];
-        segs[i].duration_s = s.duration_s;
-        transport::borrow(segs[i].coef_x, s.cx.data(), s.cx.size());
-        transport::borrow(segs[i].coef_y, s.cy.data(), s.cy.size());
-        transport::borrow(segs[i].coef_z, s.cz.data(), s.cz.size());
-        transport::borrow(segs[i].coef_yaw, s.cyaw.data(), s.cyaw.size());
-      }
-      transport::borrow(m.segments, segs.data(), segs.size());
-      traj_w.write(m);
+      traj_w.write(transport::PolyTrajectoryMsg(tr, world).get());
       last_id = tr.id;
     };
 
