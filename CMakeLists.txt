@@ -30,6 +30,9 @@ find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
+# LibTorch (Debian libtorch-dev) for the CLIP server. Found here, not in components/clip:
+# its imported targets are directory-scoped and every linking directory must see them.
+find_package(Torch REQUIRED)
 
 enable_testing()
 include(GoogleTest)
@@ -37,6 +40,15 @@ include(GoogleTest)
 # Data nobody on the team wrote lives beside the repository (never copied in).
 set(SAGE_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Reference data (TSPLIB, ProcTHOR, CLIP vocab); tests skip when absent")
+
+# Python with python3-torch: generates the CLIP tests' seeded random models into
+# build/clip-models (never committed) and runs the CLIP benchmark's PyTorch baseline.
+set(SAGE_TORCH_PYTHON /usr/bin/python3 CACHE FILEPATH
+    "Python with python3-torch and numpy (CLIP test models, PyTorch baseline)")
+set(SAGE_CLIP_DEFS
+  SAGE_TORCH_PYTHON="${SAGE_TORCH_PYTHON}"
+  SAGE_CLIP_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools/clip"
+  SAGE_CLIP_MODEL_DIR="${PROJECT_BINARY_DIR}/clip-models")
 
 add_subdirectory(idl)
 add_subdirectory(components)

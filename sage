@@ -25,6 +25,7 @@ usage: ./sage <verb> [options]        ./sage <verb> --help for details
   eval       batch evaluation: scenes x queries x planners x trials (lockstep, JSON + table)
   bench      performance benchmarks: transport, render, mapping, planning, tsp, sop
   explorer   run the exploration process on the current DDS domain (sage-explorer --help)
+  clip       CLIP: tokenize a text, embed a text, run the CLIP server (./sage clip --help)
   mission    start / stop / re-query / watch a mission over DDS (sage-mission --help)
   tsp        solve a TSPLIB ATSP file (FULL_MATRIX): tour length as JSON
   sop        solve a TSPLIB sequential-ordering (.sop) file: cost as JSON
@@ -238,7 +239,8 @@ SAGE beats the baseline measured in the same run):
   tsp         ATSP solver on TSPLIB instances (gap to the optimum, time) and
               exploration-size instances vs the exact solver
   sop         SOP solver on TSPLIB instances vs best-known costs
-Suites of later issues: clip.
+  clip        CLIP ViT-B/32 (random weights, full size) images/s and texts/s of the
+              server's LibTorch encoder vs PyTorch running the same module
 EOF
       return;;
   esac
@@ -261,7 +263,8 @@ EOF
       need_bin sage-bench-tsp
       "$BIN/sage-bench-tsp" --suite "$suite" --out "$BUILD/bench/$suite.json" "$@";;
     clip)
-      die "bench $suite: not built yet (a later issue adds it)";;
+      need_bin sage-bench-clip
+      "$BIN/sage-bench-clip" --out "$BUILD/bench/clip.json" "$@";;
     *) die "bench: unknown suite '$suite' (see ./sage bench --help)";;
   esac
 }
@@ -280,6 +283,33 @@ EOF
   esac
   need_bin sage-topic
   exec "$BIN/sage-topic" "$@"
+}
+
+cmd_clip() {
+  local sub="${1:-}"
+  case "$sub" in ""|-h|--help)
+    cat <<EOF
+usage: ./sage clip tokenize TEXT [--vocab FILE] [--truncate]
+       ./sage clip embed TEXT --model FILE.pt [--vocab FILE]
+       ./sage clip server [sage-clip-server options]
+'tokenize' prints the 77 CLIP token ids of TEXT as JSON; 'embed' the text embedding of a
+TorchScript model (tools/clip/convert_openai.py makes one from openai's ViT-B-32.pt);
+'server' runs sage-clip-server on the current DDS domain (--help lists its options).
+Vocabulary: --vocab, else \$SAGE_CLIP_VOCAB, else ../shared/data/clip/ when present.
+See docs/clip.md.
+EOF
+    return;;
+  esac
+  shift
+  local vocab_default="$ROOT/../shared/data/clip/bpe_simple_vocab_16e6.txt.gz"
+  if [ -z "${SAGE_CLIP_VOCAB:-}" ] && [ -f "$vocab_default" ]; then
+    export SAGE_CLIP_VOCAB="$vocab_default"
+  fi
+  case "$sub" in
+    tokenize|embed) need_bin sage-clip; exec "$BIN/sage-clip" "$sub" "$@";;
+    server) need_bin sage-clip-server; exec "$BIN/sage-clip-server" "$@";;
+    *) die "clip: unknown command '$sub' (see ./sage clip --help)";;
+  esac
 }
 
 # ./sage mission|tsp|sop ...: thin wrappers of the CLIs (their --help lists the options).
@@ -302,6 +332,7 @@ case "$verb" in
   topic) cmd_topic "$@";;
   mission) cmd_solver sage-mission "$@";;
   explorer) cmd_solver sage-explorer "$@";;
+  clip) cmd_clip "$@";;
   tsp) cmd_solver sage-tsp "$@";;
   sop) cmd_solver sage-sop "$@";;
   *) usage >&2; die "unknown verb '$verb'";;

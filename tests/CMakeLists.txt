@@ -39,3 +39,15 @@ if(SAGE_BUILD_SIM)
     LABELS integration)
   add_dependencies(explorer_multiprocess_test sage-explorer sage-sim sage-mission sage-topic)
 endif()
+
+# sage-clip-server as a process (the oracle half needs the simulator).
+sage_executable(NAME sage-test-clip-probe SOURCES tools/clip_probe_main.cc
+  DEPS sage_transport sage_codec nlohmann_json::nlohmann_json)
+if(SAGE_BUILD_SIM)
+  sage_test(NAME clip_server_multiprocess_test
+    SOURCES integration/clip_server_test.cc
+    DEPS sage_testing nlohmann_json::nlohmann_json
+    LABELS integration)
+  target_compile_definitions(clip_server_multiprocess_test PRIVATE ${SAGE_CLIP_DEFS})
+  add_dependencies(clip_server_multiprocess_test sage-clip-server sage-test-clip-probe sage-sim)
+endif()

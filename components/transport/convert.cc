@@ -140,6 +140,55 @@ std::optional<Rejection> validate(const sage_msgs_msg_dds__PatchEmbeddings_& m) 
   return std::nullopt;
 }
 
+Checked<StampedPatches> from_msg(const sage_msgs_msg_dds__PatchEmbeddings_& m) {
+  using R = Checked<StampedPatches>;
+  if (auto r = validate(m)) return R::reject(r->reason, r->detail);
+  StampedPatches out;
+  out.stamp = from_msg(m.header.stamp);
+  out.frame_id = std::string(view_string(m.header.frame_id));
+  auto& p = out.patches;
+  p.model_id = std::string(view_string(m.model_id));
+  p.feature_type = std::string(view_string(m.feature_type));
+  p.rows = m.grid_rows;
+  p.cols = m.grid_cols;
+  p.dim = m.dim;
+  p.image_width = m.image_width;
+  p.image_height = m.image_height;
+  p.crop = {m.crop_x, m.crop_y, m.crop_width, m.crop_height};
+  const auto g = view(m.global_embedding);
+  p.global.assign(g.begin(), g.end());
+  const auto pt = view(m.patches);
+  p.patches.assign(pt.begin(), pt.end());
+  if (p.global.empty()) return R::reject("global length", "global embedding missing");
+  if (p.image_width == 0 || p.image_height == 0) {
+    return R::reject("image size", "source image size is zero");
+  }
+  if (auto s = p.validate(); !s.ok()) return R::reject("not normalised", s.error().message);
+  return R{std::move(out), {}};
+}
+
+sage_msgs_msg_dds__PatchEmbeddings_ borrow_msg(const clip::PatchEmbeddings& p, common::Time stamp,
+                                               const std::string& frame_id) {
+  sage_msgs_msg_dds__PatchEmbeddings_ m;
+  std::memset(&m, 0, sizeof(m));
+  m.header.stamp = to_msg(stamp);
+  m.header.frame_id = borrow(frame_id);
+  m.model_id = borrow(p.model_id);
+  m.feature_type = borrow(p.feature_type);
+  m.grid_rows = p.rows;
+  m.grid_cols = p.cols;
+  m.dim = p.dim;
+  m.image_width = p.image_width;
+  m.image_height = p.image_height;
+  m.crop_x = p.crop.x;
+  m.crop_y = p.crop.y;
+  m.crop_width = p.crop.width;
+  m.crop_height = p.crop.height;
+  borrow(m.global_embedding, const_cast<float*>(p.global.data()), p.global.size());  // NOLINT
+  borrow(m.patches, const_cast<float*>(p.patches.data()), p.patches.size());         // NOLINT
+  return m;
+}
+
 PolyTrajectoryMsg::PolyTrajectoryMsg(const trajectory::PolyTrajectory& t,
                                      const std::string& frame_id)
     : segments_(t.segments.size()) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "components/clip/encoder.h"
 #include "components/common/image.h"
 #include "components/common/odometry.h"
 #include "components/common/time.h"
@@ -72,5 +73,16 @@ class PolyTrajectoryMsg {
 // Rejects: empty grid (rows, cols or dim zero), patches length != rows*cols*dim,
 // global length not 0 or dim, non-finite values, degenerate crop.
 std::optional<Rejection> validate(const sage_msgs_msg_dds__PatchEmbeddings_& m);
+// validate(), plus: global embedding present, every vector of unit length (+-1e-3), image
+// size non-zero. The stamp and frame id of the source frame are returned beside it.
+struct StampedPatches {
+  common::Time stamp;
+  std::string frame_id;
+  clip::PatchEmbeddings patches;
+};
+Checked<StampedPatches> from_msg(const sage_msgs_msg_dds__PatchEmbeddings_& m);
+// A message that BORROWS the buffers and strings of `p` and `frame_id` (no copy).
+sage_msgs_msg_dds__PatchEmbeddings_ borrow_msg(const clip::PatchEmbeddings& p, common::Time stamp,
+                                               const std::string& frame_id);
 
 }  // namespace sage::transport

@@ -189,3 +189,46 @@ TEST(ConvertTrajectory, MessageBorrowsEverySegment) {
 }
 }  // namespace
 }  // namespace sage::transport
+
+namespace sage::transport {
+namespace {
+TEST(ConvertPatches, RoundTripAndNormalisationCheck) {
+  clip::PatchEmbeddings p;
+  p.model_id = "test-model";
+  p.feature_type = "oracle";
+  p.rows = 2;
+  p.cols = 3;
+  p.dim = 4;
+  p.image_width = 640;
+  p.image_height = 480;
+  p.crop = clip::grid_crop(640, 480, clip::CropMode::kCenter);
+  p.global = {0.5f, 0.5f, 0.5f, 0.5f};
+  for (uint32_t i = 0; i < 6; ++i) {
+    std::vector<float> v{1.0f + static_cast<float>(i), 2.0f, 0.0f, -1.0f};
+    clip::l2_normalize(v);
+    p.patches.insert(p.patches.end(), v.begin(), v.end());
+  }
+  const std::string frame = "color_optical";
+  auto m = borrow_msg(p, common::Time::from_seconds(3.5), frame);
+  auto back = from_msg(m);
+  ASSERT_TRUE(back.ok()) << back.rejection.detail;
+  EXPECT_EQ(back.value->stamp, common::Time::from_seconds(3.5));
+  EXPECT_EQ(back.value->frame_id, frame);
+  const auto& q = back.value->patches;
+  EXPECT_EQ(q.model_id, p.model_id);
+  EXPECT_EQ(q.feature_type, p.feature_type);
+  EXPECT_EQ(q.patches, p.patches);
+  EXPECT_EQ(q.global, p.global);
+  EXPECT_FLOAT_EQ(q.crop.x, 80.0f);
+  EXPECT_EQ(q.image_width, 640u);
+  // An unnormalised patch or a missing global embedding is rejected.
+  std::vector<float> bad = p.patches;
+  bad[5] = 3.0f;
+  borrow(m.patches, bad.data(), bad.size());
+  EXPECT_EQ(from_msg(m).rejection.reason, "not normalised");
+  borrow(m.patches, const_cast<float*>(p.patches.data()), p.patches.size());
+  borrow(m.global_embedding, static_cast<float*>(nullptr), 0);
+  EXPECT_EQ(from_msg(m).rejection.reason, "global length");
+}
+}  // namespace
+}  // namespace sage::transport

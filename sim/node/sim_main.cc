@@ -30,6 +30,8 @@ FINISHED/STOPPED/FAILED or at the time limit; then scores the mission.
   --config FILE.yaml    SimConfig (keys: see the start-up printout)
   --result-out FILE     write the run result JSON
   --picture FILE.png    write the top-down picture
+  --color-jpeg Q        also publish colour frames as JPEG (quality Q, 1..100) on
+                        rt/sage/camera/color/compressed
   --domain/--tag/--dds-config   DDS settings (else SAGE_DDS_* environment)
 )";
 }  // namespace
@@ -79,6 +81,11 @@ int main(int argc, char** argv) {
         o.result_out = a.value();
       } else if (a.is("--picture")) {
         o.picture_out = a.value();
+      } else if (a.is("--color-jpeg")) {
+        o.color_jpeg_quality = std::stoi(a.value());
+        if (o.color_jpeg_quality < 1 || o.color_jpeg_quality > 100) {
+          throw std::invalid_argument("--color-jpeg: quality must be in 1..100");
+        }
       } else {
         a.unknown();
       }

@@ -5,9 +5,11 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <thread>
 
 #include "components/common/clock.h"
+#include "components/codec/image_codec.h"
 #include "components/common/log.h"
 #include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
@@ -161,6 +163,9 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
   transport::Writer<sensor_msgs_msg_dds__Image_> color_w(p, t::kColor);
   transport::Writer<sensor_msgs_msg_dds__CameraInfo_> color_info_w(p, t::kColorInfo);
   transport::Writer<sensor_msgs_msg_dds__Image_> instance_w(p, t::kSimInstance);
+  std::optional<transport::Writer<sensor_msgs_msg_dds__CompressedImage_>> jpeg_w;
+  if (o.color_jpeg_quality > 0) jpeg_w.emplace(p, t::kColorCompressed);
+  const std::string jpeg_format(codec::format_string(codec::ImageFormat::kJpeg));
   transport::Writer<sage_msgs_msg_dds__SimGroundTruth_> gt_w(p, t::kSimGroundTruth);
   transport::Writer<sage_msgs_msg_dds__Heartbeat_> hb_w(p, t::kLockstepHeartbeat);
   transport::Reader<sage_msgs_msg_dds__PolyTrajectory_> traj_r(p, t::kTrajectory);
@@ -303,6 +308,28 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
     if (f.has_camera) {
       depth_w.write(image_msg(f.images.depth.depth_mm, f.stamp, kDepthFrame));
       color_w.write(image_msg(f.images.color.rgb, f.stamp, kColorFrame));
+      if (jpeg_w) {
+        const render::Image& rgb = f.images.color.rgb;
+        common::Image img = common::Image::create(static_cast<uint32_t>(rgb.width),
+                                                  static_cast<uint32_t>(rgb.height),
+                                                  common::Encoding::kRgb8);
+        for (int v = 0; v < rgb.height; ++v) {
+          std::memcpy(img.data.data() + static_cast<size_t>(v) * img.step,
+                      rgb.data.data() + static_cast<size_t>(v) * rgb.step, img.step);
+        }
+        auto bytes = codec::encode(img, codec::ImageFormat::kJpeg, o.color_jpeg_quality);
+        if (!bytes.ok()) {
+          log->warn("JPEG: {}", bytes.error().message);
+        } else {
+          sensor_msgs_msg_dds__CompressedImage_ m;
+          std::memset(&m, 0, sizeof(m));
+          m.header.stamp = transport::to_msg(f.stamp);
+          m.header.frame_id = borrow(kColorFrame);
+          m.format = borrow(jpeg_format);
+          transport::borrow(m.data, bytes->data(), bytes->size());
+          jpeg_w->write(m);
+        }
+      }
       instance_w.write(image_msg(f.images.color.instance, f.stamp, kColorFrame));
     }
     sage_msgs_msg_dds__Heartbeat_ hb;

@@ -25,6 +25,9 @@ struct SimNodeOptions {
   double realtime_factor = 1.0;      // real-time mode: sim seconds per wall second
   std::string result_out;            // run JSON (empty = none)
   std::string picture_out;           // top-down PNG (empty = none)
+  // Also publish each colour frame as JPEG on rt/sage/camera/color/compressed, at this
+  // quality (1..100); 0 = off. (The link a real drone uses for its colour stream.)
+  int color_jpeg_quality = 0;
   SimConfig sim;
   LockstepConfig lockstep_config;
 };

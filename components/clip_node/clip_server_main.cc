@@ -1,0 +1,107 @@
+// sage-clip-server: CLIP patch and text embeddings for the explorer (see clip_node.h).
+#include <cstdlib>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "components/clip_node/clip_node.h"
+#include "components/common/args.h"
+#include "components/common/config.h"
+#include "components/common/log.h"
+
+namespace {
+constexpr const char* kHelp = R"(usage: sage-clip-server [options]
+Encodes colour frames into 7x7 grids of CLIP patch embeddings (rt/sage/clip/patches, stamped
+with the source frame) and text queries into query embeddings (rt/sage/clip/query ->
+rt/sage/clip/query_embedding); reports health on rt/sage/clip/health.
+  --config FILE        ClipServerConfig YAML (unknown keys are errors); see --print-config
+  --section S          YAML section holding the config (default: the whole file)
+  --print-config       print the configuration with units and exit
+  --backend B          libtorch (real CLIP, TorchScript model) | oracle (SIMULATED perception
+                       from the simulator's instance images; for simulation only)
+  --model FILE.pt      TorchScript model made by tools/clip/convert_openai.py (libtorch)
+  --vocab FILE         CLIP BPE vocabulary bpe_simple_vocab_16e6.txt.gz (libtorch; default
+                       $SAGE_CLIP_VOCAB)
+  --device D           cpu | cuda (libtorch; cuda needs a CUDA build of LibTorch)
+  --input I            raw (rt/sage/camera/color) | compressed (.../color/compressed, JPEG/PNG)
+  --rate-hz R          target encode rate from frame stamps (default 2, the paper's flights;
+                       0 = every candidate frame)
+  --every-n N          only every Nth frame is a candidate (default 1)
+  --lockstep           take part in the simulator's lockstep protocol
+  --domain/--tag/--dds-config   DDS settings (else SAGE_DDS_* environment)
+A missing or corrupt model or vocabulary is an error at start-up (exit code 2).
+)";
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace sage;  // NOLINT: a short main
+  std::vector<std::string> args(argv + 1, argv + argc);
+  auto log = common::logger("sage-clip-server");
+  try {
+    auto dds = transport::DomainOptions::from_environment();
+    dds.consume_flags(args);
+    clip::ClipNodeOptions o;
+    std::string config_file, section;
+    bool print_config = false;
+    std::optional<std::string> backend, model, vocab, device, input;
+    std::optional<double> rate_hz;
+    std::optional<uint32_t> every_n;
+    for (common::ArgCursor a(args); a.next();) {
+      if (a.is_help()) {
+        std::cout << kHelp;
+        return 0;
+      } else if (a.is("--config")) {
+        config_file = a.value();
+      } else if (a.is("--section")) {
+        section = a.value();
+      } else if (a.is("--print-config")) {
+        print_config = true;
+      } else if (a.is("--backend")) {
+        backend = a.value();
+      } else if (a.is("--model")) {
+        model = a.value();
+      } else if (a.is("--vocab")) {
+        vocab = a.value();
+      } else if (a.is("--device")) {
+        device = a.value();
+      } else if (a.is("--input")) {
+        input = a.value();
+      } else if (a.is("--rate-hz")) {
+        rate_hz = std::stod(a.value());
+      } else if (a.is("--every-n")) {
+        every_n = static_cast<uint32_t>(std::stoul(a.value()));
+      } else if (a.is("--lockstep")) {
+        o.lockstep = true;
+      } else {
+        a.unknown();
+      }
+    }
+    if (!config_file.empty()) {
+      auto c = common::load_config_file<clip::ClipServerConfig>(config_file, section);
+      if (!c.ok()) throw std::invalid_argument(c.error().message);
+      o.config = *c;
+    }
+    // Flags override the file; the result is validated as a whole.
+    if (backend) o.config.backend = *backend;
+    if (model) o.config.libtorch.model_path = *model;
+    if (vocab) o.config.vocab_path = *vocab;
+    if (o.config.vocab_path.empty()) {
+      if (const char* env = std::getenv("SAGE_CLIP_VOCAB")) o.config.vocab_path = env;
+    }
+    if (device) o.config.libtorch.device = *device;
+    if (input) o.config.input = *input;
+    if (rate_hz) o.config.frames.rate_hz = *rate_hz;
+    if (every_n) o.config.frames.every_n_frames = *every_n;
+    if (auto s = common::validate(o.config); !s.ok()) {
+      throw std::invalid_argument(s.error().message);
+    }
+    if (print_config) {
+      std::cout << common::describe_config(o.config) << "\n";
+      return 0;
+    }
+    return clip::run_clip_node(o, dds);
+  } catch (const std::exception& e) {
+    log->error("{}", e.what());
+    return 2;
+  }
+}

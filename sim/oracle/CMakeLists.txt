@@ -1,0 +1,9 @@
+# sage_sim_oracle: the simulation oracle CLIP encoder (SIMULATED perception from instance
+# ids + ground truth; implements clip::Encoder).
+sage_library(NAME sage_sim_oracle CORE
+  SOURCES oracle_encoder.cc
+  DEPS sage_clip sage_sim_scene sage_common Eigen3::Eigen)
+
+sage_test(NAME sim_oracle_test
+  SOURCES oracle_encoder_test.cc
+  DEPS sage_sim_oracle)
