@@ -27,6 +27,7 @@ usage: ./sage <verb> [options]        ./sage <verb> --help for details
   explorer   run the exploration process on the current DDS domain (sage-explorer --help)
   clip       CLIP: tokenize a text, embed a text, run the CLIP server (./sage clip --help)
   mission    start / stop / re-query / watch a mission over DDS (sage-mission --help)
+  objects    the object instances of the running mission (sage-mission objects --help)
   tsp        solve a TSPLIB ATSP file (FULL_MATRIX): tour length as JSON
   sop        solve a TSPLIB sequential-ordering (.sop) file: cost as JSON
   topic      list the project's DDS topics, echo one (like 'ros2 topic echo')
@@ -331,6 +332,7 @@ case "$verb" in
   bench) cmd_bench "$@";;
   topic) cmd_topic "$@";;
   mission) cmd_solver sage-mission "$@";;
+  objects) cmd_solver sage-mission objects "$@";;
   explorer) cmd_solver sage-explorer "$@";;
   clip) cmd_clip "$@";;
   tsp) cmd_solver sage-tsp "$@";;

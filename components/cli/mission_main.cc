@@ -38,6 +38,7 @@ constexpr const char* kHelp = R"(usage: sage-mission start --query TEXT [--plann
        sage-mission stop [--id NAME]
        sage-mission query TEXT
        sage-mission status [--follow] [--json]
+       sage-mission objects [--json] [--min-similarity F]
 start   send START to the explorer: the query, the planner (default sage) and the task
         box in metres, world ENU (default: the explorer's configured box). --id names
         the mission (default mission-<unix time>). --wait then follows the status until
@@ -46,6 +47,10 @@ stop    send STOP (the vehicle holds position); --id only stops that mission.
 query   change the query of the running mission (SET_QUERY).
 status  print the latest MissionStatus (state, explored volume, frontiers, replans);
         --follow prints every change until the mission ends; --json prints JSON lines.
+objects print the explorer's object instances (rt/sage/semantics/objects): id, centroid,
+        box, voxels, similarity to the query (raw and normalised by the running max),
+        first/last seen, reached within 1 m / 1.5 m; --min-similarity keeps instances
+        whose normalised similarity is >= F (e.g. 0.5, the paper's gate).
 Options for every verb: --timeout-s S (default 5): how long to wait for the explorer
 (a command waits for a listening explorer; status for a status message); exit 1 if none.
 DDS: --domain N --tag T --dds-config URI, or SAGE_DDS_DOMAIN/SAGE_DDS_TAG/SAGE_DDS_CONFIG.
@@ -55,7 +60,53 @@ struct Options {
   mission::MissionRequest request;
   bool wait = false, follow = false, json = false;
   double timeout_s = 5.0;
+  double min_similarity = -1.0;
 };
+
+// Prints the latest ObjectInstances (latched). Exit 1 if none arrives within the timeout.
+int objects(const transport::Participant& p, const Options& o) {
+  transport::Reader<sage_msgs_msg_dds__ObjectInstances_> r(p, t::kObjects);
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(o.timeout_s));
+  bool got = false;
+  while (!got && std::chrono::steady_clock::now() < deadline) {
+    r.wait(std::chrono::milliseconds(200));
+    r.take([&](const sage_msgs_msg_dds__ObjectInstances_& m, const dds_sample_info_t&) {
+      got = true;
+      if (o.json) {
+        std::cout << msgs::to_json(m) << std::endl;
+        return;
+      }
+      const auto inst = transport::view(m.instances);
+      std::cout << std::fixed << std::setprecision(3) << "query '"
+                << transport::view_string(m.query) << "'  running max similarity "
+                << m.running_max_similarity << "  instances " << inst.size() << "\n";
+      std::cout << "   id   centroid (m)            size (m)             voxels  sim    norm   "
+                   "first(s) last(s)  1m  1.5m\n";
+      for (const auto& i : inst) {
+        if (static_cast<double>(i.similarity_normalized) < o.min_similarity) continue;
+        std::cout << std::setw(5) << i.id << std::setprecision(2) << "  (" << std::setw(5)
+                  << i.centroid.x << "," << std::setw(5) << i.centroid.y << "," << std::setw(5)
+                  << i.centroid.z << ")  (" << std::setw(4) << i.box_max.x - i.box_min.x << ","
+                  << std::setw(4) << i.box_max.y - i.box_min.y << "," << std::setw(4)
+                  << i.box_max.z - i.box_min.z << ")  " << std::setw(6) << i.voxel_count
+                  << std::setprecision(3) << "  " << i.similarity << "  " << i.similarity_normalized
+                  << std::setprecision(1) << "  " << std::setw(7)
+                  << transport::from_msg(i.first_seen).seconds() << " " << std::setw(7)
+                  << transport::from_msg(i.last_seen).seconds() << "  "
+                  << (i.reached_1m ? "yes" : "no ") << " " << (i.reached_1_5m ? "yes" : "no")
+                  << "\n";
+      }
+    });
+  }
+  if (!got) {
+    std::cerr << "sage-mission: no ObjectInstances on " << t::kObjects.name << " within "
+              << o.timeout_s << " s (is a sage or semantics mission running?)\n";
+    return 1;
+  }
+  return 0;
+}
 
 std::string status_line(const sage_msgs_msg_dds__MissionStatus_& m) {
   std::ostringstream os;
@@ -167,6 +218,8 @@ int run(std::vector<std::string> args) {
       o.json = true;
     } else if (a.is("--timeout-s")) {
       o.timeout_s = std::stod(a.value());
+    } else if (a.is("--min-similarity")) {
+      o.min_similarity = std::stod(a.value());
     } else if (!a.current().empty() && a.current()[0] != '-') {
       positional.push_back(a.current());
     } else {
@@ -188,6 +241,9 @@ int run(std::vector<std::string> args) {
   } else if (verb == "status") {
     transport::Participant p(dds);
     return watch(p, o, o.follow, "");
+  } else if (verb == "objects") {
+    transport::Participant p(dds);
+    return objects(p, o);
   } else {
     throw std::invalid_argument("unknown verb '" + verb + "' (see --help)");
   }

@@ -430,12 +430,14 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
       // Frames in stamp order, each once everything it needs is in.
       while (!announced.empty() && !g_stop) {
         const auto [ns, info] = *announced.begin();
+        uint32_t frame_outputs = 0;
         if (info.has_camera) {
           auto c = colour_q.find(ns);
           if (c == colour_q.end()) break;
           if (oracle && (instances.find(ns) == instances.end() || newest_odom_ns < ns)) break;
           std::optional<Frame> f = std::move(c->second);
           if (f && selector.offer(f->stamp)) {
+            const uint64_t before = meter.total();
             bool ok = true;
             if (oracle) {
               auto& in = instances[ns];
@@ -451,6 +453,7 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
             } else {
               ++dropped;
             }
+            frame_outputs = static_cast<uint32_t>(meter.total() - before);
           }
           colour_q.erase(colour_q.begin(), std::next(colour_q.find(ns)));
           instances.erase(instances.begin(), instances.upper_bound(ns));
@@ -462,6 +465,7 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
         ack.node = borrow(kNode);
         ack.frame = info.frame;
         ack.last_command_id = 0;  // no trajectories or setpoints from this node
+        ack.outputs = frame_outputs;
         ack_w.write(ack);
         announced.erase(announced.begin());
       }

@@ -11,7 +11,9 @@
 // frames instead of queueing them without bound (counted in the health message).
 // Lockstep: every simulator frame is processed in stamp order once its inputs are in
 // (colour; for the oracle also instance image and odometry), selected frames are encoded
-// synchronously, and the frame is acknowledged after its PatchEmbeddings_ was written.
+// synchronously, and the frame is acknowledged after its PatchEmbeddings_ was written, with
+// Ack_.outputs = 1 when the frame has one (0 otherwise), so that a consumer in lockstep
+// (sage-explorer) knows whether to wait for it.
 #pragma once
 
 #include "components/clip/server_config.h"
