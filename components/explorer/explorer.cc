@@ -16,6 +16,12 @@ namespace {
 double ms_since(Time t0) { return (common::WallClock::steady_now() - t0).milliseconds(); }
 }  // namespace
 
+ExplorerConfig without_wall_clock_caps(ExplorerConfig c) {
+  c.trajectory.optimizer.max_solve_time_s.reset();
+  c.trajectory.yaw.max_solve_time_s.reset();
+  return c;
+}
+
 std::string_view to_string(State s) {
   switch (s) {
     case State::kIdle:

@@ -87,6 +87,12 @@ struct ExplorerConfig {
 };
 void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d);
 
+// `c` without its wall-clock caps (the Ceres solve-time limits of the trajectory and yaw
+// optimisers), so that every plan depends only on its inputs and the iteration caps. What
+// lockstep runs use: with the caps, a loaded machine stops the optimiser at a different
+// iteration and the mission does not repeat.
+ExplorerConfig without_wall_clock_caps(ExplorerConfig c);
+
 // Same values as the IDL MissionStatus_Constants.
 enum class State : uint8_t {
   kIdle = 0,

@@ -20,7 +20,7 @@ ExplorerConfig test_config() {
   ExplorerConfig c;
   c.exploration.frontier.cluster_min_voxels = 30;
   c.map.pixel_stride = 2;
-  return c;
+  return without_wall_clock_caps(c);  // results must not depend on the machine's load
 }
 
 common::PinholeIntrinsics small_camera() {

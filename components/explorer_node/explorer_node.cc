@@ -107,13 +107,17 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
   common::WallClock wall_clock;
   const common::Clock& planning_clock =
       o.lockstep ? static_cast<const common::Clock&>(sim_clock) : wall_clock;
-  auto created = Explorer::create(o.config, planning_clock);
+  // Lockstep: no wall-clock caps in the optimisers, so that a mission repeats exactly
+  // whatever the machine's load (real time keeps them: a plan must not take too long).
+  const ExplorerConfig config = o.lockstep ? without_wall_clock_caps(o.config) : o.config;
+  auto created = Explorer::create(config, planning_clock);
   if (!created.ok()) {
     log->error("{}", created.error().message);
     return 2;
   }
   Explorer& ex = created.value();
-  log->info("configuration:\n{}", common::describe_config(o.config));
+  log->info("configuration:\n{}", common::describe_config(config));
+  if (o.lockstep) log->info("lockstep: optimiser wall-clock caps off (iteration caps only)");
 
   transport::Participant p(dds);
   namespace t = transport::topics;

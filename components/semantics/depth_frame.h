@@ -164,8 +164,8 @@ inline common::Status DepthFrame::check_patches(const clip::PatchEmbeddings& p) 
                  "x" + std::to_string(color_K.height)};
   }
   const clip::CropRect& c = p.crop;
-  const bool finite = std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.width) &&
-                      std::isfinite(c.height);
+  const bool finite =
+      std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.width) && std::isfinite(c.height);
   if (!finite || !(c.width > 0.0f) || !(c.height > 0.0f) || c.x < 0.0f || c.y < 0.0f ||
       static_cast<double>(c.x) + static_cast<double>(c.width) > p.image_width + 1e-3 ||
       static_cast<double>(c.y) + static_cast<double>(c.height) > p.image_height + 1e-3) {

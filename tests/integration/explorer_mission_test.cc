@@ -34,9 +34,10 @@ nlohmann::json status(ProcessGroup& g) {
   return last.empty() ? nlohmann::json{} : nlohmann::json::parse(last);
 }
 
-int run(ProcessGroup& g, const std::vector<std::string>& args, std::string* err = nullptr) {
+int run(ProcessGroup& g, const std::vector<std::string>& args, std::string* err = nullptr,
+        std::chrono::seconds timeout = std::chrono::seconds(60)) {
   auto& p = g.start("sage-mission", args);
-  auto r = p.wait(std::chrono::seconds(60));
+  auto r = p.wait(timeout);
   if (err) *err = p.stderr_text() + p.stdout_text();
   return r ? r->exit_code : -1;
 }
@@ -91,7 +92,7 @@ TEST(ExplorerProcess, CliStartsAFalconMissionAgainstTheSimulator) {
   const int rc = run(g,
                      {"start", "--query", "chair", "--planner", "falcon", "--id", "cli", "--box",
                       box.str(), "--wait", "--timeout-s", "30"},
-                     &out);
+                     &out, std::chrono::minutes(5));  // ~30 s alone; a loaded CI machine is slower
   EXPECT_EQ(rc, 0) << out;  // 0 = FINISHED
   auto sr = simp.wait(std::chrono::minutes(5));
   ASSERT_TRUE(sr.has_value());

@@ -1,0 +1,251 @@
+#include "components/semantics/object_frontiers.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace sage::semantics {
+
+using common::Error;
+using common::Result;
+using common::Status;
+using Eigen::Vector3d;
+using Eigen::Vector3i;
+using mapping::VoxelMap;
+using mapping::VoxelState;
+using planning::SpaceDecomposition;
+using planning::Zone;
+using planning::ZoneId;
+using planning::ZoneKind;
+
+void declare_config(ObjectFrontierConfig& c, common::ConfigDeclarer& d) {
+  d.name("ObjectFrontierConfig");
+  d.field("r_obj_m", c.r_obj_m, "m").greater_than(0.0);
+  d.field("similarity_fraction", c.similarity_fraction, "1").in_range(0.0, 1.0);
+  d.field("max_objects_per_zone", c.max_objects_per_zone, "instances").in_range(1, 100);
+  d.field("min_separation_m", c.min_separation_m, "m").at_least(0.0);
+  d.field("rays_per_object", c.rays_per_object, "rays").in_range(1, 16);
+  d.field("min_object_distance_m", c.min_object_distance_m, "m").at_least(0.0);
+  d.field("min_clearance_m", c.min_clearance_m, "m").at_least(0.0);
+  d.field("use_active_centre", c.use_active_centre);
+}
+
+Result<ObjectFrontiers> ObjectFrontiers::create(const ObjectFrontierConfig& config) {
+  if (Status s = common::validate(config); !s.ok()) {
+    return Error{"ObjectFrontierConfig: " + s.error().message};
+  }
+  return ObjectFrontiers(config);
+}
+
+Vector3d ObjectFrontiers::zone_centre(const Zone& zone) const {
+  return config_.use_active_centre && zone.active ? zone.active_centre_m : zone.centre_m;
+}
+
+std::vector<ZoneId> ObjectFrontiers::zones(const SpaceDecomposition& dec,
+                                           std::span<const ZoneId> coverage_path,
+                                           const Vector3d& robot_m) const {
+  auto is_free = [&](ZoneId id) {
+    const Zone* z = dec.zone(id);
+    return z != nullptr && z->kind == ZoneKind::kFree;
+  };
+  std::vector<ZoneId> out;
+  std::optional<ZoneId> current;
+  if (const std::optional<ZoneId> rz = dec.zone_of(robot_m); rz && is_free(*rz)) current = rz;
+  if (!current) {
+    for (ZoneId id : coverage_path) {
+      if (is_free(id)) {
+        current = id;
+        break;
+      }
+    }
+  }
+  if (!current) return out;
+  out.push_back(*current);
+  const auto pos = std::find(coverage_path.begin(), coverage_path.end(), *current);
+  const auto from = pos == coverage_path.end() ? coverage_path.begin() : pos + 1;
+  for (auto it = from; it != coverage_path.end(); ++it) {
+    if (*it != *current && is_free(*it)) {
+      out.push_back(*it);
+      break;
+    }
+  }
+  return out;
+}
+
+std::vector<size_t> ObjectFrontiers::select(std::span<const ObjectInstance> instances,
+                                            float running_max, const Vector3d& centre_m) const {
+  std::vector<size_t> out;
+  if (!(running_max > 0.0f)) return out;
+  const double threshold = config_.similarity_fraction * static_cast<double>(running_max);
+  std::vector<size_t> cand;
+  for (size_t i = 0; i < instances.size(); ++i) {
+    const ObjectInstance& inst = instances[i];
+    if (!((inst.centroid_m - centre_m).norm() <= config_.r_obj_m)) continue;
+    if (!(static_cast<double>(inst.similarity) >= threshold)) continue;
+    cand.push_back(i);
+  }
+  std::sort(cand.begin(), cand.end(), [&](size_t a, size_t b) {
+    if (instances[a].similarity != instances[b].similarity) {
+      return instances[a].similarity > instances[b].similarity;
+    }
+    return instances[a].id < instances[b].id;
+  });
+  for (size_t i : cand) {
+    if (out.size() >= static_cast<size_t>(config_.max_objects_per_zone)) break;
+    bool separated = true;
+    for (size_t j : out) {
+      separated = separated && (instances[i].centroid_m - instances[j].centroid_m).norm() >=
+                                   config_.min_separation_m;
+    }
+    if (separated) out.push_back(i);
+  }
+  return out;
+}
+
+std::vector<double> ObjectFrontiers::ray_heights(const VoxelMap& map, const SpaceDecomposition& dec,
+                                                 ZoneId zone, const ObjectInstance& inst) const {
+  const double res = map.resolution_m();
+  // The zone's cell z range (voxel centres); the whole map height for an unknown zone id.
+  int kmin = 0;
+  int kmax = map.dims().z() - 1;
+  if (dec.zone(zone) != nullptr) {
+    const planning::Cell& cell = dec.cell(planning::cell_of_zone(zone));
+    kmin = cell.box.min.z();
+    kmax = cell.box.max.z();
+  }
+  const double zlo = map.origin_m().z() + (kmin + 0.5) * res;
+  const double zhi = map.origin_m().z() + (kmax + 0.5) * res;
+  double bottom = inst.centroid_m.z();
+  double top = inst.centroid_m.z();
+  if (!inst.box_m.is_empty()) {
+    bottom = inst.box_m.min.z();
+    top = inst.box_m.max.z();
+  }
+  const int n = config_.rays_per_object;
+  std::vector<double> out;
+  out.reserve(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    const double z = bottom + (k + 0.5) * (top - bottom) / n;
+    out.push_back(std::clamp(z, zlo, zhi));
+  }
+  return out;
+}
+
+bool ObjectFrontiers::passable(const VoxelMap& map, const SpaceDecomposition& dec, ZoneId zone,
+                               const Vector3i& v) const {
+  if (!map.is_in_box(v) || map.state(v) != VoxelState::kFree) return false;
+  if (config_.min_clearance_m > 0.0 &&
+      !(static_cast<double>(map.esdf_at(v)) >= config_.min_clearance_m)) {
+    return false;
+  }
+  const std::optional<ZoneId> z = dec.zone_of(map.center_of(v));
+  return z && *z == zone;
+}
+
+std::optional<RayEnd> ObjectFrontiers::cast_ray(const VoxelMap& map, const SpaceDecomposition& dec,
+                                                ZoneId zone, const Vector3d& start_m, double z_m,
+                                                const Vector3d& target_m) const {
+  if (!start_m.allFinite() || !target_m.allFinite() || !std::isfinite(z_m)) return std::nullopt;
+  Vector3i v = map.voxel_of(Vector3d(start_m.x(), start_m.y(), z_m));
+  if (!passable(map, dec, zone, v)) return std::nullopt;
+  RayEnd end;
+  end.voxel = v;
+  const double res = map.resolution_m();
+  const Vector3d s = map.center_of(v);
+  const double dx = target_m.x() - s.x();
+  const double dy = target_m.y() - s.y();
+  const double dist = std::hypot(dx, dy);
+  const double len = dist - config_.min_object_distance_m;  // m of travel in xy
+  if (dist > 0.0 && len > 0.0) {
+    // 2-D grid traversal (voxel units) from the start voxel's centre along (ux, uy).
+    const double ux = dx / dist;
+    const double uy = dy / dist;
+    const double t_end = len / res;
+    const double inf = std::numeric_limits<double>::infinity();
+    const int step_x = ux > 0.0 ? 1 : (ux < 0.0 ? -1 : 0);
+    const int step_y = uy > 0.0 ? 1 : (uy < 0.0 ? -1 : 0);
+    // The start is a voxel centre: 0.5 voxel to either face.
+    double t_max_x = step_x != 0 ? 0.5 / std::abs(ux) : inf;
+    double t_max_y = step_y != 0 ? 0.5 / std::abs(uy) : inf;
+    const double t_delta_x = step_x != 0 ? 1.0 / std::abs(ux) : inf;
+    const double t_delta_y = step_y != 0 ? 1.0 / std::abs(uy) : inf;
+    Vector3i w = v;
+    while (true) {
+      const double t = std::min(t_max_x, t_max_y);
+      if (t > t_end) break;
+      if (t_max_x < t_max_y) {
+        w.x() += step_x;
+        t_max_x += t_delta_x;
+      } else {
+        w.y() += step_y;
+        t_max_y += t_delta_y;
+      }
+      if (!passable(map, dec, zone, w)) break;
+      // The endpoint is a voxel whose centre lies (projected on the ray) within the travel.
+      const Vector3d c = map.center_of(w);
+      if ((c.x() - s.x()) * ux + (c.y() - s.y()) * uy <= len) {
+        end.voxel = w;
+        ++end.steps;
+      }
+    }
+  }
+  end.position_m = map.center_of(end.voxel);
+  return end;
+}
+
+std::vector<ObjectViewpoint> ObjectFrontiers::compute(std::span<const ObjectInstance> instances,
+                                                      float running_max, const VoxelMap& map,
+                                                      const SpaceDecomposition& dec,
+                                                      std::span<const ZoneId> coverage_path,
+                                                      const Vector3d& robot_m) const {
+  std::vector<ObjectViewpoint> out;
+  for (ZoneId zid : zones(dec, coverage_path, robot_m)) {
+    const Zone* zone = dec.zone(zid);
+    const Vector3d centre = zone_centre(*zone);
+    for (size_t idx : select(instances, running_max, centre)) {
+      const ObjectInstance& inst = instances[idx];
+      const std::vector<double> heights = ray_heights(map, dec, zid, inst);
+      std::optional<RayEnd> best;
+      double best_d = std::numeric_limits<double>::infinity();
+      int best_ray = 0;
+      for (size_t k = 0; k < heights.size(); ++k) {
+        const std::optional<RayEnd> e =
+            cast_ray(map, dec, zid, centre, heights[k], inst.centroid_m);
+        if (!e) continue;
+        const double d = (e->position_m - inst.centroid_m).norm();
+        if (d < best_d) {
+          best_d = d;
+          best = e;
+          best_ray = static_cast<int>(k);
+        }
+      }
+      if (!best) continue;
+      ObjectViewpoint ov;
+      ov.viewpoint.position_m = best->position_m;
+      ov.viewpoint.yaw_rad = std::atan2(inst.centroid_m.y() - best->position_m.y(),
+                                        inst.centroid_m.x() - best->position_m.x());
+      ov.viewpoint.tag = inst.id;
+      ov.zone = zid;
+      ov.instance_id = inst.id;
+      ov.ray = best_ray;
+      ov.distance_to_object_m = best_d;
+      ov.similarity = inst.similarity;
+      out.push_back(ov);
+    }
+  }
+  return out;
+}
+
+std::vector<planning::ExtraViewpoint> ObjectFrontiers::viewpoints(
+    const SemanticMemory& memory, const VoxelMap& map, const SpaceDecomposition& dec,
+    std::span<const ZoneId> coverage_path, const Vector3d& robot_m) const {
+  std::vector<planning::ExtraViewpoint> out;
+  const float running_max = memory.has_running_max() ? memory.running_max() : 0.0f;
+  for (const ObjectViewpoint& ov :
+       compute(memory.instances(), running_max, map, dec, coverage_path, robot_m)) {
+    out.push_back(ov.viewpoint);
+  }
+  return out;
+}
+
+}  // namespace sage::semantics

@@ -1,0 +1,131 @@
+// Object frontiers for SOP (paper §3.4): viewpoints facing query-like object instances of the
+// semantic memory, added to the local path as extra viewpoints (planning::ExtraViewpoint, tag =
+// instance id).
+//
+//   Result<ObjectFrontiers> of = ObjectFrontiers::create(config);
+//   std::vector<planning::ExtraViewpoint> vps =
+//       of->viewpoints(memory, map, decomposition, context.coverage_path, context.robot_m);
+//
+// Zones. The current zone is the FREE zone containing the robot (SpaceDecomposition::zone_of),
+// else the first FREE zone of the coverage path. The next zone is the first FREE zone of the
+// coverage path after the current one (after its position in the path; when the current zone
+// is not on the path, the first FREE zone of the path other than it). Unknown zones and ids the
+// decomposition no longer has are skipped.
+// Selection per zone. Centre = the zone's active centre when use_active_centre and the zone is
+// active, else its centre. Qualifying instances: centroid within r_obj_m of the centre and
+// similarity (raw cosine to the query) >= similarity_fraction x running max (none while the
+// running max is <= 0). Greedy: by decreasing similarity (ties: lower id), take an instance if
+// its centroid is at least min_separation_m from every instance already taken, until
+// max_objects_per_zone are taken (instances too close to a better one are skipped, not taken
+// later).
+// Rays. rays_per_object heights at the centres of equal slices of the instance's metric box
+// height, z_k = zmin + (k + 0.5)(zmax - zmin)/n, clamped into the zone cell's z range (voxel
+// centres) and snapped to a voxel layer. Each ray starts at the voxel of the zone centre's
+// column in that layer and walks the voxels its xy segment crosses (2-D grid traversal at voxel
+// resolution) toward the instance centroid projected on that layer, over the xy segment that
+// stops min_object_distance_m short of it (length len). A voxel is passable iff it is in the box,
+// FREE, has ESDF >= min_clearance_m (when > 0) and zone_of(its centre) is the same zone. The walk
+// stops at the first voxel that is not passable; the endpoint is the last voxel before it whose
+// centre projects onto the ray within len (so it is at least min_object_distance_m short of
+// the target along the ray; the start itself when nothing further qualifies; no endpoint when
+// the start is not passable). Every voxel the segment crosses up to the endpoint is passable. Of
+// the endpoints, the one nearest (3-D) to the centroid wins (ties: lower ray); its voxel centre is
+// the viewpoint, yaw facing the centroid (atan2 in xy). An instance without any endpoint yields
+// nothing. Output order: current zone, then next zone; within a zone, the selection order. An
+// instance selected for both zones yields one viewpoint per zone.
+//
+// Needs an up-to-date decomposition (and ESDF when min_clearance_m > 0) of the same map layout.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "components/common/config.h"
+#include "components/common/result.h"
+#include "components/mapping/voxel_map.h"
+#include "components/planning/cost_policy.h"
+#include "components/planning/space_decomposition.h"
+#include "components/semantics/semantic_memory.h"
+
+namespace sage::semantics {
+
+struct ObjectFrontierConfig {
+  double r_obj_m = 5.0;                // instances within this of the zone centre
+  double similarity_fraction = 0.5;    // paper: at least half the running max
+  int max_objects_per_zone = 3;        // paper: up to three per subregion
+  double min_separation_m = 1.0;       // between the centroids of the instances of one zone
+  int rays_per_object = 3;             // paper: three horizontal rays
+  double min_object_distance_m = 0.5;  // rays stop this far (xy) from the centroid
+  double min_clearance_m = 0.0;        // ESDF a ray voxel needs (0: FREE + zone suffice)
+  bool use_active_centre = true;       // rays from the zone's active centre when active
+};
+
+void declare_config(ObjectFrontierConfig& c, common::ConfigDeclarer& d);
+
+struct ObjectViewpoint {
+  planning::ExtraViewpoint viewpoint;  // tag = instance id
+  planning::ZoneId zone = 0;
+  uint64_t instance_id = 0;
+  int ray = 0;                        // winning ray (0 = lowest)
+  double distance_to_object_m = 0.0;  // endpoint to centroid (3-D)
+  float similarity = 0.0f;            // instance similarity (raw)
+};
+
+// The endpoint of one ray (see the header), nullopt when its start is not passable.
+struct RayEnd {
+  Eigen::Vector3i voxel = Eigen::Vector3i::Zero();
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  // voxel centre
+  int steps = 0;  // voxels past the start that qualified as endpoint
+};
+
+class ObjectFrontiers {
+ public:
+  static common::Result<ObjectFrontiers> create(const ObjectFrontierConfig& config);
+
+  // From the memory's instances and running max.
+  std::vector<planning::ExtraViewpoint> viewpoints(const SemanticMemory& memory,
+                                                   const mapping::VoxelMap& map,
+                                                   const planning::SpaceDecomposition& dec,
+                                                   std::span<const planning::ZoneId> coverage_path,
+                                                   const Eigen::Vector3d& robot_m) const;
+  // The same with details, from any instances (sorted or not) and running max.
+  std::vector<ObjectViewpoint> compute(std::span<const ObjectInstance> instances, float running_max,
+                                       const mapping::VoxelMap& map,
+                                       const planning::SpaceDecomposition& dec,
+                                       std::span<const planning::ZoneId> coverage_path,
+                                       const Eigen::Vector3d& robot_m) const;
+
+  // ---- the steps (for tests)
+  // [current, next] as available (0, 1 or 2 distinct FREE zones).
+  std::vector<planning::ZoneId> zones(const planning::SpaceDecomposition& dec,
+                                      std::span<const planning::ZoneId> coverage_path,
+                                      const Eigen::Vector3d& robot_m) const;
+  // Indices into `instances` chosen for a zone centred at centre_m, in selection order.
+  std::vector<size_t> select(std::span<const ObjectInstance> instances, float running_max,
+                             const Eigen::Vector3d& centre_m) const;
+  // One ray of zone `zone` from the column of start_m at height z_m toward target_m (xy).
+  std::optional<RayEnd> cast_ray(const mapping::VoxelMap& map,
+                                 const planning::SpaceDecomposition& dec, planning::ZoneId zone,
+                                 const Eigen::Vector3d& start_m, double z_m,
+                                 const Eigen::Vector3d& target_m) const;
+  // The ray heights for an instance in a zone (clamped, unsnapped).
+  std::vector<double> ray_heights(const mapping::VoxelMap& map,
+                                  const planning::SpaceDecomposition& dec, planning::ZoneId zone,
+                                  const ObjectInstance& instance) const;
+  Eigen::Vector3d zone_centre(const planning::Zone& zone) const;
+
+  const ObjectFrontierConfig& config() const { return config_; }
+
+ private:
+  explicit ObjectFrontiers(const ObjectFrontierConfig& config) : config_(config) {}
+  bool passable(const mapping::VoxelMap& map, const planning::SpaceDecomposition& dec,
+                planning::ZoneId zone, const Eigen::Vector3i& v) const;
+
+  ObjectFrontierConfig config_;
+};
+
+}  // namespace sage::semantics
