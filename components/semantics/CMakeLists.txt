@@ -34,3 +34,12 @@ sage_library(NAME sage_semantics_policy CORE
 sage_test(NAME semantics_policy_test
   SOURCES sage_cost_test.cc
   DEPS sage_semantics_policy)
+
+# sage_semantics: the pipeline (memory + cache + frontier store + object frontiers) as the
+# SemanticField of the policies.
+sage_library(NAME sage_semantics CORE
+  SOURCES semantic_pipeline.cc
+  DEPS sage_semantics_memory sage_semantics_cache sage_semantics_policy)
+sage_test(NAME semantics_pipeline_test
+  SOURCES semantic_pipeline_test.cc
+  DEPS sage_semantics sage_planning_search)

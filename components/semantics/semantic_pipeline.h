@@ -1,0 +1,100 @@
+// SemanticPipeline: the semantic half of SAGE as one object (paper §3; docs/sage.md), the
+// SemanticField the SAGE / Semantics cost policies read.
+//
+//   auto p = SemanticPipeline::create(config);
+//   p->set_query(text_embedding);                    // START / SET_QUERY
+//   p->observe(patches, depth_frame, map, stamp);     // every PatchEmbeddings_ with its depth
+//   auto policy = SagePolicy::create(p);              // planning reads it each cycle
+//
+// observe() feeds both the object memory (§3.2) and the temporal cache (§3.3). At the start
+// of each replanning cycle on_cycle_begin() computes e_R -> s_R for every FREE zone (region
+// radius r around the zone centre; unknown zones have e_R = 0) and e_F / c_F -> s_F for
+// every frontier (the frontier store merges persisting frontiers, falls back to the objects
+// along the robot -> viewpoint ray); then on_sop_done() resets the cache. Similarities are
+// normalised by the memory's running max of patch-query similarity.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <optional>
+
+#include "components/clip/encoder.h"
+#include "components/semantics/depth_frame.h"
+#include "components/semantics/object_frontiers.h"
+#include "components/semantics/sage_cost.h"
+#include "components/semantics/semantic_memory.h"
+#include "components/semantics/temporal_cache.h"
+
+namespace sage::semantics {
+
+struct SemanticPipelineConfig {
+  SemanticMemoryConfig memory;
+  TemporalCacheConfig cache;
+  FrontierEmbeddingStoreConfig frontier_store;
+  ObjectFrontierConfig object_frontiers;
+  // m, r of e_R (paper §3.2): instances within this distance of a free-zone centre pool into
+  // its embedding. About the size of a zone (FALCON's cells are ~3-4 m) so that a zone is
+  // scored by the objects in and right around it.
+  double region_radius_m = 2.5;
+};
+void declare_config(SemanticPipelineConfig& c, common::ConfigDeclarer& d);
+
+struct PipelineCycleStats {
+  size_t free_zones = 0;
+  size_t zones_with_objects = 0;  // e_R != 0
+  size_t frontiers = 0;
+  size_t frontiers_from_cache = 0;
+  size_t frontiers_from_objects = 0;
+};
+
+class SemanticPipeline final : public SemanticField {
+ public:
+  static common::Result<std::shared_ptr<SemanticPipeline>> create(
+      const SemanticPipelineConfig& config);
+
+  // A new or changed query: the memory re-scores its instances, the running max restarts.
+  common::Status set_query(const clip::TextEmbedding& query);
+  bool has_query() const { return memory_.has_query(); }
+
+  // One PatchEmbeddings_ with the depth frame of its stamp. Errors (bad frame, model / dim
+  // mismatch, ...) leave memory and cache unchanged.
+  common::Status observe(std::shared_ptr<const clip::PatchEmbeddings> patches,
+                         const DepthFrame& frame, const mapping::VoxelMap& map, common::Time stamp);
+
+  // SemanticField
+  void on_cycle_begin(const planning::PolicyContext& context) override;
+  void on_sop_done() override;
+  std::optional<double> region_similarity(planning::ZoneId zone) const override;
+  FrontierSemantics frontier_semantics(planning::FrontierId frontier) const override;
+  std::vector<planning::ExtraViewpoint> object_viewpoints(
+      const planning::PolicyContext& context) override;
+  std::optional<double> object_similarity(uint64_t tag) const override;
+
+  const SemanticMemory& memory() const { return memory_; }
+  const TemporalCache& cache() const { return cache_; }
+  const PipelineCycleStats& last_cycle() const { return stats_; }
+  uint64_t frames_observed() const { return frames_; }
+  // Memory + cache + frontier store.
+  size_t footprint_bytes() const;
+
+ private:
+  SemanticPipeline(const SemanticPipelineConfig& c, SemanticMemory m, TemporalCache t,
+                   FrontierEmbeddingStore s, ObjectFrontiers o)
+      : config_(c),
+        memory_(std::move(m)),
+        cache_(std::move(t)),
+        store_(std::move(s)),
+        objects_(std::move(o)) {}
+
+  SemanticPipelineConfig config_;
+  SemanticMemory memory_;
+  TemporalCache cache_;
+  FrontierEmbeddingStore store_;
+  ObjectFrontiers objects_;
+  std::map<planning::ZoneId, double> region_s_;           // free zones with e_R != 0
+  std::map<planning::FrontierId, FrontierSemantics> frontier_s_;
+  PipelineCycleStats stats_;
+  uint64_t frames_ = 0;
+};
+
+}  // namespace sage::semantics
