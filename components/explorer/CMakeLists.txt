@@ -5,6 +5,7 @@ sage_library(NAME sage_explorer CORE
   SOURCES explorer.cc
   DEPS
     sage_planning_exploration
+    sage_semantics
     sage_trajectory_planner
     sage_mapping
     sage_common)

@@ -68,6 +68,10 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
   d.check(c.escape_safety_radius_m <= c.trajectory.collision.safety_radius_m,
           "escape_safety_radius_m must be <= trajectory.collision.safety_radius_m");
   d.field("mission_time_limit_s", c.mission_time_limit_s, "s").at_least(0.0);
+  d.nested("semantics", c.semantics);
+  d.nested("semantics_policy", c.semantics_policy);
+  d.field("patch_depth_max_dt_s", c.patch_depth_max_dt_s, "s").in_range(0.0, 1.0);
+  d.field("depth_history_frames", c.depth_history_frames, "frames").in_range(1, 300);
   d.check(c.fast_plan_ms <= c.slow_plan_ms, "fast_plan_ms must be <= slow_plan_ms");
   d.check(c.map.esdf_max_distance_m >= c.trajectory.optimizer.clearance_m &&
               c.map.esdf_max_distance_m >= c.exploration.decomposition.free_clearance_m &&
@@ -97,13 +101,18 @@ Status Explorer::start(const Mission& mission, std::unique_ptr<planning::CostPol
       !(mission.box_min_m.array() < mission.box_max_m.array()).all()) {
     return Error{"task box must be finite with min < max on every axis"};
   }
+  std::shared_ptr<semantics::SemanticPipeline> pipeline;
+  if (mission.planner == "sage" || mission.planner == "semantics") {
+    auto p = semantics::SemanticPipeline::create(config_.semantics);
+    if (!p.ok()) return Error{"semantics: " + p.error().message};
+    pipeline = std::move(*p);
+  } else if (mission.planner != "falcon") {
+    return Error{"unknown planner '" + mission.planner + "' (falcon, sage or semantics)"};
+  }
   if (!policy) {
-    if (mission.planner != "falcon") {
-      return Error{"planner '" + mission.planner +
-                   "' is not available in this build (falcon; sage and semantics need the "
-                   "semantic policies)"};
-    }
-    policy = std::make_unique<planning::GeometricCostPolicy>();
+    auto made = semantics::make_cost_policy(mission.planner, pipeline, config_.semantics_policy);
+    if (!made.ok()) return Error{"policy: " + made.error().message};
+    policy = std::move(*made);
   }
   mapping::VoxelMapConfig mc = config_.map;
   mc.box_min_m = mission.box_min_m;
@@ -127,6 +136,8 @@ Status Explorer::start(const Mission& mission, std::unique_ptr<planning::CostPol
   escape_planner_ = std::make_unique<trajectory::TrajectoryPlanner>(std::move(*etp));
   last_failed_frontier_ = planning::kNoFrontier;
   policy_ = std::move(policy);
+  semantics_ = std::move(pipeline);
+  depth_history_.clear();
   map_dirty_ = false;
   bubble_done_ = false;
   have_plan_ = false;
@@ -144,7 +155,55 @@ Status Explorer::start(const Mission& mission, std::unique_ptr<planning::CostPol
   status_.planner = mission.planner;
   status_.query = mission.query;
   status_.state = State::kInit;
-  status_.message = "waiting for odometry, camera info and depth";
+  status_.message = semantics_ ? "waiting for odometry, camera info, depth and the query embedding"
+                               : "waiting for odometry, camera info and depth";
+  return {};
+}
+
+Status Explorer::on_query_embedding(const clip::TextEmbedding& query) {
+  if (!semantics_) return {};
+  return semantics_->set_query(query);
+}
+
+Status Explorer::on_color_camera_info(const common::PinholeIntrinsics& K) {
+  if (auto s = K.validate(); !s.ok()) return Error{"colour camera: " + s.error().message};
+  color_K_ = K;
+  return {};
+}
+
+Status Explorer::on_patches(std::shared_ptr<const clip::PatchEmbeddings> patches, Time stamp) {
+  if (!semantics_ || !running() || !map_) return {};
+  auto reject = [&](std::string why) -> Status {
+    ++status_.patches_rejected;
+    return Error{std::move(why)};
+  };
+  if (!patches) return reject("no patches");
+  if (!K_) return reject("patches before any camera info");
+  const std::pair<Time, common::Image>* best = nullptr;
+  double best_dt = config_.patch_depth_max_dt_s;
+  for (const auto& f : depth_history_) {
+    const double dt = std::abs((f.first - stamp).seconds());
+    if (dt <= best_dt) {
+      best = &f;
+      best_dt = dt;
+    }
+  }
+  if (best == nullptr) {
+    return reject("no integrated depth frame within " +
+                  std::to_string(config_.patch_depth_max_dt_s) + " s of the patches' stamp " +
+                  std::to_string(stamp.seconds()) + " s");
+  }
+  auto T_world_body = poses_.lookup(best->first);
+  if (!T_world_body.ok()) return reject("no pose at the depth stamp: " + T_world_body.error().message);
+  semantics::DepthFrame frame;
+  frame.depth = best->second;
+  frame.depth_K = *K_;
+  frame.color_K = color_K_.value_or(*K_);
+  frame.T_world_depth = *T_world_body * integrator_->T_body_camera();
+  if (auto s = semantics_->observe(std::move(patches), frame, *map_, stamp); !s.ok()) {
+    return reject(s.error().message);
+  }
+  ++status_.patches_fused;
   return {};
 }
 
@@ -215,6 +274,12 @@ Status Explorer::on_depth(const common::Image& depth, Time stamp) {
   }
   ++status_.frames_integrated;
   map_dirty_ = true;
+  if (semantics_) {
+    depth_history_.emplace_back(stamp, depth);
+    while (depth_history_.size() > static_cast<size_t>(config_.depth_history_frames)) {
+      depth_history_.pop_front();
+    }
+  }
   return {};
 }
 
@@ -268,6 +333,7 @@ ExplorerStep Explorer::step(Time now) {
   }
   if (status_.state == State::kInit) {
     if (!odom_ || !K_ || status_.frames_integrated == 0) return out;
+    if (semantics_ && !semantics_->has_query()) return out;  // the query embedding first
     set_state(State::kPlanTraj, "planning", out);
   }
   std::vector<planning::StageTime> stages;

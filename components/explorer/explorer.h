@@ -33,6 +33,7 @@
 // a simulated clock, so planning takes 0 s on it); stage timings are steady-clock figures.
 #pragma once
 
+#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -50,6 +51,8 @@
 #include "components/mapping/voxel_map.h"
 #include "components/planning/cost_policy.h"
 #include "components/planning/exploration_manager.h"
+#include "components/semantics/sage_cost.h"
+#include "components/semantics/semantic_pipeline.h"
 #include "components/trajectory/poly_trajectory.h"
 #include "components/trajectory/trajectory_planner.h"
 
@@ -84,6 +87,13 @@ struct ExplorerConfig {
   // vehicle can leave), and the predicted-collision replan trigger uses it.
   double escape_safety_radius_m = 0.15;
   double mission_time_limit_s = 0.0;  // 0 = none; FAILED past this
+  // SAGE (planners sage / semantics; docs/sage.md).
+  semantics::SemanticPipelineConfig semantics;
+  semantics::SemanticsPolicyConfig semantics_policy;
+  // A PatchEmbeddings_ is fused with the depth frame nearest its stamp within this (the
+  // simulator stamps both alike; a real RGB-D pair is a few ms apart).
+  double patch_depth_max_dt_s = 0.02;
+  int depth_history_frames = 20;  // frames kept for matching (patches arrive later)
 };
 void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d);
 
@@ -125,6 +135,8 @@ struct ExplorerStatus {
   std::vector<planning::StageTime> last_stages;  // of the latest replan
   uint64_t frames_integrated = 0;
   uint64_t frames_rejected = 0;
+  uint64_t patches_fused = 0;     // PatchEmbeddings fused into the semantic memory
+  uint64_t patches_rejected = 0;  // ... refused (no matching depth frame, bad input)
 };
 
 struct ExplorerStep {
@@ -143,9 +155,11 @@ class Explorer {
   Explorer(Explorer&&) = default;
   Explorer& operator=(Explorer&&) = default;
 
-  // Errors: a mission while one runs, an empty / non-finite task box, an unknown planner
-  // (falcon only until the SAGE policies exist: pass `policy` to override). The mission
-  // clock (elapsed_s) starts at the first step() after it.
+  // Errors: a mission while one runs, an empty / non-finite task box, an unknown planner.
+  // falcon: geometric costs; sage / semantics: a SemanticPipeline fed by on_patches() and
+  // the policy of that name (the mission waits in INIT for on_query_embedding()). `policy`
+  // overrides the planner's policy. The mission clock (elapsed_s) starts at the first
+  // step() after it.
   common::Status start(const Mission& mission,
                        std::unique_ptr<planning::CostPolicy> policy = nullptr);
   // Stops the running mission: returns a stop trajectory from the current command.
@@ -157,6 +171,15 @@ class Explorer {
   // Integrates the frame when a mission runs (else ignored). Rejections (stamp mismatch, no
   // pose, ...) are errors and leave the map unchanged.
   common::Status on_depth(const common::Image& depth, common::Time stamp);
+  // The query's CLIP embedding (sage / semantics; ignored by falcon). A new one during a
+  // mission re-scores the memory and restarts the running max (SET_QUERY).
+  common::Status on_query_embedding(const clip::TextEmbedding& query);
+  // The colour camera the patches were computed on (default: the depth camera: one camera).
+  common::Status on_color_camera_info(const common::PinholeIntrinsics& K);
+  // A PatchEmbeddings_ stamped with its colour frame: fused (semantic memory + temporal
+  // cache) with the integrated depth frame nearest that stamp. Ignored by falcon.
+  common::Status on_patches(std::shared_ptr<const clip::PatchEmbeddings> patches,
+                            common::Time stamp);
 
   ExplorerStep step(common::Time now);
 
@@ -171,6 +194,9 @@ class Explorer {
     return trajectory_;
   }
   const ExplorerConfig& config() const { return config_; }
+  // The semantic pipeline of a sage / semantics mission (nullptr otherwise).
+  const semantics::SemanticPipeline* semantics() const { return semantics_.get(); }
+  bool semantic() const { return semantics_ != nullptr; }
 
  private:
   Explorer(const ExplorerConfig& config, const common::Clock& clock, mapping::PoseBuffer poses)
@@ -214,6 +240,9 @@ class Explorer {
   std::optional<planning::CycleResult> last_cycle_;
   std::vector<std::pair<planning::FrontierId, int64_t>> goal_frontiers_;  // id, voxel count
   ExplorerStatus status_;
+  std::shared_ptr<semantics::SemanticPipeline> semantics_;
+  std::optional<common::PinholeIntrinsics> color_K_;
+  std::deque<std::pair<common::Time, common::Image>> depth_history_;  // integrated frames
 };
 
 }  // namespace sage::explorer

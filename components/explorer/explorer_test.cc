@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
+#include <string>
 #include <cstdio>
 
 #include "components/common/geometry.h"
@@ -51,10 +53,10 @@ TEST(Explorer, MissionLifeCycleAndBadInput) {
   m.box_max_m = Vector3d(0, 5, 3);  // empty in x
   EXPECT_FALSE(e->start(m).ok());
   m.box_max_m = Vector3d(5, 5, 3);
-  m.planner = "sage";
+  m.planner = "astar";
   auto s = e->start(m);
   ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.error().message.find("sage"), std::string::npos);
+  EXPECT_NE(s.error().message.find("astar"), std::string::npos);
   m.planner = "falcon";
   ASSERT_TRUE(e->start(m).ok());
   EXPECT_EQ(e->state(), State::kInit);
@@ -84,7 +86,48 @@ struct MissionOutcome {
   uint32_t replans = 0;
   double min_clearance_m = 1e9;  // of the flown positions to the scene's walls and solids
   Vector3d final_position = Vector3d::Zero();
+  std::string message;
+  uint64_t patches_fused = 0;
+  double best_instance_similarity = 0.0;  // normalised, sage / semantics
+  Vector3d best_instance_m = Vector3d::Zero();
 };
+
+// Simulated patches for the semantic planners: a 7x7 grid over the centre crop whose patch
+// is the query direction (e0) where the patch's centre ray hits `target`, else e1.
+std::shared_ptr<const clip::PatchEmbeddings> test_patches(const common::Image& depth,
+                                                          const common::PinholeIntrinsics& K,
+                                                          const Eigen::Isometry3d& T_wc,
+                                                          const mapping::testing::Box& target) {
+  auto p = std::make_shared<clip::PatchEmbeddings>();
+  p->model_id = "test-model";
+  p->feature_type = "test";
+  p->rows = p->cols = 7;
+  p->dim = 4;
+  p->image_width = depth.width;
+  p->image_height = depth.height;
+  p->crop = clip::grid_crop(depth.width, depth.height, clip::CropMode::kCenter);
+  p->global = {1, 0, 0, 0};
+  for (uint32_t r = 0; r < 7; ++r) {
+    for (uint32_t c = 0; c < 7; ++c) {
+      const double x = static_cast<double>(p->crop.x) +
+                       (c + 0.5) * static_cast<double>(p->crop.width) / 7.0 - 0.5;
+      const double y = static_cast<double>(p->crop.y) +
+                       (r + 0.5) * static_cast<double>(p->crop.height) / 7.0 - 0.5;
+      const auto u = static_cast<uint32_t>(x), v = static_cast<uint32_t>(y);
+      const float d = depth.at<float>(u, v);  // 32FC1, NaN = no return
+      bool hit = false;
+      if (std::isfinite(d) && d > 0.0f) {
+        const Vector3d w = T_wc * K.unproject(x, y, static_cast<double>(d));
+        hit = (w.array() >= target.min.array() - 0.1).all() &&
+              (w.array() <= target.max.array() + 0.1).all();
+      }
+      const std::vector<float> e = hit ? std::vector<float>{1, 0, 0, 0}
+                                       : std::vector<float>{0, 1, 0, 0};
+      p->patches.insert(p->patches.end(), e.begin(), e.end());
+    }
+  }
+  return p;
+}
 
 double clearance(const mapping::testing::Scene& scene, const Vector3d& p) {
   double d = 1e9;
@@ -98,7 +141,9 @@ double clearance(const mapping::testing::Scene& scene, const Vector3d& p) {
 }
 
 MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min,
-                   const Vector3d& box_max, const Vector3d& start, double max_s) {
+                   const Vector3d& box_max, const Vector3d& start, double max_s,
+                   const std::string& planner = "falcon",
+                   const mapping::testing::Box& target = {Vector3d::Zero(), Vector3d::Zero()}) {
   common::ManualClock clock(Time::from_seconds(100));
   auto cfg = test_config();
   auto e = std::move(Explorer::create(cfg, clock)).value();
@@ -108,6 +153,7 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
   Mission m;
   m.box_min_m = box_min;
   m.box_max_m = box_max;
+  m.planner = planner;
   const Time t_start = Time::from_seconds(100);
   EXPECT_TRUE(e.start(m).ok());
   EXPECT_TRUE(e.on_camera_info(K, Time()).ok());
@@ -133,6 +179,15 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
       const auto img = mapping::testing::render_depth(scene, K, T_wb * T_body_camera);
       auto s = e.on_depth(img, t);
       EXPECT_TRUE(s.ok()) << s.error().message;
+      if (planner != "falcon" && tick % 8 == 0) {
+        // The query embedding arrives a little after START; until then the mission waits.
+        if (tick == 8) {
+          EXPECT_EQ(e.state(), State::kInit);
+          EXPECT_TRUE(e.on_query_embedding({"test-model", "table", {1, 0, 0, 0}}).ok());
+        }
+        auto ps = e.on_patches(test_patches(img, K, T_wb * T_body_camera, target), t);
+        EXPECT_TRUE(ps.ok() || tick < 8) << ps.error().message;
+      }
     }
     auto st = e.step(t);
     if (st.trajectory) traj = st.trajectory;
@@ -142,9 +197,24 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
     }
   }
   out.state = e.state();
+  out.message = e.status().message;
   out.explored_m3 = e.status().explored_m3;
   out.replans = e.status().replan_count;
   out.final_position = p;
+  out.patches_fused = e.status().patches_fused;
+  if (e.semantics() != nullptr) {
+    // The most similar instance nearest the target (patches also cover some floor).
+    const Vector3d tc = (target.min + target.max) / 2;
+    for (const auto& i : e.semantics()->memory().instances()) {
+      const double s = static_cast<double>(i.normalized_similarity);
+      if (s > out.best_instance_similarity + 1e-6 ||
+          (s > out.best_instance_similarity - 1e-6 &&
+           (i.centroid_m - tc).norm() < (out.best_instance_m - tc).norm())) {
+        out.best_instance_similarity = static_cast<double>(i.normalized_similarity);
+        out.best_instance_m = i.centroid_m;
+      }
+    }
+  }
   const auto& map = *e.map();
   int64_t free_voxels = 0, known_free = 0;
   for (int k = 0; k < map.dims().z(); ++k) {
@@ -184,6 +254,30 @@ TEST(ExplorerMission, TwoRoomsFinishesCoveredWithoutCollision) {
   EXPECT_GT(r.min_clearance_m, 0.2);  // never closer than 0.2 m to a surface
   EXPECT_GT(r.replans, 3u);
   EXPECT_LT(r.sim_s, 300.0);
+}
+
+// SAGE on the two rooms: the mission waits for the query embedding, fuses the patches, stores
+// the table as the most similar instance, finishes and covers the rooms as FALCON does; the
+// Semantics ablation runs the same pipeline with its own costs.
+TEST(ExplorerMission, SageAndSemanticsFinishAndFindTheTable) {
+  const mapping::testing::Box table{Vector3d(7.5, 1.0, 0), Vector3d(8.3, 1.8, 0.8)};
+  for (const std::string planner : {"sage", "semantics"}) {
+    const auto r = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
+                       Vector3d(2, 2, 1.2), 300.0, planner, table);
+    std::printf("%s: %s after %.1f s sim, %u replans, %lu patch grids fused, best instance "
+                "%.2f at (%.2f, %.2f, %.2f), known free %.1f of %.1f m^3\n",
+                planner.c_str(), std::string(to_string(r.state)).c_str(), r.sim_s, r.replans,
+                static_cast<unsigned long>(r.patches_fused), r.best_instance_similarity,
+                r.best_instance_m.x(), r.best_instance_m.y(), r.best_instance_m.z(),
+                r.known_free_m3, r.free_m3);
+    EXPECT_EQ(r.state, State::kFinished) << planner << ": " << r.message;
+    EXPECT_GE(r.known_free_m3, 0.95 * r.free_m3) << planner;
+    EXPECT_GT(r.patches_fused, 10u) << planner;
+    EXPECT_NEAR(r.best_instance_similarity, 1.0, 1e-6) << planner;
+    EXPECT_GT(r.best_instance_m.x(), 7.3) << planner;
+    EXPECT_LT(r.best_instance_m.x(), 8.5) << planner;
+    EXPECT_GT(r.min_clearance_m, 0.2) << planner;
+  }
 }
 
 TEST(ExplorerMission, SameInputsSameMission) {

@@ -96,6 +96,11 @@ int main(int argc, char** argv) {
       if (auto p = mission::parse_planner(mission.planner); !p.ok()) {
         throw std::invalid_argument("--planner: " + p.error().message);
       }
+      if (mission.planner != "falcon") {
+        throw std::invalid_argument("--planner " + mission.planner +
+                                    ": not wired into sage-explorer yet (falcon only; "
+                                    "docs/sage.md, status)");
+      }
       mission.box_min_m = b->min_m;
       mission.box_max_m = b->max_m;
       o.start = mission;

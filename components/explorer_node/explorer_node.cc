@@ -277,7 +277,14 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
           mi.box_min_m = o.config.map.box_min_m;
           mi.box_max_m = o.config.map.box_max_m;
         }
-        if (auto s = ex.start(mi); !s.ok()) {
+        if (mi.planner == "sage" || mi.planner == "semantics") {
+          // The core has the SAGE pipeline (docs/sage.md); this process does not subscribe to
+          // the CLIP server's patches and query embeddings yet, so such a mission would wait
+          // in INIT forever.
+          cmd_rejects.reject("START refused", "planner '" + mi.planner +
+                                                  "' is not wired into sage-explorer yet "
+                                                  "(falcon only; see docs/sage.md, status)");
+        } else if (auto s = ex.start(mi); !s.ok()) {
           cmd_rejects.reject("START refused", s.error().message);
         } else {
           ended = false;

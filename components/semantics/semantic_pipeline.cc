@@ -13,6 +13,7 @@ void declare_config(SemanticPipelineConfig& c, common::ConfigDeclarer& d) {
   d.nested("frontier_store", c.frontier_store);
   d.nested("object_frontiers", c.object_frontiers);
   d.field("region_radius_m", c.region_radius_m, "m").in_range(0.1, 50.0);
+  d.field("object_visit_radius_m", c.object_visit_radius_m, "m").in_range(0.0, 10.0);
 }
 
 namespace {
@@ -47,6 +48,7 @@ common::Result<std::shared_ptr<SemanticPipeline>> SemanticPipeline::create(
 }
 
 common::Status SemanticPipeline::set_query(const clip::TextEmbedding& query) {
+  visited_instances_.clear();  // a new query makes every instance a candidate again
   if (memory_.has_query() && !memory_.instances().empty() && query.model_id != memory_.model_id()) {
     return Error{"query model '" + query.model_id + "' differs from the memory's '" +
                  memory_.model_id() + "'"};
@@ -133,8 +135,17 @@ std::vector<planning::ExtraViewpoint> SemanticPipeline::object_viewpoints(
   if (context.map == nullptr || context.decomposition == nullptr || !memory_.has_query()) {
     return {};
   }
-  return objects_.viewpoints(memory_, *context.map, *context.decomposition,
-                             context.coverage_path, context.robot_m);
+  std::vector<planning::ExtraViewpoint> out;
+  for (auto& v : objects_.viewpoints(memory_, *context.map, *context.decomposition,
+                                     context.coverage_path, context.robot_m)) {
+    if (visited_instances_.count(v.tag) != 0) continue;
+    if ((v.position_m - context.robot_m).norm() < config_.object_visit_radius_m) {
+      visited_instances_.insert(v.tag);
+      continue;
+    }
+    out.push_back(v);
+  }
+  return out;
 }
 
 std::optional<double> SemanticPipeline::object_similarity(uint64_t tag) const {

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <map>
+#include <set>
 #include <memory>
 #include <optional>
 
@@ -36,6 +37,10 @@ struct SemanticPipelineConfig {
   // its embedding. About the size of a zone (FALCON's cells are ~3-4 m) so that a zone is
   // scored by the objects in and right around it.
   double region_radius_m = 2.5;
+  // m: an object-frontier viewpoint closer than this to the robot counts as visited, and its
+  // instance gets no object viewpoint again (the paper is silent; without it the SOP keeps
+  // choosing the viewpoint the vehicle is already at and the vehicle stalls).
+  double object_visit_radius_m = 0.5;
 };
 void declare_config(SemanticPipelineConfig& c, common::ConfigDeclarer& d);
 
@@ -74,6 +79,8 @@ class SemanticPipeline final : public SemanticField {
   const TemporalCache& cache() const { return cache_; }
   const PipelineCycleStats& last_cycle() const { return stats_; }
   uint64_t frames_observed() const { return frames_; }
+  // Instances whose object viewpoint the vehicle has reached (no object viewpoint again).
+  const std::set<uint64_t>& visited_instances() const { return visited_instances_; }
   // Memory + cache + frontier store.
   size_t footprint_bytes() const;
 
@@ -93,6 +100,7 @@ class SemanticPipeline final : public SemanticField {
   ObjectFrontiers objects_;
   std::map<planning::ZoneId, double> region_s_;           // free zones with e_R != 0
   std::map<planning::FrontierId, FrontierSemantics> frontier_s_;
+  std::set<uint64_t> visited_instances_;
   PipelineCycleStats stats_;
   uint64_t frames_ = 0;
 };
