@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "components/codec/image_codec.h"
+#include "components/common/clock.h"
 #include "components/common/log.h"
 #include "components/mapping/pose_buffer.h"
 #include "components/transport/convert.h"
@@ -42,11 +43,7 @@ double ms_since(SteadyClock::time_point t0) {
   return std::chrono::duration<double, std::milli>(SteadyClock::now() - t0).count();
 }
 
-Time wall_time() {
-  return Time::from_nanoseconds(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                    std::chrono::system_clock::now().time_since_epoch())
-                                    .count());
-}
+Time wall_time() { return common::WallClock().now(); }
 
 // One colour frame on its way to the encoder.
 struct Frame {
@@ -151,8 +148,8 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
   std::string last_error;
   bool have_gt = false;
 
-  // Encodes one frame and publishes it. Caller holds `mu`.
-  auto encode_and_publish = [&](Frame& f) {
+  // Encodes one frame and publishes it; whether it was written. Caller holds `mu`.
+  auto encode_and_publish = [&](Frame& f) -> bool {
     SimulatedPerception sim;
     if (oracle) {
       sim.instance = f.instance ? &*f.instance : nullptr;
@@ -163,10 +160,11 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
       ++failures;
       last_error = r.error().message;
       encode_rejects.reject("encode failed", r.error().message);
-      return;
+      return false;
     }
     patches_w.write(transport::borrow_msg(*r, f.stamp, f.frame_id));
     meter.record(wall_time(), ms_since(f.received));
+    return true;
   };
 
   auto answer_query = [&](const sage_msgs_msg_dds__TextQuery_& m) {
@@ -437,7 +435,6 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
           if (oracle && (instances.find(ns) == instances.end() || newest_odom_ns < ns)) break;
           std::optional<Frame> f = std::move(c->second);
           if (f && selector.offer(f->stamp)) {
-            const uint64_t before = meter.total();
             bool ok = true;
             if (oracle) {
               auto& in = instances[ns];
@@ -448,12 +445,11 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
               }
             }
             std::lock_guard lk(mu);
-            if (ok) {
-              encode_and_publish(*f);
-            } else {
+            if (ok && encode_and_publish(*f)) {
+              frame_outputs = 1;
+            } else if (!ok) {
               ++dropped;
             }
-            frame_outputs = static_cast<uint32_t>(meter.total() - before);
           }
           colour_q.erase(colour_q.begin(), std::next(colour_q.find(ns)));
           instances.erase(instances.begin(), instances.upper_bound(ns));

@@ -1,5 +1,7 @@
 #include "components/semantics/semantic_pipeline.h"
 
+#include <algorithm>
+#include <span>
 #include <utility>
 
 namespace sage::semantics {
@@ -17,6 +19,10 @@ void declare_config(SemanticPipelineConfig& c, common::ConfigDeclarer& d) {
 }
 
 namespace {
+bool all_zero(std::span<const float> v) {
+  return std::all_of(v.begin(), v.end(), [](float x) { return x == 0.0f; });
+}
+
 // The memory as the cache's object fallback.
 class MemoryObjects final : public ObjectEmbeddingSource {
  public:
@@ -86,9 +92,7 @@ void SemanticPipeline::on_cycle_begin(const planning::PolicyContext& context) {
         ++stats_.free_zones;
         const Eigen::Vector3d c = zone.active ? zone.active_centre_m : zone.centre_m;
         const std::vector<float> e = memory_.region_embedding(c, config_.region_radius_m);
-        bool nonzero = false;
-        for (float v : e) nonzero = nonzero || v != 0.0f;
-        if (!nonzero) continue;
+        if (all_zero(e)) continue;
         ++stats_.zones_with_objects;
         region_s_[zone.id] = memory_.normalized(memory_.similarity_to_query(e));
       }
@@ -106,11 +110,10 @@ void SemanticPipeline::on_cycle_begin(const planning::PolicyContext& context) {
         if (fe->from_objects) ++stats_.frontiers_from_objects;
         FrontierSemantics s;
         s.confidence = fe->c;
-        bool nonzero = false;
-        for (float v : fe->e) nonzero = nonzero || v != 0.0f;
         s.similarity =
-            nonzero ? static_cast<double>(memory_.normalized(memory_.similarity_to_query(fe->e)))
-                    : 0.0;
+            all_zero(fe->e)
+                ? 0.0
+                : static_cast<double>(memory_.normalized(memory_.similarity_to_query(fe->e)));
         frontier_s_[id] = s;
       }
     }
