@@ -31,13 +31,14 @@ if(SAGE_BUILD_SIM)
     DEPS sage_testing nlohmann_json::nlohmann_json
     LABELS integration)
   add_dependencies(sim_eval_multiprocess_test sage-eval sage-sim sage-scripted-planner
-    sage-explorer)
+    sage-explorer sage-clip-server)
 
   sage_test(NAME explorer_multiprocess_test
     SOURCES integration/explorer_mission_test.cc
     DEPS sage_testing sage_mapping sage_sim_scene nlohmann_json::nlohmann_json
     LABELS integration)
-  add_dependencies(explorer_multiprocess_test sage-explorer sage-sim sage-mission sage-topic)
+  add_dependencies(explorer_multiprocess_test sage-explorer sage-sim sage-mission sage-topic
+    sage-clip-server)
 endif()
 
 # sage-clip-server as a process (the oracle half needs the simulator).

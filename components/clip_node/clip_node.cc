@@ -230,6 +230,12 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
   };
   std::map<int64_t, Announced> announced;                    // lockstep: sim frames by stamp
   std::map<int64_t, std::optional<Frame>> colour_q;          // lockstep: frames by stamp
+  // Lockstep: the selection of a stamp, decided at its first sample (colour or instance).
+  // Camera frames arrive in stamp order (the simulator sends a frame only after every Ack of
+  // the previous one), so this is the order offer() must see, and unselected frames are
+  // never converted (two ~1 MB copies per camera frame saved).
+  std::map<int64_t, bool> selected;
+  int64_t newest_decided_ns = std::numeric_limits<int64_t>::min();
   int64_t newest_odom_ns = std::numeric_limits<int64_t>::min();
   bool warned_no_pose = false;
   bool warned_no_gt = false;
@@ -254,9 +260,18 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
 
   // A received colour frame: `make` converts (decodes) it, nullopt when that fails. Real
   // time: selection first, so unselected frames are never converted.
+  auto select_lockstep = [&](int64_t ns) {
+    if (auto it = selected.find(ns); it != selected.end()) return it->second;
+    if (ns < newest_decided_ns) {
+      log->warn("lockstep: camera frame {:.3f} s arrived after a newer one", ns * 1e-9);
+    }
+    newest_decided_ns = std::max(newest_decided_ns, ns);
+    return selected[ns] = selector.offer(Time::from_nanoseconds(ns));
+  };
   auto on_colour = [&](Time stamp, const std::function<std::optional<Frame>()>& make) {
     if (o.lockstep) {
-      colour_q[stamp.nanoseconds()] = make();
+      colour_q[stamp.nanoseconds()] =
+          select_lockstep(stamp.nanoseconds()) ? make() : std::nullopt;
       return;
     }
     if (!selector.offer(stamp)) return;
@@ -334,6 +349,10 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
       }, 64);
       instance_r->take([&](const sensor_msgs_msg_dds__Image_& m, const dds_sample_info_t&) {
         const Time stamp = transport::from_msg(m.header.stamp);
+        if (o.lockstep && !select_lockstep(stamp.nanoseconds())) {
+          instances[stamp.nanoseconds()] = std::nullopt;  // not encoded: no copy
+          return;
+        }
         auto c = transport::from_msg(m);
         if (!c.ok()) {
           instance_rejects.reject(c.rejection.reason, c.rejection.detail);
@@ -434,7 +453,7 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
           if (c == colour_q.end()) break;
           if (oracle && (instances.find(ns) == instances.end() || newest_odom_ns < ns)) break;
           std::optional<Frame> f = std::move(c->second);
-          if (f && selector.offer(f->stamp)) {
+          if (f && select_lockstep(ns)) {
             bool ok = true;
             if (oracle) {
               auto& in = instances[ns];
@@ -453,6 +472,7 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
           }
           colour_q.erase(colour_q.begin(), std::next(colour_q.find(ns)));
           instances.erase(instances.begin(), instances.upper_bound(ns));
+          selected.erase(selected.begin(), selected.upper_bound(ns));
         }
         sage_msgs_msg_dds__Ack_ ack;
         std::memset(&ack, 0, sizeof(ack));

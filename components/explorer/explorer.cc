@@ -135,9 +135,11 @@ Status Explorer::start(const Mission& mission, std::unique_ptr<planning::CostPol
   planner_ = std::make_unique<trajectory::TrajectoryPlanner>(std::move(*tp));
   escape_planner_ = std::make_unique<trajectory::TrajectoryPlanner>(std::move(*etp));
   last_failed_frontier_ = planning::kNoFrontier;
+  last_failed_tag_.reset();
   policy_ = std::move(policy);
   semantics_ = std::move(pipeline);
   depth_history_.clear();
+  reach_.clear();
   map_dirty_ = false;
   bubble_done_ = false;
   have_plan_ = false;
@@ -162,7 +164,21 @@ Status Explorer::start(const Mission& mission, std::unique_ptr<planning::CostPol
 
 Status Explorer::on_query_embedding(const clip::TextEmbedding& query) {
   if (!semantics_) return {};
-  return semantics_->set_query(query);
+  if (auto s = semantics_->set_query(query); !s.ok()) return s;
+  if (!query.text.empty()) status_.query = query.text;
+  return {};
+}
+
+void Explorer::update_reach(const Eigen::Vector3d& p) {
+  for (const auto& inst : semantics_->memory().instances()) {
+    // Distance from the vehicle to the box (0 inside).
+    const Eigen::Vector3d d =
+        (inst.box_m.min - p).cwiseMax(p - inst.box_m.max).cwiseMax(Eigen::Vector3d::Zero());
+    const double dist = d.norm();
+    InstanceReach& r = reach_[inst.id];
+    r.within_1m = r.within_1m || dist <= 1.0;
+    r.within_1_5m = r.within_1_5m || dist <= 1.5;
+  }
 }
 
 Status Explorer::on_color_camera_info(const common::PinholeIntrinsics& K) {
@@ -326,6 +342,7 @@ ExplorerStep Explorer::step(Time now) {
     time_started_ = true;
   }
   status_.elapsed_s = (now - mission_start_).seconds();
+  if (semantics_ && odom_) update_reach(odom_->T_world_body.position);
   if (config_.mission_time_limit_s > 0.0 && status_.elapsed_s > config_.mission_time_limit_s) {
     if (trajectory_ || odom_) out.trajectory = stop_trajectory(now);
     set_state(State::kFailed, "mission time limit reached", out);
@@ -500,11 +517,17 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
       manager_->blacklist(cycle->goal_frontier);
     }
     last_failed_frontier_ = cycle->goal_frontier;
+    // The same for object viewpoints (SAGE): the instance gets no viewpoint again.
+    if (cycle->goal_tag && semantics_ && cycle->goal_tag == last_failed_tag_) {
+      semantics_->drop_object(*cycle->goal_tag);
+    }
+    last_failed_tag_ = cycle->goal_tag;
     fail("trajectory: " + (plan.ok() ? plan->reason : plan.error().message));
     return;
   }
   failures_ = 0;
   last_failed_frontier_ = planning::kNoFrontier;
+  last_failed_tag_.reset();
   look_arounds_ = 0;
   blacklist_retried_ = false;
   ++next_trajectory_id_;

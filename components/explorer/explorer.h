@@ -34,6 +34,7 @@
 #pragma once
 
 #include <deque>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -139,6 +140,14 @@ struct ExplorerStatus {
   uint64_t patches_rejected = 0;  // ... refused (no matching depth frame, bad input)
 };
 
+// Whether the vehicle has come within 1 m / 1.5 m of an object instance's box (the paper's
+// reach thresholds), tracked from every odometry of a sage / semantics mission against the
+// instance's box at that time.
+struct InstanceReach {
+  bool within_1m = false;
+  bool within_1_5m = false;
+};
+
 struct ExplorerStep {
   std::optional<trajectory::PolyTrajectory> trajectory;  // publish when set
   bool replanned = false;
@@ -197,6 +206,12 @@ class Explorer {
   // The semantic pipeline of a sage / semantics mission (nullptr otherwise).
   const semantics::SemanticPipeline* semantics() const { return semantics_.get(); }
   bool semantic() const { return semantics_ != nullptr; }
+  // sage / semantics mission waiting for its (first) query embedding.
+  bool waiting_for_query() const {
+    return semantics_ != nullptr && running() && !semantics_->has_query();
+  }
+  // Reach flags by instance id (instances of the semantic memory; empty for falcon).
+  const std::map<uint64_t, InstanceReach>& instance_reach() const { return reach_; }
 
  private:
   Explorer(const ExplorerConfig& config, const common::Clock& clock, mapping::PoseBuffer poses)
@@ -220,6 +235,7 @@ class Explorer {
   std::unique_ptr<trajectory::TrajectoryPlanner> planner_;
   std::unique_ptr<trajectory::TrajectoryPlanner> escape_planner_;
   planning::FrontierId last_failed_frontier_ = planning::kNoFrontier;
+  std::optional<uint64_t> last_failed_tag_;  // object viewpoint of the last failed plan
   std::unique_ptr<planning::CostPolicy> policy_;
   std::optional<common::PinholeIntrinsics> K_;
   common::Time K_stamp_;
@@ -243,6 +259,8 @@ class Explorer {
   std::shared_ptr<semantics::SemanticPipeline> semantics_;
   std::optional<common::PinholeIntrinsics> color_K_;
   std::deque<std::pair<common::Time, common::Image>> depth_history_;  // integrated frames
+  std::map<uint64_t, InstanceReach> reach_;
+  void update_reach(const Eigen::Vector3d& position_m);
 };
 
 }  // namespace sage::explorer

@@ -280,6 +280,14 @@ TEST(ExplorerMission, SageAndSemanticsFinishAndFindTheTable) {
   }
 }
 
+TEST(ExplorerConfig, ObjectViewpointsKeepTheTrajectoryClearance) {
+  // An object viewpoint nearer an obstacle than the trajectory check's safety radius has no
+  // flyable trajectory (the first SAGE process missions failed on one 40 times in a row).
+  const ExplorerConfig c;
+  EXPECT_GT(c.semantics.object_frontiers.min_clearance_m,
+            c.trajectory.collision.safety_radius_m);
+}
+
 TEST(ExplorerMission, SameInputsSameMission) {
   const auto a = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
                      Vector3d(2, 2, 1.2), 120.0);

@@ -1,4 +1,4 @@
-// sage-explorer: the exploration process (map, frontiers, FALCON planner, trajectories).
+// sage-explorer: the exploration process (map, frontiers, FALCON / SAGE planners, trajectories).
 #include <iostream>
 #include <string>
 #include <vector>
@@ -13,16 +13,20 @@ namespace {
 constexpr const char* kHelp = R"(usage: sage-explorer [options]
 Explores the task box: integrates depth into the voxel map, plans FALCON coverage paths
 (ATSP over zones, SOP over frontier viewpoints) and publishes trajectories, mission status,
-markers and the OctoMap. Missions start by a MissionCommand START (./sage mission start) or
-with --start at the first odometry.
+markers and the OctoMap. With the planners sage / semantics it also sends the query to
+sage-clip-server (rt/sage/clip/query), fuses its patch embeddings (rt/sage/clip/patches)
+into the semantic memory, steers by CLIP similarity (docs/sage.md) and publishes the object
+instances (rt/sage/semantics/objects). Missions start by a MissionCommand START
+(./sage mission start) or with --start at the first odometry; SET_QUERY changes the query.
   --config FILE      explorer YAML (ExplorerConfig; unknown keys are errors); default: built-in
                      simulator values (EPEE camera, v 2 m/s, a 3 m/s^2)
   --section S        YAML section holding the config (default: the whole file)
   --print-config     print the configuration with units and exit
   --start            start a mission at the first odometry, with:
     --box X0,Y0,Z0,X1,Y1,Z1   task box, m, world ENU (required with --start)
-    --planner P      falcon (default; sage | semantics arrive with issue 6/7)
-    --query Q        text query (recorded; the falcon planner ignores it)
+    --planner P      sage | falcon | semantics (default falcon); sage and semantics need
+                     a running sage-clip-server (in lockstep: with --lockstep too)
+    --query Q        text query (required by sage / semantics; falcon ignores it)
     --id NAME        mission id (default "mission")
   --lockstep         take part in the simulator's lockstep protocol
   --exit-when-done   exit when the mission has ended (in lockstep: once the sim has gone)
@@ -96,10 +100,8 @@ int main(int argc, char** argv) {
       if (auto p = mission::parse_planner(mission.planner); !p.ok()) {
         throw std::invalid_argument("--planner: " + p.error().message);
       }
-      if (mission.planner != "falcon") {
-        throw std::invalid_argument("--planner " + mission.planner +
-                                    ": not wired into sage-explorer yet (falcon only; "
-                                    "docs/sage.md, status)");
+      if (mission.planner != "falcon" && mission.query.empty()) {
+        throw std::invalid_argument("--planner " + mission.planner + " needs --query");
       }
       mission.box_min_m = b->min_m;
       mission.box_max_m = b->max_m;

@@ -1,6 +1,8 @@
 #include "components/explorer_node/explorer_node.h"
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <csignal>
 #include <cstring>
@@ -28,7 +30,12 @@ using transport::borrow;
 using transport::view_string;
 
 const std::string kNode = "sage-explorer";
+const std::string kClipNode = "sage-clip-server";
 const std::string kWorld = "world";
+// Lockstep: how long a frame waits for the CLIP server's Ack / patches before it goes on
+// without them (only if the server stopped acking: the simulator waits for it too when it
+// is required, so this never fires in a healthy run).
+constexpr std::chrono::seconds kClipLockstepTimeout{5};
 
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop = true; }
@@ -74,6 +81,15 @@ class MarkerBuilder {
     transport::borrow(m.points, pts->data(), pts->size());
     points_.push_back(std::move(pts));
     markers_.push_back(m);
+  }
+  // An axis-aligned box (CUBE marker centred at `center`, full extents `size`).
+  void add_box(const std::string& ns, int32_t id, const Eigen::Vector3d& center,
+               const Eigen::Vector3d& size, float r, float g, float b, float a) {
+    add(ns, id, visualization_msgs_msg_dds__Marker_Constants_CUBE, 1.0, r, g, b, {});
+    auto& m = markers_.back();
+    m.pose.position = {center.x(), center.y(), center.z()};
+    m.scale = {size.x(), size.y(), size.z()};
+    m.color.a = a;
   }
   void delete_all() {
     add("", 0, visualization_msgs_msg_dds__Marker_Constants_POINTS, 1.0, 0, 0, 0, {});
@@ -134,19 +150,30 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
   std::optional<Time> last_setpoint;
   transport::Writer<sage_msgs_msg_dds__MissionStatus_> status_w(p, t::kMissionStatus);
   transport::Writer<visualization_msgs_msg_dds__MarkerArray_> markers_w(p, t::kMarkers);
+  // SAGE: CLIP server inputs / outputs (planners sage and semantics).
+  transport::Reader<sage_msgs_msg_dds__PatchEmbeddings_> patches_r(p, t::kPatches);
+  transport::Reader<sage_msgs_msg_dds__QueryEmbedding_> qemb_r(p, t::kQueryEmbedding);
+  transport::Reader<sensor_msgs_msg_dds__CameraInfo_> color_info_r(p, t::kColorInfo);
+  transport::Reader<sage_msgs_msg_dds__Ack_> ack_r(p, t::kLockstepAck);
+  transport::Writer<sage_msgs_msg_dds__TextQuery_> query_w(p, t::kTextQuery);
+  transport::Writer<sage_msgs_msg_dds__ObjectInstances_> objects_w(p, t::kObjects);
   auto octomap = mapping::OctomapPublisher::create(p, {});
   if (!octomap.ok()) {
     log->error("{}", octomap.error().message);
     return 2;
   }
   transport::WaitSet ws(p);
-  for (auto* r : {&depth_r.raw(), &info_r.raw(), &odom_r.raw(), &cmd_r.raw(), &hb_r.raw()}) {
+  for (auto* r : {&depth_r.raw(), &info_r.raw(), &odom_r.raw(), &cmd_r.raw(), &hb_r.raw(),
+                  &patches_r.raw(), &qemb_r.raw(), &color_info_r.raw(), &ack_r.raw()}) {
     ws.attach(*r, 0);
   }
   common::RejectCounter depth_rejects(log, "depth image");
   common::RejectCounter info_rejects(log, "camera info");
   common::RejectCounter odom_rejects(log, "odometry");
   common::RejectCounter cmd_rejects(log, "mission command");
+  common::RejectCounter patch_rejects(log, "patch embeddings");
+  common::RejectCounter query_rejects(log, "query embedding");
+  common::RejectCounter clip_waits(log, "clip lockstep");
   struct Announced {
     uint64_t frame = 0;
     bool has_camera = false;
@@ -154,6 +181,13 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
   std::map<int64_t, Announced> announced;  // lockstep: sim frames by stamp (ns)
   std::map<int64_t, std::optional<common::Odometry>> odom_q;
   std::map<int64_t, std::optional<common::Image>> depth_q;
+  // SAGE inputs by stamp (ns); a message that failed conversion is queued empty.
+  std::map<int64_t, std::shared_ptr<const clip::PatchEmbeddings>> patch_q;
+  std::map<int64_t, uint32_t> clip_acks;  // lockstep: the CLIP server's Ack_.outputs by stamp
+  bool clip_lockstep = false;             // the CLIP server takes part in lockstep
+  // Lockstep: when the current tick started waiting for the CLIP server (epoch = not waiting).
+  std::chrono::steady_clock::time_point clip_wait_since{};
+  uint32_t query_id = 0;  // TextQuery_.query_id of the query the explorer waits for / uses
   bool start_failed = false;
   auto last_status_wall = std::chrono::steady_clock::now() - std::chrono::hours(1);
 
@@ -198,6 +232,51 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
     last_traj_id = tr.id;
   };
 
+  auto request_query = [&](const std::string& text, Time stamp) {
+    sage_msgs_msg_dds__TextQuery_ q;
+    std::memset(&q, 0, sizeof(q));
+    q.header.stamp = transport::to_msg(stamp);
+    q.header.frame_id = borrow(std::string());
+    q.query_id = ++query_id;
+    q.text = borrow(text);
+    query_w.write(q);
+    log->info("query '{}' (id {}) sent to the CLIP server", text, query_id);
+  };
+  auto publish_objects = [&](Time stamp) {
+    const auto* sem = ex.semantics();
+    if (sem == nullptr) return;
+    const auto& mem = sem->memory();
+    std::vector<sage_msgs_msg_dds__ObjectInstance_> v;
+    v.reserve(mem.instances().size());
+    for (const auto& inst : mem.instances()) {
+      sage_msgs_msg_dds__ObjectInstance_ oi;
+      std::memset(&oi, 0, sizeof(oi));
+      oi.id = static_cast<uint32_t>(inst.id);
+      oi.centroid = {inst.centroid_m.x(), inst.centroid_m.y(), inst.centroid_m.z()};
+      oi.box_min = {inst.box_m.min.x(), inst.box_m.min.y(), inst.box_m.min.z()};
+      oi.box_max = {inst.box_m.max.x(), inst.box_m.max.y(), inst.box_m.max.z()};
+      oi.voxel_count = static_cast<uint32_t>(inst.voxel_count());
+      oi.similarity = inst.similarity;
+      oi.similarity_normalized = inst.normalized_similarity;
+      oi.first_seen = transport::to_msg(inst.first_seen);
+      oi.last_seen = transport::to_msg(inst.last_seen);
+      if (auto it = ex.instance_reach().find(inst.id); it != ex.instance_reach().end()) {
+        oi.reached_1m = it->second.within_1m;
+        oi.reached_1_5m = it->second.within_1_5m;
+      }
+      v.push_back(oi);
+    }
+    const std::string query = ex.status().query;
+    sage_msgs_msg_dds__ObjectInstances_ m;
+    std::memset(&m, 0, sizeof(m));
+    m.header.stamp = transport::to_msg(stamp);
+    m.header.frame_id = borrow(kWorld);
+    m.query = borrow(query);
+    m.running_max_similarity = mem.running_max();
+    transport::borrow(m.instances, v.data(), v.size());
+    objects_w.write(m);
+  };
+
   auto publish_markers = [&](Time stamp) {
     const auto* mgr = ex.manager();
     if (mgr == nullptr) return;
@@ -221,6 +300,15 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
       b.add("goal_path", 0, visualization_msgs_msg_dds__Marker_Constants_LINE_STRIP, 0.05, 0.0f,
             0.9f, 0.2f, c->path);
     }
+    if (const auto* sem = ex.semantics()) {
+      // Object boxes coloured by normalised similarity (blue 0 -> red 1); opaque from half
+      // the running max (the instances SAGE steers to), translucent below.
+      for (const auto& inst : sem->memory().instances()) {
+        const float s = std::clamp(inst.normalized_similarity, 0.0f, 1.0f);
+        b.add_box("objects", static_cast<int32_t>(inst.id), inst.box_m.center(), inst.box_m.size(),
+                  s, 0.1f, 1.0f - s, s >= 0.5f ? 0.8f : 0.25f);
+      }
+    }
     markers_w.write(b.message());
   };
   auto on_end = [&](Time stamp) {
@@ -236,6 +324,15 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
       }
     }
     if (ex.map() != nullptr) (void)(*octomap)->maybe_publish(*ex.map(), stamp);
+    publish_objects(stamp);
+    if (const auto* sem = ex.semantics()) {
+      int above = 0;
+      for (const auto& inst : sem->memory().instances()) above += inst.normalized_similarity >= 0.5f;
+      log->info("semantic memory: {} instances, {} at >= 0.5 of the running max {:.3f} for '{}'; "
+                "{} patch frames fused, {} rejected; {:.1f} MB",
+                sem->memory().instances().size(), above, sem->memory().running_max(), s.query,
+                s.patches_fused, s.patches_rejected, sem->footprint_bytes() / 1e6);
+    }
   };
 
   log->info("{}; lockstep {}; {}", dds.describe(), o.lockstep,
@@ -263,6 +360,57 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
       if (o.lockstep && view_string(m.node) == "sage-sim") {
         announced[transport::from_msg(m.header.stamp).nanoseconds()] = {m.sequence, m.has_camera};
       }
+      if (o.lockstep && view_string(m.node) == kClipNode && m.lockstep && !clip_lockstep) {
+        clip_lockstep = true;
+        log->info("lockstep: {} takes part; sage / semantics ticks wait for its patches",
+                  kClipNode);
+      }
+    });
+    ack_r.take([&](const sage_msgs_msg_dds__Ack_& m, const dds_sample_info_t&) {
+      if (o.lockstep && view_string(m.node) == kClipNode) {
+        clip_acks[transport::from_msg(m.header.stamp).nanoseconds()] = m.outputs;
+      }
+    });
+    color_info_r.take([&](const sensor_msgs_msg_dds__CameraInfo_& m, const dds_sample_info_t&) {
+      if (auto s = ex.on_color_camera_info(intrinsics(m)); !s.ok()) {
+        info_rejects.reject("invalid colour intrinsics", s.error().message);
+      }
+    });
+    qemb_r.take([&](const sage_msgs_msg_dds__QueryEmbedding_& m, const dds_sample_info_t&) {
+      if (m.query_id != query_id || query_id == 0) return;  // an older query's answer
+      clip::TextEmbedding q;
+      q.model_id = std::string(view_string(m.model_id));
+      q.text = std::string(view_string(m.text));
+      const auto e = transport::view(m.embedding);
+      q.embedding.assign(e.begin(), e.end());
+      double n2 = 0.0;
+      bool finite = true;
+      for (float x : q.embedding) {
+        finite = finite && std::isfinite(x);
+        n2 += static_cast<double>(x) * static_cast<double>(x);
+      }
+      if (q.embedding.empty() || !finite || std::abs(std::sqrt(n2) - 1.0) > 1e-3) {
+        query_rejects.reject("invalid embedding", "query '" + q.text +
+                                                      "': empty, non-finite or not unit length");
+        return;
+      }
+      if (auto s = ex.on_query_embedding(q); !s.ok()) {
+        query_rejects.reject("refused", s.error().message);
+        return;
+      }
+      log->info("query embedding for '{}' ({}, {} values)", q.text, q.model_id, q.embedding.size());
+      publish_status(now.value_or(transport::from_msg(m.header.stamp)));  // the new query
+    });
+    patches_r.take([&](const sage_msgs_msg_dds__PatchEmbeddings_& m, const dds_sample_info_t&) {
+      const Time stamp = transport::from_msg(m.header.stamp);
+      auto c = transport::from_msg(m);
+      if (!c.ok()) {
+        patch_rejects.reject(c.rejection.reason, c.rejection.detail);
+        patch_q[stamp.nanoseconds()] = nullptr;
+        return;
+      }
+      patch_q[stamp.nanoseconds()] =
+          std::make_shared<const clip::PatchEmbeddings>(std::move(c.value->patches));
     });
     cmd_r.take([&](const sage_msgs_msg_dds__MissionCommand_& m, const dds_sample_info_t&) {
       const auto stamp = now.value_or(transport::from_msg(m.header.stamp));
@@ -277,18 +425,18 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
           mi.box_min_m = o.config.map.box_min_m;
           mi.box_max_m = o.config.map.box_max_m;
         }
-        if (mi.planner == "sage" || mi.planner == "semantics") {
-          // The core has the SAGE pipeline (docs/sage.md); this process does not subscribe to
-          // the CLIP server's patches and query embeddings yet, so such a mission would wait
-          // in INIT forever.
-          cmd_rejects.reject("START refused", "planner '" + mi.planner +
-                                                  "' is not wired into sage-explorer yet "
-                                                  "(falcon only; see docs/sage.md, status)");
+        if (ex.running()) {
+          cmd_rejects.reject("START refused", "mission '" + ex.status().mission_id +
+                                                  "' is running; stop it first");
+        } else if ((mi.planner == "sage" || mi.planner == "semantics") && mi.query.empty()) {
+          cmd_rejects.reject("START refused", "planner '" + mi.planner + "' needs a query");
         } else if (auto s = ex.start(mi); !s.ok()) {
           cmd_rejects.reject("START refused", s.error().message);
         } else {
           ended = false;
+          patch_q.clear();
           log->info("mission '{}' started ({}, query '{}')", mi.id, mi.planner, mi.query);
+          if (ex.semantic()) request_query(mi.query, stamp);
           publish_status(stamp);
         }
       } else if (m.command == sage_msgs_msg_dds__MissionCommand_Constants_STOP) {
@@ -297,7 +445,16 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
         publish_status(stamp);
         if (was_running) on_end(stamp);
       } else if (m.command == sage_msgs_msg_dds__MissionCommand_Constants_SET_QUERY) {
-        log->info("query '{}' (the falcon planner ignores it)", view_string(m.query));
+        const std::string q(view_string(m.query));
+        if (q.empty()) {
+          cmd_rejects.reject("SET_QUERY refused", "empty query");
+        } else if (!ex.semantic() || !ex.running()) {
+          log->info("query '{}' ignored: {}", q,
+                    ex.running() ? "the falcon planner is query-agnostic" : "no mission runs");
+        } else {
+          // The memory is re-scored when the embedding arrives (the running max restarts).
+          request_query(q, stamp);
+        }
       } else {
         cmd_rejects.reject("unknown command", std::to_string(m.command));
       }
@@ -333,8 +490,16 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
 
     // One tick: odometry, then its depth frame (poses up to the image stamp are in), then
     // the explorer step at the tick's stamp.
+    auto fuse_patches = [&](int64_t ns, const std::shared_ptr<const clip::PatchEmbeddings>& pe) {
+      if (!pe) return;  // rejected at conversion (counted there)
+      if (auto s = ex.on_patches(pe, Time::from_nanoseconds(ns)); !s.ok()) {
+        patch_rejects.reject("not fused", s.error().message);
+      }
+    };
     auto process_tick = [&](Time t, std::optional<common::Odometry> odom,
-                            std::optional<std::optional<common::Image>> depth) {
+                            std::optional<std::optional<common::Image>> depth,
+                            std::optional<std::shared_ptr<const clip::PatchEmbeddings>> patches =
+                                std::nullopt) {
       if (odom) {
         if (auto s = ex.on_odometry(*odom); !s.ok()) {
           odom_rejects.reject("odometry refused", s.error().message);
@@ -352,6 +517,7 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
         }
         log->info("mission '{}' started ({}, query '{}')", o.start->id, o.start->planner,
                   o.start->query);
+        if (ex.semantic()) request_query(o.start->query, *now);
         publish_status(*now);
       }
       if (depth && *depth) {
@@ -359,13 +525,24 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
           depth_rejects.reject("frame rejected", s.error().message);
         }
       }
+      if (patches) fuse_patches(t.nanoseconds(), *patches);  // with the depth frame just in
       const bool was_running = ex.running();
       ExplorerStep st = ex.step(*now);
       if (st.trajectory) publish_trajectory(*st.trajectory);
       if (st.replanned) {
-        log->debug("replan #{} ({}): {:.1f} ms", ex.status().replan_count, st.reason,
-                   ex.status().last_replan_ms);
+        if (const auto& c = ex.last_cycle()) {
+          int extras = 0;
+          for (const auto& n : c->local_path) extras += n.kind == planning::LocalNode::Kind::kExtra;
+          log->debug("replan #{} ({}): {:.1f} ms; goal ({:.2f}, {:.2f}, {:.2f}) {}; {} object "
+                     "viewpoints in the local path",
+                     ex.status().replan_count, st.reason, ex.status().last_replan_ms,
+                     c->goal_m.x(), c->goal_m.y(), c->goal_m.z(),
+                     c->goal_tag ? "object " + std::to_string(*c->goal_tag)
+                                 : "frontier " + std::to_string(c->goal_frontier),
+                     extras);
+        }
         publish_markers(*now);
+        publish_objects(*now);
       }
       if (st.state_changed || st.replanned || !status_sent ||
           (*now - last_status).seconds() >= 1.0 / o.status_rate_hz) {
@@ -427,6 +604,15 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
         }
         if (first) process_tick(*newest, std::nullopt, std::nullopt);
       }
+      // Patches arrive after their depth frame (the encoder takes ~0.1 s): fused with the
+      // integrated frame of their stamp; ones newer than the newest pose wait.
+      for (auto it = patch_q.begin(); it != patch_q.end();) {
+        if (newest && it->first > newest->nanoseconds()) break;
+        if (!newest && now && it->first > now->nanoseconds()) break;
+        if (!newest && !now) break;
+        fuse_patches(it->first, it->second);
+        it = patch_q.erase(it);
+      }
     } else {
       // Lockstep: ticks in order, each once its announcement, its odometry and (when it has
       // camera images) its depth frame are in - whatever order DDS delivered them in - so
@@ -437,9 +623,36 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
         if (od == odom_q.end()) break;
         auto dp = depth_q.find(ns);
         if (info.has_camera && dp == depth_q.end()) break;
+        // sage / semantics: no tick before the query embedding (the simulator waits, so the
+        // mission does not depend on how fast the CLIP server answers), and each tick after
+        // the CLIP server's Ack for it and, when it wrote patches for it, those patches.
+        std::optional<std::shared_ptr<const clip::PatchEmbeddings>> patches;
+        if (ex.semantic() && ex.running()) {
+          if (ex.waiting_for_query()) break;
+          if (clip_lockstep) {
+            auto ack = clip_acks.find(ns);
+            const bool have_ack = ack != clip_acks.end();
+            auto pq = patch_q.find(ns);
+            const bool complete = have_ack && (ack->second == 0 || pq != patch_q.end());
+            if (!complete) {
+              const auto tnow = std::chrono::steady_clock::now();
+              if (clip_wait_since == std::chrono::steady_clock::time_point{}) clip_wait_since = tnow;
+              if (tnow - clip_wait_since < kClipLockstepTimeout) break;
+              clip_waits.reject("timeout", "no Ack / patches from " + kClipNode + " for frame " +
+                                               std::to_string(info.frame) + " within 5 s; going on");
+            }
+            clip_wait_since = {};
+            if (pq != patch_q.end()) patches = pq->second;
+          } else if (auto pq = patch_q.find(ns); pq != patch_q.end()) {
+            patches = pq->second;
+          }
+        }
+        clip_acks.erase(clip_acks.begin(), clip_acks.upper_bound(ns));
+        patch_q.erase(patch_q.begin(), patch_q.upper_bound(ns));
         std::optional<std::optional<common::Image>> depth;
         if (dp != depth_q.end()) depth = std::move(dp->second);
-        process_tick(Time::from_nanoseconds(ns), std::move(od->second), std::move(depth));
+        process_tick(Time::from_nanoseconds(ns), std::move(od->second), std::move(depth),
+                     std::move(patches));
         odom_q.erase(odom_q.begin(), std::next(od));
         depth_q.erase(depth_q.begin(), depth_q.upper_bound(ns));
         sage_msgs_msg_dds__Ack_ ack;
@@ -468,6 +681,9 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
   odom_rejects.log_summary();
   info_rejects.log_summary();
   cmd_rejects.log_summary();
+  patch_rejects.log_summary();
+  query_rejects.log_summary();
+  clip_waits.log_summary();
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   return 0;
 }

@@ -737,6 +737,10 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
         out.goal_m = cands[k].p;
         out.goal_yaw_rad = cands[k].yaw;
         out.goal_frontier = a.frontier;
+        if (a.kind == LocalNode::Kind::kExtra && a.extra_index >= 0 &&
+            static_cast<size_t>(a.extra_index) < extras.size()) {
+          out.goal_tag = extras[static_cast<size_t>(a.extra_index)].tag;
+        }
         reached = true;
         break;
       }

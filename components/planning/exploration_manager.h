@@ -153,6 +153,8 @@ struct CycleResult {
   Eigen::Vector3d goal_m = Eigen::Vector3d::Zero();
   double goal_yaw_rad = 0.0;
   FrontierId goal_frontier = kNoFrontier;
+  // The goal is the policy's extra viewpoint with this tag (e.g. an object instance id).
+  std::optional<uint64_t> goal_tag;
   std::vector<Eigen::Vector3d> path;         // robot .. goal (shortened A* path)
   std::vector<CoverageNode> coverage_path;   // ATSP order, [0] = robot
   std::vector<LocalNode> local_path;         // SOP order, [0] = robot

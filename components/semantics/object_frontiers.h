@@ -60,7 +60,9 @@ struct ObjectFrontierConfig {
   double min_separation_m = 1.0;       // between the centroids of the instances of one zone
   int rays_per_object = 3;             // paper: three horizontal rays
   double min_object_distance_m = 0.5;  // rays stop this far (xy) from the centroid
-  double min_clearance_m = 0.0;        // ESDF a ray voxel needs (0: FREE + zone suffice)
+  // ESDF a ray voxel needs (0: FREE + zone suffice). Above the trajectory collision check's
+  // safety radius (0.3 m): a viewpoint closer to an obstacle has no flyable trajectory.
+  double min_clearance_m = 0.35;
   bool use_active_centre = true;       // rays from the zone's active centre when active
 };
 

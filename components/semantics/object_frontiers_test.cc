@@ -61,7 +61,14 @@ ObjectInstance instance(uint64_t id, const Vector3d& centroid, double zmin, doub
   return i;
 }
 
-ObjectFrontiers make(ObjectFrontierConfig cfg = {}) {
+// The geometry tests walk FREE voxels only (clearance 0); clearance has its own tests.
+ObjectFrontierConfig geometric() {
+  ObjectFrontierConfig c;
+  c.min_clearance_m = 0.0;
+  return c;
+}
+
+ObjectFrontiers make(ObjectFrontierConfig cfg = geometric()) {
   auto r = ObjectFrontiers::create(cfg);
   EXPECT_TRUE(r.ok()) << r.error().message;
   return std::move(r).value();
@@ -69,7 +76,7 @@ ObjectFrontiers make(ObjectFrontierConfig cfg = {}) {
 
 TEST(ObjectFrontierConfig, Validation) {
   EXPECT_TRUE(ObjectFrontiers::create({}).ok());
-  ObjectFrontierConfig c;
+  ObjectFrontierConfig c = geometric();
   c.max_objects_per_zone = 0;
   EXPECT_FALSE(ObjectFrontiers::create(c).ok());
   c = {};
@@ -139,7 +146,7 @@ TEST(ObjectFrontiers, SelectionGatesRangesAndSeparates) {
   EXPECT_TRUE(of.select(inst, 0.0f, centre).empty());
   EXPECT_TRUE(of.select(inst, -0.2f, centre).empty());
   // Separation 0: the two close ones are both taken.
-  ObjectFrontierConfig c;
+  ObjectFrontierConfig c = geometric();
   c.min_separation_m = 0.0;
   const auto all = make(c).select(inst, 0.3f, centre);
   ASSERT_EQ(all.size(), 3u);
@@ -262,7 +269,7 @@ TEST(ObjectFrontiers, UpToThreePerZoneWithSeparation) {
   for (const ObjectViewpoint& v : vps) (v.zone == 0 ? zone0 : zone10).push_back(v.instance_id);
   EXPECT_EQ(zone0, (std::vector<uint64_t>{1, 2, 3}));  // 1.15 m >= 1 m apart: best three
   EXPECT_LE(zone10.size(), 3u);
-  ObjectFrontierConfig c;
+  ObjectFrontierConfig c = geometric();
   c.min_separation_m = 1.2;  // neighbours now too close: 1, 3, 5
   const auto sep =
       make(c).compute(inst, 0.3f, w.map, *w.dec, std::vector<ZoneId>{}, Vector3d(1, 1, 1));

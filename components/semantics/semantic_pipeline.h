@@ -81,6 +81,9 @@ class SemanticPipeline final : public SemanticField {
   uint64_t frames_observed() const { return frames_; }
   // Instances whose object viewpoint the vehicle has reached (no object viewpoint again).
   const std::set<uint64_t>& visited_instances() const { return visited_instances_; }
+  // An instance whose object viewpoint cannot be flown to (the explorer's trajectory planner
+  // failed on it twice in a row): treated as visited, no object viewpoint again this query.
+  void drop_object(uint64_t instance_id) { visited_instances_.insert(instance_id); }
   // Memory + cache + frontier store.
   size_t footprint_bytes() const;
 

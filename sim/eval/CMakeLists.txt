@@ -7,6 +7,7 @@ endif()
 sage_library(NAME sage_sim_eval CORE
   SOURCES
     coverage_grid.cc
+    found.cc
     metrics.cc
     raster.cc
     results.cc
@@ -16,6 +17,7 @@ sage_library(NAME sage_sim_eval CORE
 sage_test(NAME sim_eval_test
   SOURCES
     coverage_grid_test.cc
+    found_test.cc
     metrics_test.cc
     raster_test.cc
     results_test.cc

@@ -445,4 +445,81 @@ std::string coverage_table(const std::vector<SummaryRow>& rows) {
   return os.str();
 }
 
+std::string pairwise_table(const std::vector<SummaryRow>& rows, const std::string& planner) {
+  auto lower = [](std::string x) {
+    for (char& c : x) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return x;
+  };
+  const std::string me = lower(planner);
+  std::vector<std::string> baselines;
+  std::map<std::pair<std::string, std::string>, const SummaryRow*> mine;
+  std::vector<double> thresholds;
+  for (const SummaryRow& r : rows) {
+    if (lower(r.planner) == me) {
+      mine[{r.scene, r.query}] = &r;
+      for (const ThresholdSummary& t : r.thresholds) {
+        if (std::find(thresholds.begin(), thresholds.end(), t.threshold_m) == thresholds.end())
+          thresholds.push_back(t.threshold_m);
+      }
+    } else if (std::find(baselines.begin(), baselines.end(), r.planner) == baselines.end()) {
+      baselines.push_back(r.planner);
+    }
+  }
+  if (mine.empty()) return "";
+  std::sort(thresholds.begin(), thresholds.end());
+  auto at = [](const SummaryRow& r, double thr) -> const ThresholdSummary* {
+    for (const ThresholdSummary& t : r.thresholds) {
+      if (threshold_key(t.threshold_m) == threshold_key(thr)) return &t;
+    }
+    return nullptr;
+  };
+  struct Count {
+    int wins = 0, decided = 0;
+    void add(std::optional<double> a, std::optional<double> b, bool lower_wins) {
+      if (!a || !b || *a == *b) return;
+      ++decided;
+      wins += lower_wins ? *a < *b : *a > *b;
+    }
+    std::string str() const { return std::to_string(wins) + "/" + std::to_string(decided); }
+  };
+  std::ostringstream os;
+  os << "| Thr. | Baseline | Pairs | T_1st (wins) | All (wins) | R/T (wins) | Dur. " << planner
+     << "/base | Path " << planner << "/base | Vol. " << planner << "/base |\n"
+     << "|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (double thr : thresholds) {
+    for (const std::string& b : baselines) {
+      Count t1, all, rt;
+      double dur = 0.0, path = 0.0, vol = 0.0;
+      int pairs = 0;
+      for (const SummaryRow& r : rows) {
+        if (r.planner != b) continue;
+        auto it = mine.find({r.scene, r.query});
+        if (it == mine.end()) continue;
+        const SummaryRow& s = *it->second;
+        const ThresholdSummary* ts = at(s, thr);
+        const ThresholdSummary* tb = at(r, thr);
+        if (ts && tb) {
+          auto first = [](const ThresholdSummary& t) {
+            return t.at_start_n > 0 ? std::optional<double>() : t.t_first_s;
+          };
+          t1.add(first(*ts), first(*tb), true);
+          all.add(static_cast<double>(ts->all), static_cast<double>(tb->all), false);
+          rt.add(ts->reached, tb->reached, false);
+        }
+        if (r.duration_s > 0.0 && r.path_m > 0.0 && r.explored_m3 > 0.0) {
+          dur += s.duration_s / r.duration_s;
+          path += s.path_m / r.path_m;
+          vol += s.explored_m3 / r.explored_m3;
+          ++pairs;
+        }
+      }
+      os << "| " << threshold_key(thr) << " m | " << b << " | " << pairs << " | " << t1.str()
+         << " | " << all.str() << " | " << rt.str() << " | "
+         << (pairs ? fixed(dur / pairs, 2) : "--") << " | " << (pairs ? fixed(path / pairs, 2) : "--")
+         << " | " << (pairs ? fixed(vol / pairs, 2) : "--") << " |\n";
+    }
+  }
+  return os.str();
+}
+
 }  // namespace sage::sim::eval

@@ -122,4 +122,12 @@ std::string markdown_table(const std::vector<SummaryRow>& rows);
 // fraction of the reachable volume, %) | Cov. min | Replan p95 (ms, worst run) | Replan max.
 std::string coverage_table(const std::vector<SummaryRow>& rows);
 
+// The paper's Table "sage_reach_ratios": `planner` (e.g. "sage") against every other planner
+// over the (map, query) pairs both have. Per threshold and baseline: strict win counts for
+// T_1st (lower wins), All and R/T (higher win) as "wins/decided" (pairs with a tie or no value
+// on either side are left out), then the mean over the pairs of planner / baseline for
+// Dur., Path and Vol. Planner names compare case-insensitively; an empty string when the
+// planner has no rows.
+std::string pairwise_table(const std::vector<SummaryRow>& rows, const std::string& planner = "sage");
+
 }  // namespace sage::sim::eval

@@ -168,3 +168,38 @@ TEST(EvalCoverageTable, MeanMinAndWorstReplanPerGroup) {
 }
 }  // namespace
 }  // namespace sage::sim::eval
+
+namespace sage::sim::eval {
+namespace {
+
+// The pairwise table of the paper ("sage_reach_ratios") on hand-made groups: the win counts
+// and ratios computed by hand below.
+TEST(EvalPairwiseTable, WinCountsAndMeanRatios) {
+  std::vector<RunResult> runs = {
+      // map1 chair: SAGE first reach 5 / 5 s (mean 5.5 with trial 1 -> 6), FALCON 5 / 6 s.
+      run("map1", "chair", "sage", 0, 90.0, 11, 11, 11),
+      run("map1", "chair", "sage", 1, 100.0, 8, 11, 11),
+      run("map1", "chair", "falcon", 0, 70.0, 6, 9, 11),
+      run("map1", "chair", "falcon", 1, 80.0, 7, 9, 11),
+      // map1 bed: SAGE path 60, FALCON 50; R/T 4 vs 4 at 1 m (tie: left out).
+      run("map1", "bed", "sage", 0, 60.0, 4, 4, 4),
+      run("map1", "bed", "falcon", 0, 50.0, 4, 3, 4)};
+  const std::string t = pairwise_table(summarize(runs), "sage");
+  // 1 m: T_1st sage 5.5 vs falcon 5.5 on chair (tie), 5 vs 5 on bed (tie): 0/0 decided.
+  // All: chair 1 vs 0 (win), bed 1 vs 1 (tie) -> 1/1. R/T: chair 9.5 vs 6.5 (win), bed tie
+  // -> 1/1. Dur ratio = path ratio (duration = 0.8 path): (95/75 + 60/50) / 2.
+  const double path = (95.0 / 75.0 + 60.0 / 50.0) / 2.0;
+  char ratio[16];
+  std::snprintf(ratio, sizeof(ratio), "%.2f", path);
+  const std::string r(ratio);
+  EXPECT_NE(t.find("| 1.0 m | falcon | 2 | 0/0 | 1/1 | 1/1 | " + r + " | " + r + " | "),
+            std::string::npos)
+      << t;
+  // 1.5 m: All chair 2 vs 0 (win), bed 1 vs 0 (win) -> 2/2; R/T 11 vs 9, 4 vs 3 -> 2/2.
+  EXPECT_NE(t.find("| 1.5 m | falcon | 2 | 0/0 | 2/2 | 2/2 | "), std::string::npos) << t;
+  EXPECT_EQ(pairwise_table(summarize(runs), "nobody"), "");
+  EXPECT_NE(pairwise_table(summarize(runs), "SAGE").find("| 1.0 m | falcon |"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace sage::sim::eval

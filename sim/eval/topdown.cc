@@ -48,6 +48,8 @@ void declare_config(TopDownConfig& c, common::ConfigDeclarer& d) {
   d.field("ring_width_m", c.ring_width_m, "m").greater_than(0.0);
   d.field("ring_thresholds_m", c.ring_thresholds_m, "m").greater_than(0.0);
   d.field("legend_height_px", c.legend_height_px, "px").in_range(0, 256);
+  d.field("found_min_normalized", c.found_min_normalized, "").in_range(-1.0, 1.0);
+  d.field("found_width_m", c.found_width_m, "m").greater_than(0.0);
 }
 
 Eigen::Vector2d TopDownView::to_px(const Eigen::Vector2d& p) const {
@@ -59,7 +61,8 @@ common::Result<TopDownPicture> render_top_down(const Scene& scene,
                                                std::span<const TargetObject> targets,
                                                std::span<const TrajectorySample> trajectory,
                                                std::span<const ThresholdMetrics> reach,
-                                               const TopDownConfig& config) {
+                                               const TopDownConfig& config,
+                                               std::span<const FoundObject> found) {
   namespace col = topdown_colors;
   if (common::Status s = common::validate(config); !s.ok()) {
     return common::Error{"top-down picture: " + s.error().message};
@@ -180,6 +183,19 @@ common::Result<TopDownPicture> render_top_down(const Scene& scene,
     fill_disc(img, p, 0.08 / mpp, col::kRing[ring % 3]);
   }
 
+  const double found_radius = std::max(0.5, 0.5 * config.found_width_m / mpp);
+  for (const FoundObject& f : found) {
+    if (!(f.normalized_similarity >= config.found_min_normalized)) continue;
+    if (!f.box_min_m.allFinite() || !f.box_max_m.allFinite()) continue;
+    const Eigen::Vector2d a = view.to_px(f.box_min_m.head<2>());
+    const Eigen::Vector2d c = view.to_px(f.box_max_m.head<2>());
+    const std::vector<Eigen::Vector2d> corners = {a, {c.x(), a.y()}, c, {a.x(), c.y()}};
+    for (size_t e = 0; e < 4; ++e) {
+      fill_capsule(img, corners[e], corners[(e + 1) % 4], found_radius,
+                   [](double) { return col::kFound; });
+    }
+  }
+
   if (config.legend_height_px > 0) {
     const int y0 = view.map_height_px;
     const int x0 = std::min(8, img.width / 8), x1 = img.width - x0;
@@ -196,8 +212,10 @@ common::Status write_top_down_png(const std::string& path, const Scene& scene,
                                   std::span<const TargetObject> targets,
                                   std::span<const TrajectorySample> trajectory,
                                   std::span<const ThresholdMetrics> reach,
-                                  const TopDownConfig& config) {
-  common::Result<TopDownPicture> pic = render_top_down(scene, targets, trajectory, reach, config);
+                                  const TopDownConfig& config,
+                                  std::span<const FoundObject> found) {
+  common::Result<TopDownPicture> pic =
+      render_top_down(scene, targets, trajectory, reach, config, found);
   if (!pic.ok()) return pic.error();
   return write_png(path, pic->image);
 }

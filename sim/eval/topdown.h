@@ -8,7 +8,9 @@
 // Layers, bottom to top: background (white; task box very light grey), floor-plan
 // structure (kWall, kDoor and kWindow boxes projected to xy; kDoorFrame headers, floors and
 // ceilings are not drawn, so doorways show as gaps), object parts, relevant object footprints,
-// rings (largest threshold first), trajectory, start marker, first-reach markers.
+// rings (largest threshold first), trajectory, start marker, first-reach markers, and the
+// outlines of the object instances the explorer found (SAGE's semantic memory) with
+// normalised similarity >= found_min_normalized, as in the paper's Figure "qual".
 // Footprint of a box = convex hull of its 8 corners projected to xy. North (+y) is up.
 #pragma once
 
@@ -20,6 +22,7 @@
 
 #include "components/common/config.h"
 #include "components/common/result.h"
+#include "sim/eval/found.h"
 #include "sim/eval/metrics.h"
 #include "sim/eval/raster.h"
 #include "sim/scene/scene.h"
@@ -34,6 +37,8 @@ struct TopDownConfig {
   double ring_width_m = 0.03;
   std::vector<double> ring_thresholds_m = {1.0, 1.5};
   int legend_height_px = 16;  // 0 = no legend bar
+  double found_min_normalized = 0.5;  // found instances drawn from this normalised similarity
+  double found_width_m = 0.05;        // outline width of a found instance's box
 };
 void declare_config(TopDownConfig& c, common::ConfigDeclarer& d);
 
@@ -61,23 +66,26 @@ inline constexpr Rgb kObject{205, 205, 205};
 inline constexpr Rgb kRelevant{230, 60, 40};
 inline constexpr Rgb kStartOuter{0, 0, 0};
 inline constexpr Rgb kStartInner{0, 200, 80};
+inline constexpr Rgb kFound{30, 90, 230};  // outline of a found instance's box
 // Rings and first-reach markers, by threshold index (cycled).
 inline constexpr Rgb kRing[3] = {{230, 60, 40}, {245, 150, 60}, {200, 120, 200}};
 }  // namespace topdown_colors
 
-// `reach` (optional, e.g. MissionMetrics::thresholds) supplies the first-reach markers.
-// Errors: invalid config.
+// `reach` (optional, e.g. MissionMetrics::thresholds) supplies the first-reach markers;
+// `found` (optional) the explorer's instances. Errors: invalid config.
 common::Result<TopDownPicture> render_top_down(const Scene& scene,
                                                std::span<const TargetObject> targets,
                                                std::span<const TrajectorySample> trajectory,
                                                std::span<const ThresholdMetrics> reach,
-                                               const TopDownConfig& config = {});
+                                               const TopDownConfig& config = {},
+                                               std::span<const FoundObject> found = {});
 
 // render_top_down + write_png.
 common::Status write_top_down_png(const std::string& path, const Scene& scene,
                                   std::span<const TargetObject> targets,
                                   std::span<const TrajectorySample> trajectory,
                                   std::span<const ThresholdMetrics> reach,
-                                  const TopDownConfig& config = {});
+                                  const TopDownConfig& config = {},
+                                  std::span<const FoundObject> found = {});
 
 }  // namespace sage::sim::eval

@@ -93,6 +93,32 @@ TEST(EvalTopDown, LayersAndColours) {
   EXPECT_EQ(pic->image.at(8, 208), viridis(0.5 / 264.0));
 }
 
+TEST(EvalTopDown, FoundInstancesAboveHalfTheMaxAreOutlined) {
+  namespace col = topdown_colors;
+  const Scene scene = small_scene();
+  const std::vector<TargetObject> targets = relevant_targets(scene, {"Chair"});
+  // A found box around the chair (a little larger, as a voxel hull is) and a weak one on the
+  // sofa (below half the running max: not drawn).
+  const std::vector<FoundObject> found = {{{3.9, 1.9, 0.0}, {4.6, 2.6, 0.9}, 1.0},
+                                          {{0.5, 0.5, 0.0}, {1.5, 1.0, 0.8}, 0.49}};
+  auto pic = render_top_down(scene, targets, {}, {}, {}, found);
+  ASSERT_TRUE(pic.ok()) << pic.error().message;
+  auto px = [&](double x, double y) {
+    const Vector2d p = pic->view.to_px({x, y});
+    return pic->image.at(static_cast<int>(p.x()), static_cast<int>(p.y()));
+  };
+  EXPECT_EQ(px(3.9, 2.25), col::kFound);   // left edge of the found box
+  EXPECT_EQ(px(4.25, 2.6), col::kFound);   // top edge
+  EXPECT_EQ(px(4.25, 2.25), col::kRelevant);  // inside: the ground-truth footprint
+  EXPECT_EQ(px(0.5, 0.75), col::kObject);  // the sofa's weak instance is not drawn
+  TopDownConfig all;
+  all.found_min_normalized = 0.4;
+  auto pic2 = render_top_down(scene, targets, {}, {}, all, found);
+  ASSERT_TRUE(pic2.ok());
+  const Vector2d p = pic2->view.to_px({0.5, 0.75});
+  EXPECT_EQ(pic2->image.at(static_cast<int>(p.x()), static_cast<int>(p.y())), col::kFound);
+}
+
 TEST(EvalTopDown, WritesAndDecodesPng) {
   const Scene scene = small_scene();
   const std::vector<TargetObject> targets = relevant_targets(scene, {"Chair"});

@@ -1,10 +1,14 @@
 // sage-eval: batch evaluation. Runs scenes x queries x planners x trials as
 // lockstep missions through the real processes (sage-sim + the planner), each on a
 // private DDS domain + tag, and writes the runs + summary JSON, the paper's table
-// (Markdown) and a top-down picture per run.
+// (Markdown), a top-down picture per run and, for sage / semantics, the object instances
+// the explorer found matched to the ground truth (<name>_objects.md).
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
+#include <mutex>
+#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -26,23 +30,37 @@ headings, through the real processes over DDS, and scores them as the paper does
   --scene S        scene spec (repeatable): builtin:<name> | gen:<seed> | procthor:<file>[,assets=<db>]
   --query Q        text query (repeatable), e.g. chair
   --targets A,B    explicit target categories for every query (default: from the query)
-  --planner P      falcon | scripted (repeatable); sage | semantics arrive with issue 6/7.
-                   falcon = sage-explorer (the FALCON planner); scripted = a seeded room tour
-                   that reads the scene (the evaluator's test driver, not an explorer)
+  --planner P      sage | falcon | semantics | scripted (repeatable; default falcon).
+                   sage / semantics = sage-explorer with sage-clip-server --backend oracle
+                   (SIMULATED perception, docs/clip.md) in lockstep; falcon = sage-explorer's
+                   FALCON planner; scripted = a seeded room tour that reads the scene (the
+                   evaluator's test driver, not an explorer). falcon and scripted ignore the
+                   query: they fly once per scene and trial, scored for every query.
   --trials N       trials per combination (1); trial k uses seed K + k
+  --jobs N         missions run at once (1); each is its own set of processes on a private
+                   DDS domain + tag, so results do not depend on N
   --seed K         base seed (0)
   --max-mission-s  time limit per mission (600)
-  --out FILE.json  results (runs + summary); the table goes to FILE.md, pictures to FILE_pictures/
+  --explorer-config FILE  sage-explorer YAML (ExplorerConfig) for every explorer mission
+                   (default: its built-in values), e.g. for ablations
+  --out FILE.json  results (runs + summary); the table goes to FILE.md, pictures to FILE_pictures/,
+                   each mission's result to FILE_runs/<mission>.json as it finishes
+  --resume         reuse the results in FILE_runs/ from an earlier (interrupted) run with the
+                   same arguments; only the missing missions fly
+  --report-only    with --resume: fly nothing, tabulate the results there are (and say how
+                   many missions are missing)
 Determinism: the same arguments give the same JSON except wall-clock fields (wall_s, replan_ms).
 )";
 
 struct PlannerProcess {
   std::string binary, node;
+  bool semantic = false;  // needs the CLIP server (and the query)
 };
 
 std::optional<PlannerProcess> planner_process(const std::string& p) {
   if (p == "scripted") return PlannerProcess{"sage-scripted-planner", "sage-scripted-planner"};
-  if (p == "falcon") return PlannerProcess{"sage-explorer", "sage-explorer"};
+  if (p == "falcon") return PlannerProcess{"sage-explorer", "sage-explorer", false};
+  if (p == "sage" || p == "semantics") return PlannerProcess{"sage-explorer", "sage-explorer", true};
   return std::nullopt;
 }
 
@@ -84,8 +102,11 @@ int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
   auto log = common::logger("sage-eval");
   std::vector<std::string> scenes, queries, planners;
-  std::string targets, out = "eval/run.json", max_mission_s = "600";
+  std::string targets, out = "eval/run.json", max_mission_s = "600", explorer_config;
   int trials = 1;
+  int jobs_n = 1;
+  bool resume = false;
+  bool report_only = false;
   uint64_t seed = 0;
   try {
     for (common::ArgCursor a(args); a.next();) {
@@ -102,6 +123,18 @@ int main(int argc, char** argv) {
         targets = a.value();
       } else if (a.is("--trials")) {
         trials = std::stoi(a.value());
+      } else if (a.is("--explorer-config")) {
+        explorer_config = a.value();
+        if (!std::filesystem::exists(explorer_config)) {
+          throw std::invalid_argument("--explorer-config: no file " + explorer_config);
+        }
+        explorer_config = std::filesystem::absolute(explorer_config).string();
+      } else if (a.is("--resume")) {
+        resume = true;
+      } else if (a.is("--report-only")) {
+        report_only = true;
+      } else if (a.is("--jobs")) {
+        jobs_n = std::stoi(a.value());
       } else if (a.is("--seed")) {
         seed = std::stoull(a.value());
       } else if (a.is("--max-mission-s")) {
@@ -116,11 +149,12 @@ int main(int argc, char** argv) {
     if (queries.empty()) queries.push_back("chair");
     if (planners.empty()) planners.push_back("falcon");
     if (trials < 1) throw std::invalid_argument("--trials must be >= 1");
+    if (jobs_n < 1 || jobs_n > 64) throw std::invalid_argument("--jobs must be in 1..64");
+    if (report_only && !resume) throw std::invalid_argument("--report-only needs --resume");
     for (const auto& p : planners) {
       if (!planner_process(p)) {
-        throw std::invalid_argument("planner '" + p +
-                                    "' is not built yet (sage, semantics: "
-                                    "issue 6/7); available: falcon, scripted");
+        throw std::invalid_argument("unknown planner '" + p +
+                                    "' (sage, falcon, semantics, scripted)");
       }
     }
     const std::string bin = self_bin_dir();
@@ -128,82 +162,178 @@ int main(int argc, char** argv) {
     const std::filesystem::path pictures =
         out_path.parent_path() / (out_path.stem().string() + "_pictures");
     std::filesystem::create_directories(pictures);
-    const auto work = std::filesystem::temp_directory_path() /
-                      ("sage-eval-" + std::to_string(getpid()));
-    std::filesystem::create_directories(work);
+    const std::filesystem::path run_dir =
+        out_path.parent_path() / (out_path.stem().string() + "_runs");
+    std::filesystem::create_directories(run_dir);
 
-    std::vector<sim::eval::RunResult> runs;
-    const int total = static_cast<int>(scenes.size() * queries.size() * planners.size()) * trials;
-    int done = 0;
-    const auto t_all = std::chrono::steady_clock::now();
-    for (const auto& scene : scenes) {
-      for (const auto& query : queries) {
+    // One job per mission. Query-agnostic planners (falcon, scripted) fly once per scene and
+    // trial; their trajectory is scored for every query (as the paper reuses FALCON's runs).
+    struct Job {
+      std::string scene, planner, query;
+      std::vector<std::string> score_queries;
+      int trial = 0;
+      std::string name;
+    };
+    // Trial-major order: an interrupted run has every combination at its first trials.
+    std::vector<Job> jobs;
+    for (int trial = 0; trial < trials; ++trial) {
+      for (const auto& scene : scenes) {
         for (const auto& planner : planners) {
-          for (int trial = 0; trial < trials; ++trial) {
-            const uint64_t s = seed + static_cast<uint64_t>(trial);
-            const std::string name = sanitize(scene + "_" + query + "_" + planner + "_" +
-                                              std::to_string(trial));
-            const auto result_file = work / (name + ".json");
-            const auto picture = pictures / (name + ".png");
-            const auto pp = *planner_process(planner);
-            testing::ProcessGroup group(testing::DdsTestEnv::make_private("eval_" + name));
-            std::vector<std::string> sim_args{
-                "--scene", scene, "--query", query, "--planner", planner,
-                "--trial", std::to_string(trial), "--seed", std::to_string(s),
-                "--lockstep", "--require", pp.node, "--max-mission-s", max_mission_s,
-                "--result-out", result_file.string(), "--picture", picture.string()};
-            if (!targets.empty()) {
-              sim_args.push_back("--targets");
-              sim_args.push_back(targets);
-            }
-            auto& simp = group.start(bin + "/sage-sim", sim_args);
-            auto& plan = group.start(bin + "/" + pp.binary,
-                                     planner_args(planner, scene, query, name, s));
-            const auto t0 = std::chrono::steady_clock::now();
-            auto r = simp.wait(std::chrono::seconds(static_cast<int>(std::stod(max_mission_s)) * 3 + 120));
-            plan.terminate();
-            if (!r || r->exit_code != 0) {
-              log->error("{}: sage-sim failed (exit {}):\n{}", name, r ? r->exit_code : -1,
-                         simp.stderr_text());
-              return 1;
-            }
-            std::ifstream f(result_file);
-            std::stringstream ss;
-            ss << f.rdbuf();
-            auto parsed = sim::eval::parse_runs_json(ss.str());
-            if (!parsed.ok() || parsed->size() != 1) {
-              log->error("{}: cannot read the run result: {}", name,
-                         parsed.ok() ? "not one run" : parsed.error().message);
-              return 1;
-            }
-            const auto& run = parsed->front();
-            runs.push_back(run);
-            ++done;
-            const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            std::string reach;
-            for (const auto& t : run.thresholds) {
-              reach += " " + sim::eval::threshold_key(t.threshold_m) + " m: " +
-                       std::to_string(t.reached) + "/" + std::to_string(run.total) + ";";
-            }
-            log->info("[{}/{}] {} '{}' {} trial {}: {}, {:.1f} s, {:.1f} m, {} collisions,{} "
-                      "wall {:.1f} s ({:.1f}x real time)",
-                      done, total, scene, query, planner, trial,
-                      run.completed ? "completed" : "NOT completed", run.duration_s, run.path_m,
-                      run.collisions, reach, wall, wall > 0 ? run.duration_s / wall : 0.0);
+          const bool agnostic = !planner_process(planner)->semantic;
+          for (size_t qi = 0; qi < queries.size(); ++qi) {
+            if (agnostic && qi > 0) continue;
+            Job j{scene, planner, queries[qi], {}, trial, ""};
+            if (agnostic) j.score_queries.assign(queries.begin() + 1, queries.end());
+            j.name = sanitize(scene + "_" + (agnostic ? std::string("any") : queries[qi]) + "_" +
+                              planner + "_" + std::to_string(trial));
+            jobs.push_back(std::move(j));
           }
         }
       }
     }
+    const int total = static_cast<int>(jobs.size());
+    log->info("{} missions ({} scenes, {} queries, {} planners, {} trials; falcon / scripted "
+              "reused across queries), {} at a time",
+              total, scenes.size(), queries.size(), planners.size(), trials, jobs_n);
+    std::vector<std::vector<sim::eval::RunResult>> job_runs(jobs.size());
+    std::vector<std::string> job_errors(jobs.size());
+    std::mutex mu;
+    int done = 0;
+    int missing = 0;
+    std::atomic<size_t> next{0};
+    const auto t_all = std::chrono::steady_clock::now();
+    auto run_job = [&](size_t ji) {
+      const Job& j = jobs[ji];
+      const uint64_t s = seed + static_cast<uint64_t>(j.trial);
+      const auto result_file = run_dir / (j.name + ".json");
+      if (resume && std::filesystem::exists(result_file)) {
+        std::ifstream f(result_file);
+        std::stringstream ss;
+        ss << f.rdbuf();
+        auto parsed = sim::eval::parse_runs_json(ss.str());
+        if (parsed.ok() && parsed->size() == 1 + j.score_queries.size()) {
+          std::lock_guard lk(mu);
+          job_runs[ji] = *parsed;
+          ++done;
+          log->info("[{}/{}] {}: from {}", done, total, j.name, result_file.string());
+          return;
+        }
+        log->warn("{}: unreadable earlier result, flying it again", result_file.string());
+      }
+      if (report_only) {
+        std::lock_guard lk(mu);
+        ++missing;
+        return;
+      }
+      const auto picture = pictures / (j.name + ".png");
+      const auto pp = *planner_process(j.planner);
+      testing::ProcessGroup group(testing::DdsTestEnv::make_private("eval_" + j.name));
+      std::vector<std::string> sim_args{
+          "--scene", j.scene, "--query", j.query, "--planner", j.planner,
+          "--trial", std::to_string(j.trial), "--seed", std::to_string(s),
+          "--lockstep", "--require", pp.node, "--max-mission-s", max_mission_s,
+          "--result-out", result_file.string(), "--picture", picture.string()};
+      for (const auto& q : j.score_queries) {
+        sim_args.push_back("--score-query");
+        sim_args.push_back(q);
+      }
+      if (!targets.empty()) {
+        sim_args.push_back("--targets");
+        sim_args.push_back(targets);
+      }
+      if (pp.semantic) {
+        sim_args.push_back("--objects-out");
+        sim_args.push_back((pictures / (j.name + "_objects.md")).string());
+        // SIMULATED perception: the oracle encoder (docs/clip.md), in lockstep.
+        sim_args.push_back("--require");
+        sim_args.push_back("sage-clip-server");
+        group.start(bin + "/sage-clip-server", {"--backend", "oracle", "--lockstep"});
+      }
+      auto& simp = group.start(bin + "/sage-sim", sim_args);
+      auto pargs = planner_args(j.planner, j.scene, j.query, j.name, s);
+      if (!explorer_config.empty() && pp.binary == "sage-explorer") {
+        pargs.push_back("--config");
+        pargs.push_back(explorer_config);
+      }
+      auto& plan = group.start(bin + "/" + pp.binary, pargs);
+      const auto t0 = std::chrono::steady_clock::now();
+      auto r = simp.wait(std::chrono::seconds(static_cast<int>(std::stod(max_mission_s)) * 3 + 120));
+      plan.terminate();
+      if (!r || r->exit_code != 0) {
+        job_errors[ji] = j.name + ": sage-sim failed (exit " + std::to_string(r ? r->exit_code : -1) +
+                         "):\n" + simp.stderr_text() + "\n" + pp.binary + ":\n" + plan.stderr_text();
+        return;
+      }
+      std::ifstream f(result_file);
+      std::stringstream ss;
+      ss << f.rdbuf();
+      auto parsed = sim::eval::parse_runs_json(ss.str());
+      if (!parsed.ok() || parsed->size() != 1 + j.score_queries.size()) {
+        job_errors[ji] = j.name + ": cannot read the run result: " +
+                         (parsed.ok() ? "wrong number of runs" : parsed.error().message);
+        return;
+      }
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::lock_guard lk(mu);
+      job_runs[ji] = *parsed;
+      ++done;
+      for (const auto& run : *parsed) {
+        std::string reach;
+        for (const auto& t : run.thresholds) {
+          reach += " " + sim::eval::threshold_key(t.threshold_m) + " m: " +
+                   std::to_string(t.reached) + "/" + std::to_string(run.total) + ";";
+        }
+        log->info("[{}/{}] {} '{}' {} trial {}: {}, {:.1f} s, {:.1f} m, {} collisions,{} "
+                  "wall {:.1f} s ({:.1f}x real time)",
+                  done, total, j.scene, run.query, j.planner, j.trial,
+                  run.completed ? "completed" : "NOT completed", run.duration_s, run.path_m,
+                  run.collisions, reach, wall, wall > 0 ? run.duration_s / wall : 0.0);
+      }
+    };
+    std::vector<std::thread> workers;
+    for (int w = 0; w < jobs_n; ++w) {
+      workers.emplace_back([&] {
+        for (size_t ji = next++; ji < jobs.size(); ji = next++) {
+          bool failed = false;
+          {
+            std::lock_guard lk(mu);
+            for (const auto& e : job_errors) failed = failed || !e.empty();
+          }
+          if (failed) return;  // stop early: the evaluation fails as a whole
+          try {
+            run_job(ji);
+          } catch (const std::exception& e) {
+            std::lock_guard lk(mu);
+            job_errors[ji] = jobs[ji].name + ": " + e.what();
+          }
+        }
+      });
+    }
+    for (auto& w : workers) w.join();
+    for (const auto& e : job_errors) {
+      if (!e.empty()) {
+        log->error("{}", e);
+        return 1;
+      }
+    }
+    std::vector<sim::eval::RunResult> runs;
+    for (auto& jr : job_runs) runs.insert(runs.end(), jr.begin(), jr.end());
     if (auto st = sim::eval::write_results_json(out, runs); !st.ok()) {
       log->error("{}", st.error().message);
       return 1;
     }
     const auto summary = sim::eval::summarize(runs);
-    const std::string table =
+    std::string table =
         sim::eval::markdown_table(summary) + "\n" + sim::eval::coverage_table(summary);
+    if (const std::string pw = sim::eval::pairwise_table(summary, "sage"); !pw.empty()) {
+      table += "\n" + pw;
+    }
+    if (missing > 0) {
+      table += "\n" + std::to_string(missing) + " of " + std::to_string(total) +
+               " missions missing (--report-only): the table covers the others.\n";
+    }
     const auto md = out_path.parent_path() / (out_path.stem().string() + ".md");
     std::ofstream(md) << table;
-    std::filesystem::remove_all(work);
     std::cout << table << "\n";
     log->info("{} runs in {:.1f} s; wrote {}, {} and {}/", runs.size(),
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t_all).count(), out,

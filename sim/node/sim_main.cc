@@ -21,6 +21,8 @@ FINISHED/STOPPED/FAILED or at the time limit; then scores the mission.
   --seed N              start pose, heading and sensor noise (0)
   --trial N             recorded in the result (0)
   --query Q             the query whose relevant objects are scored (chair)
+  --score-query Q       also score the trajectory for query Q (repeatable; for query-agnostic
+                        planners: the result file then has one run per query)
   --targets A,B         explicit target categories (override the query)
   --planner NAME        recorded in the result (scripted)
   --lockstep            advance only when every consumer acked the frame
@@ -29,7 +31,9 @@ FINISHED/STOPPED/FAILED or at the time limit; then scores the mission.
   --max-mission-s S     time limit (600)
   --config FILE.yaml    SimConfig (keys: see the start-up printout)
   --result-out FILE     write the run result JSON
-  --picture FILE.png    write the top-down picture
+  --picture FILE.png    write the top-down picture (with the explorer's object instances
+                        at >= 0.5 of the running max, when it publishes them)
+  --objects-out FILE.md write the explorer's object instances matched to the ground truth
   --color-jpeg Q        also publish colour frames as JPEG (quality Q, 1..100) on
                         rt/sage/camera/color/compressed
   --domain/--tag/--dds-config   DDS settings (else SAGE_DDS_* environment)
@@ -57,6 +61,8 @@ int main(int argc, char** argv) {
         o.trial = std::stoi(a.value());
       } else if (a.is("--query")) {
         o.query = a.value();
+      } else if (a.is("--score-query")) {
+        o.score_queries.push_back(a.value());
       } else if (a.is("--targets")) {
         std::stringstream ss(a.value());
         for (std::string t; std::getline(ss, t, ',');) {
@@ -79,6 +85,8 @@ int main(int argc, char** argv) {
         o.sim = c.value();
       } else if (a.is("--result-out")) {
         o.result_out = a.value();
+      } else if (a.is("--objects-out")) {
+        o.objects_out = a.value();
       } else if (a.is("--picture")) {
         o.picture_out = a.value();
       } else if (a.is("--color-jpeg")) {

@@ -173,6 +173,28 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
   transport::Reader<sage_msgs_msg_dds__MissionStatus_> status_r(p, t::kMissionStatus);
   transport::Reader<sage_msgs_msg_dds__Heartbeat_> hb_r(p, t::kLockstepHeartbeat);
   transport::Reader<sage_msgs_msg_dds__Ack_> ack_r(p, t::kLockstepAck);
+  // The explorer's object instances (sage / semantics), for the picture.
+  transport::Reader<sage_msgs_msg_dds__ObjectInstances_> objects_r(p, t::kObjects);
+  std::vector<eval::FoundObject> found;
+  std::optional<common::Time> found_stamp;
+  auto take_objects = [&] {
+    objects_r.take([&](const sage_msgs_msg_dds__ObjectInstances_& m, const dds_sample_info_t&) {
+      found.clear();
+      for (const auto& inst : transport::view(m.instances)) {
+        eval::FoundObject f;
+        f.box_min_m = {inst.box_min.x, inst.box_min.y, inst.box_min.z};
+        f.box_max_m = {inst.box_max.x, inst.box_max.y, inst.box_max.z};
+        f.normalized_similarity = inst.similarity_normalized;
+        f.id = inst.id;
+        f.similarity = inst.similarity;
+        f.voxel_count = inst.voxel_count;
+        f.reached_1m = inst.reached_1m;
+        f.reached_1_5m = inst.reached_1_5m;
+        found.push_back(f);
+      }
+      found_stamp = transport::from_msg(m.header.stamp);
+    });
+  };
   transport::WaitSet ws(p);
   for (auto* r : {&traj_r.raw(), &setpoint_r.raw(), &status_r.raw(), &hb_r.raw(), &ack_r.raw()}) {
     ws.attach(*r, 0);
@@ -387,6 +409,31 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
     }
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  // The explorer writes its final object instances as it ends: wait briefly for them.
+  if (objects_r.raw().matched_writers() > 0) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    do {
+      take_objects();
+      if (found_stamp && *found_stamp >= end.at) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    } while (std::chrono::steady_clock::now() < until);
+    const eval::FoundReport report = eval::match_found(scene.value(), targets, found);
+    log->info("explorer reported {} object instances, {} at >= 0.5 of the running max ({} on a "
+              "target); {} of {} targets found",
+              found.size(), report.strong, report.strong_on_targets, report.targets_found,
+              report.targets);
+    if (!o.objects_out.empty()) {
+      std::ofstream f(o.objects_out);
+      f << "Object instances reported by the explorer for '" << o.query << "' on "
+        << o.scene_spec << " (normalised similarity >= 0.5), matched to the ground truth:\n\n"
+        << eval::found_table(found, report);
+      if (!f) {
+        log->error("cannot write {}", o.objects_out);
+        return 4;
+      }
+      log->info("wrote {}", o.objects_out);
+    }
+  }
   log->info("mission ended: {} (sim {:.2f} s, wall {:.2f} s)", end.why,
             (end.at - Simulator::epoch()).seconds(), wall_s);
 
@@ -411,10 +458,31 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
     return 4;
   }
   for (const auto& c : sim.vehicle().collisions()) log->warn("collision: {}", to_string(c));
-  auto run = eval::make_run_result(o.scene_spec, o.query, o.planner, o.trial, o.seed,
-                                   metrics.value());
+  std::vector<eval::RunResult> runs{
+      eval::make_run_result(o.scene_spec, o.query, o.planner, o.trial, o.seed, metrics.value())};
+  // A query-agnostic planner's trajectory scored for further queries (the paper reuses
+  // FALCON's runs for every query of a scene).
+  for (const std::string& q : o.score_queries) {
+    auto cats = o.targets.empty()
+                    ? common::Result<std::set<std::string>>(
+                          CategoryTable::default_table().relevant_categories(q))
+                    : CategoryTable::default_table().relevant_categories(
+                          q, std::vector<std::string>(o.targets.begin(), o.targets.end()));
+    if (!cats.ok()) {
+      log->error("{}", cats.error().message);
+      return 2;
+    }
+    eval::MissionInputs in_q = in;
+    in_q.targets = eval::relevant_targets(scene.value(), cats.value());
+    auto m = eval::compute_mission_metrics(in_q);
+    if (!m.ok()) {
+      log->error("metrics ('{}'): {}", q, m.error().message);
+      return 4;
+    }
+    runs.push_back(eval::make_run_result(o.scene_spec, q, o.planner, o.trial, o.seed, m.value()));
+  }
   if (!o.result_out.empty()) {
-    if (auto s = eval::write_results_json(o.result_out, {run}); !s.ok()) {
+    if (auto s = eval::write_results_json(o.result_out, runs); !s.ok()) {
       log->error("{}", s.error().message);
       return 4;
     }
@@ -422,7 +490,7 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
   }
   if (!o.picture_out.empty()) {
     if (auto s = eval::write_top_down_png(o.picture_out, scene.value(), targets, in.trajectory,
-                                          metrics->thresholds);
+                                          metrics->thresholds, {}, found);
         !s.ok()) {
       log->error("{}", s.error().message);
       return 4;

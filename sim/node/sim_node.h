@@ -19,12 +19,16 @@ struct SimNodeOptions {
   uint64_t seed = 0;
   int32_t trial = 0;
   std::string query = "chair";
+  // Also score the trajectory for these queries (query-agnostic planners: one run, a result
+  // per query; the explorer only ever got `query`).
+  std::vector<std::string> score_queries;
   std::vector<std::string> targets;  // explicit target categories (override the query)
   std::string planner = "scripted";  // recorded in the result
   bool lockstep = false;
   double realtime_factor = 1.0;      // real-time mode: sim seconds per wall second
   std::string result_out;            // run JSON (empty = none)
   std::string picture_out;           // top-down PNG (empty = none)
+  std::string objects_out;           // the explorer's object instances vs ground truth (Markdown)
   // Also publish each colour frame as JPEG on rt/sage/camera/color/compressed, at this
   // quality (1..100); 0 = off. (The link a real drone uses for its colour stream.)
   int color_jpeg_quality = 0;

@@ -1,5 +1,5 @@
 // sage-explorer as a process: driven by sage-mission over DDS, alone (commands, refusals,
-// stop) and against the lockstep simulator (a whole FALCON mission started from the CLI,
+// stop), with sage-clip-server (SAGE query and SET_QUERY) and against the lockstep simulator (a whole FALCON mission started from the CLI,
 // the map written as an OctoMap .bt that loads back).
 #include <filesystem>
 #include <fstream>
@@ -47,17 +47,16 @@ TEST(ExplorerProcess, CommandsRefusalsAndStop) {
   auto& ex = g.start("sage-explorer", {});
   ASSERT_TRUE(ex.wait_for_output("waiting for a START command", std::chrono::seconds(20)))
       << ex.stderr_text();
-  // A planner this build does not have: refused, logged once, the explorer keeps running.
-  EXPECT_EQ(run(g, {"start", "--query", "chair", "--planner", "sage", "--id", "bad",
-                    "--timeout-s", "10"}),
-            0);
-  ASSERT_TRUE(ex.wait_for_output("START refused", std::chrono::seconds(20))) << ex.stderr_text();
-  EXPECT_EQ(status(g)["state"], 0);  // IDLE
   // A valid mission without sensors waits in INIT; STOP ends it.
   EXPECT_EQ(run(g, {"start", "--query", "chair", "--planner", "falcon", "--id", "m1", "--box",
                     "0,0,0,6,6,3", "--timeout-s", "10"}),
             0);
   ASSERT_TRUE(ex.wait_for_output("mission 'm1' started", std::chrono::seconds(20)));
+  // A second START while m1 runs: refused, logged once, m1 goes on.
+  EXPECT_EQ(run(g, {"start", "--query", "chair", "--planner", "sage", "--id", "m2", "--box",
+                    "0,0,0,6,6,3", "--timeout-s", "10"}),
+            0);
+  ASSERT_TRUE(ex.wait_for_output("START refused", std::chrono::seconds(20))) << ex.stderr_text();
   auto s = status(g);
   EXPECT_EQ(s["mission_id"], "m1");
   EXPECT_EQ(s["planner"], "falcon");
@@ -126,6 +125,30 @@ namespace {
 
 // Real time (no lockstep): the explorer flies the simulator on the wall clock. Timing varies
 // between runs, so only the behaviour is checked: it plans, moves, does not collide.
+// A SAGE mission asks sage-clip-server (oracle, real time) for the query's embedding; SET_QUERY
+// (sage-mission query) asks again and the explorer takes the new one.
+TEST(ExplorerProcess, SageMissionAsksTheClipServerAndChangesQuery) {
+  ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  auto& clip = g.start("sage-clip-server", {"--backend", "oracle"});
+  auto& ex = g.start("sage-explorer", {});
+  ASSERT_TRUE(ex.wait_for_output("waiting for a START command", std::chrono::seconds(20)))
+      << ex.stderr_text();
+  EXPECT_EQ(run(g, {"start", "--query", "chair", "--planner", "sage", "--id", "s1", "--box",
+                    "0,0,0,6,6,3", "--timeout-s", "10"}),
+            0);
+  ASSERT_TRUE(ex.wait_for_output("query embedding for 'chair'", std::chrono::seconds(30)))
+      << ex.stderr_text() << clip.stderr_text();
+  auto s = status(g);
+  EXPECT_EQ(s["planner"], "sage");
+  EXPECT_EQ(s["state"], 1) << s.dump();  // INIT: no sensors yet
+  EXPECT_EQ(run(g, {"query", "television", "--timeout-s", "10"}), 0);
+  ASSERT_TRUE(ex.wait_for_output("query embedding for 'television'", std::chrono::seconds(30)))
+      << ex.stderr_text() << clip.stderr_text();
+  EXPECT_EQ(status(g)["query"], "television");
+  EXPECT_EQ(run(g, {"stop", "--id", "s1", "--timeout-s", "10"}), 0);
+  ASSERT_TRUE(ex.wait_for_output("STOPPED", std::chrono::seconds(20))) << ex.stderr_text();
+}
+
 TEST(ExplorerProcess, RealTimeModeFlies) {
   ProcessGroup g(DdsTestEnv::make_private(test_name()));
   const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());

@@ -1,6 +1,6 @@
 // End to end: sage-eval runs lockstep missions through the real processes
-// (sage-sim + sage-explorer, or + sage-scripted-planner, over DDS) and writes the paper's
-// metrics.
+// (sage-sim + sage-explorer [+ sage-clip-server for SAGE], or + sage-scripted-planner, over
+// DDS) and writes the paper's metrics.
 // The same arguments must give the same JSON, apart from wall-clock fields.
 #include <filesystem>
 #include <fstream>
@@ -21,9 +21,11 @@ std::string test_name() {
 }
 
 nlohmann::json run_eval(ProcessGroup& g, const std::string& scene, const std::string& planner,
-                        const std::string& out) {
-  auto& p = g.start("sage-eval", {"--scene", scene, "--query", "chair", "--planner", planner,
-                                  "--trials", "1", "--seed", "4", "--out", out});
+                        const std::string& out, const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> args{"--scene", scene, "--query", "chair", "--planner", planner,
+                                "--trials", "1", "--seed", "4", "--out", out};
+  args.insert(args.end(), extra.begin(), extra.end());
+  auto& p = g.start("sage-eval", args);
   auto r = p.wait(std::chrono::minutes(10));
   EXPECT_TRUE(r.has_value());
   EXPECT_EQ(r ? r->exit_code : -1, 0) << p.stderr_text();
@@ -86,13 +88,68 @@ TEST(SimEval, FalconMissionOnAProcthorHouseCoversItAndIsDeterministic) {
   check_twice("procthor:" + house + ",assets=" + data + "/procthor/asset-database.json", "falcon");
 }
 
+TEST(SimEval, QueryAgnosticPlannersFlyOnceAndAreScoredForEveryQuery) {
+  ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
+  std::filesystem::create_directories(dir);
+  const auto j = run_eval(g, "builtin:apartment", "scripted", (dir / "q.json").string(),
+                          {"--query", "tv", "--max-mission-s", "40"});
+  ASSERT_EQ(j["runs"].size(), 2u) << j.dump(2);
+  const auto& a = j["runs"][0];
+  const auto& b = j["runs"][1];
+  EXPECT_EQ(a["query"], "chair");
+  EXPECT_EQ(b["query"], "tv");
+  EXPECT_EQ(a["path_m"], b["path_m"]);  // one flight
+  EXPECT_EQ(a["duration_s"], b["duration_s"]);
+  EXPECT_EQ(a["total"], 4) << a.dump();  // the apartment's four chairs
+  EXPECT_EQ(b["total"], 1) << b.dump();  // and its television
+  // --resume: the finished mission is read back, not flown again.
+  const auto again = run_eval(g, "builtin:apartment", "scripted", (dir / "q.json").string(),
+                              {"--query", "tv", "--max-mission-s", "40", "--resume"});
+  EXPECT_EQ(again["runs"], j["runs"]);
+  std::filesystem::remove_all(dir);
+}
+
+// SAGE through every process (sage-sim, sage-clip-server with the oracle, sage-explorer), in
+// lockstep: the same mission twice, and the explorer's object instances matched to the
+// ground truth. Cut at 30 s of mission time to keep the suite short.
+TEST(SimEval, SageMissionIsDeterministicAndReportsItsObjects) {
+  ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
+  std::filesystem::create_directories(dir);
+  const std::vector<std::string> cut{"--max-mission-s", "30"};
+  const auto a = run_eval(g, "builtin:apartment", "sage", (dir / "a.json").string(), cut);
+  const auto b = run_eval(g, "builtin:apartment", "sage", (dir / "b.json").string(), cut);
+  ASSERT_EQ(a["runs"].size(), 1u) << a.dump(2);
+  const auto& run = a["runs"][0];
+  EXPECT_EQ(run["planner"], "sage");
+  EXPECT_EQ(run["collisions"], 0) << run.dump();
+  EXPECT_GT(run["path_m"].get<double>(), 5.0) << run.dump();
+  EXPECT_EQ(without_wall_clock(a), without_wall_clock(b)) << a.dump(2) << "\n---\n" << b.dump(2);
+  std::ifstream f(dir / "a_pictures" / "builtin_apartment_chair_sage_0_objects.md");
+  ASSERT_TRUE(f.good());
+  std::stringstream ss;
+  ss << f.rdbuf();
+  const std::string objects = ss.str();
+  EXPECT_NE(objects.find("| Id | Sim. | Norm."), std::string::npos) << objects;
+  EXPECT_NE(objects.find("targets found."), std::string::npos) << objects;
+  // Strong instances lie on real objects (the oracle's categories related to a chair are
+  // already in the first 30 s): some row names a ground-truth object with its id.
+  EXPECT_NE(objects.find(" #"), std::string::npos) << objects;
+  std::ifstream fb(dir / "b_pictures" / "builtin_apartment_chair_sage_0_objects.md");
+  std::stringstream sb;
+  sb << fb.rdbuf();
+  EXPECT_EQ(objects, sb.str());
+  std::filesystem::remove_all(dir);
+}
+
 TEST(SimEval, UnknownPlannerAndSceneAreClearErrors) {
   ProcessGroup g(DdsTestEnv::make_private(test_name()));
-  auto& p = g.start("sage-eval", {"--planner", "sage", "--out", "/tmp/never.json"});
+  auto& p = g.start("sage-eval", {"--planner", "astar", "--out", "/tmp/never.json"});
   auto r = p.wait(std::chrono::seconds(20));
   ASSERT_TRUE(r.has_value());
   EXPECT_EQ(r->exit_code, 2);
-  EXPECT_NE(p.stderr_text().find("not built yet"), std::string::npos) << p.stderr_text();
+  EXPECT_NE(p.stderr_text().find("unknown planner 'astar'"), std::string::npos) << p.stderr_text();
   auto& s = g.start("sage-sim", {"--scene", "builtin:nowhere"});
   r = s.wait(std::chrono::seconds(20));
   ASSERT_TRUE(r.has_value());
