@@ -20,7 +20,7 @@ SAGE — Semantic-Aware Guided Exploration (language-conditioned drone explorati
 
 usage: ./sage <verb> [options]        ./sage <verb> --help for details
 
-  demo       one simulated mission over DDS: metrics table + top-down picture (builds first)
+  demo       one simulated SAGE mission over DDS: metrics, objects found, top-down picture
   test       install, build and run every test (what CI runs)
   eval       batch evaluation: scenes x queries x planners x trials (lockstep, JSON + table)
   bench      performance benchmarks: transport, render, mapping, planning, tsp, sop
@@ -141,22 +141,25 @@ cmd_demo() {
   case "${1:-}" in -h|--help)
     cat <<EOF
 usage: ./sage demo [--scene SPEC] [--query Q] [--planner P] [--seed K] [--transport]
-Builds if needed, then runs one simulated mission as separate processes over
-DDS on a private domain, in lockstep: sage-sim renders the house and flies the
-vehicle, sage-explorer maps it and plans FALCON coverage paths until no frontier
-is left, and the evaluator prints the paper's metrics table, the coverage table
-and writes a top-down picture (build/demo/run_pictures/*.png). The query scores
-the relevant objects (default chair); the falcon planner does not use it.
+Builds if needed, then runs one simulated SAGE mission as separate processes
+over DDS on a private domain, in lockstep: sage-sim renders the house and flies
+the vehicle, sage-clip-server embeds its colour frames with the oracle encoder
+(SIMULATED perception: ground-truth instances, docs/clip.md), and sage-explorer
+maps the house, steers by CLIP similarity to the query (default chair) and plans
+until no frontier is left. Then the evaluator prints the paper's metrics table,
+the coverage table, the objects the explorer found matched to the ground truth,
+and writes a top-down picture with them (build/demo/run_pictures/*.png).
   --scene SPEC   builtin:apartment (default) | builtin:house | builtin:office | gen:<seed> |
                  procthor:<house.json>[,assets=<db.json>]
-  --planner P    falcon (default) | scripted (a seeded room tour, the evaluator's test
-                 driver); sage | semantics arrive with issue 6/7
+  --planner P    sage (default) | falcon (geometric, ignores the query) | semantics (the
+                 paper's similarity-only ablation) | scripted (a seeded room tour, the
+                 evaluator's test driver)
   --transport    instead, the transport demo: synthetic depth + odometry between
                  processes, checked bit-exact, malformed inputs rejected, topic echo
 EOF
     return;;
   esac
-  local scene="builtin:apartment" query="chair" seed=1 transport=0 planner=falcon
+  local scene="builtin:apartment" query="chair" seed=1 transport=0 planner=sage
   while [ $# -gt 0 ]; do
     case "$1" in
       --scene) scene="${2:?--scene needs a value}"; shift 2;;
@@ -170,14 +173,22 @@ EOF
   if [ $transport = 1 ]; then demo_transport; return; fi
   need_bin sage-eval
   say "demo: one lockstep mission on $scene, query '$query', planner $planner;"
-  say "demo: sage-sim and the planner run as separate processes over DDS (private domain)"
+  say "demo: sage-sim, the planner (and for sage / semantics sage-clip-server) run as separate"
+  say "demo: processes over DDS on a private domain"
   rm -rf "$BUILD/demo"
   "$BIN/sage-eval" --scene "$scene" --query "$query" --planner "$planner" --trials 1 --seed "$seed" \
     --out "$BUILD/demo/run.json"
-  local pic
+  local pic objects
   pic="$(ls "$BUILD"/demo/run_pictures/*.png 2>/dev/null | head -1)"
+  objects="$(ls "$BUILD"/demo/run_pictures/*_objects.md 2>/dev/null | head -1)"
+  if [ -n "$objects" ]; then  # the 15 most similar instances and the summary line
+    echo; head -n 19 "$objects"
+    [ "$(wc -l < "$objects")" -gt 21 ] && echo "| ... |"
+    echo; tail -n 1 "$objects"; echo
+  fi
   say "demo: results $BUILD/demo/run.json, table $BUILD/demo/run.md"
-  [ -n "$pic" ] && say "demo: top-down picture $pic"
+  [ -n "$objects" ] && say "demo: objects found $objects"
+  [ -n "$pic" ] && say "demo: top-down picture $pic (found instances outlined in blue)"
 }
 
 demo_transport() {

@@ -465,7 +465,7 @@ std::string pairwise_table(const std::vector<SummaryRow>& rows, const std::strin
       baselines.push_back(r.planner);
     }
   }
-  if (mine.empty()) return "";
+  if (mine.empty() || baselines.empty()) return "";
   std::sort(thresholds.begin(), thresholds.end());
   auto at = [](const SummaryRow& r, double thr) -> const ThresholdSummary* {
     for (const ThresholdSummary& t : r.thresholds) {

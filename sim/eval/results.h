@@ -127,7 +127,7 @@ std::string coverage_table(const std::vector<SummaryRow>& rows);
 // T_1st (lower wins), All and R/T (higher win) as "wins/decided" (pairs with a tie or no value
 // on either side are left out), then the mean over the pairs of planner / baseline for
 // Dur., Path and Vol. Planner names compare case-insensitively; an empty string when the
-// planner has no rows.
+// planner or every baseline has no rows.
 std::string pairwise_table(const std::vector<SummaryRow>& rows, const std::string& planner = "sage");
 
 }  // namespace sage::sim::eval

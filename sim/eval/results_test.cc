@@ -198,6 +198,8 @@ TEST(EvalPairwiseTable, WinCountsAndMeanRatios) {
   // 1.5 m: All chair 2 vs 0 (win), bed 1 vs 0 (win) -> 2/2; R/T 11 vs 9, 4 vs 3 -> 2/2.
   EXPECT_NE(t.find("| 1.5 m | falcon | 2 | 0/0 | 2/2 | 2/2 | "), std::string::npos) << t;
   EXPECT_EQ(pairwise_table(summarize(runs), "nobody"), "");
+  const std::vector<RunResult> alone = {run("map1", "chair", "sage", 0, 90.0, 11, 11, 11)};
+  EXPECT_EQ(pairwise_table(summarize(alone), "sage"), "");  // no baseline: no table
   EXPECT_NE(pairwise_table(summarize(runs), "SAGE").find("| 1.0 m | falcon |"), std::string::npos);
 }
 
