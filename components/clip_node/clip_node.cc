@@ -226,7 +226,7 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
   std::map<int64_t, std::optional<common::Image>> instances;  // oracle: by stamp
   struct Announced {
     uint64_t frame = 0;
-    bool has_camera = false;
+    bool has_color = false;  // the frame has colour (+ instance) images
   };
   std::map<int64_t, Announced> announced;                    // lockstep: sim frames by stamp
   std::map<int64_t, std::optional<Frame>> colour_q;          // lockstep: frames by stamp
@@ -310,7 +310,7 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
 
     hb_r.take([&](const sage_msgs_msg_dds__Heartbeat_& m, const dds_sample_info_t&) {
       if (o.lockstep && view_string(m.node) == "sage-sim") {
-        announced[transport::from_msg(m.header.stamp).nanoseconds()] = {m.sequence, m.has_camera};
+        announced[transport::from_msg(m.header.stamp).nanoseconds()] = {m.sequence, m.has_color};
         sim_seen = true;
       }
     });
@@ -448,7 +448,7 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
       while (!announced.empty() && !g_stop) {
         const auto [ns, info] = *announced.begin();
         uint32_t frame_outputs = 0;
-        if (info.has_camera) {
+        if (info.has_color) {
           auto c = colour_q.find(ns);
           if (c == colour_q.end()) break;
           if (oracle && (instances.find(ns) == instances.end() || newest_odom_ns < ns)) break;

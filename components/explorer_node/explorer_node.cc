@@ -32,6 +32,7 @@ using transport::view_string;
 const std::string kNode = "sage-explorer";
 const std::string kClipNode = "sage-clip-server";
 const std::string kWorld = "world";
+const std::string kEmpty;
 // Lockstep: how long a frame waits for the CLIP server's Ack / patches before it goes on
 // without them (only if the server stopped acking: the simulator waits for it too when it
 // is required, so this never fires in a healthy run).
@@ -236,7 +237,7 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
     sage_msgs_msg_dds__TextQuery_ q;
     std::memset(&q, 0, sizeof(q));
     q.header.stamp = transport::to_msg(stamp);
-    q.header.frame_id = borrow(std::string());
+    q.header.frame_id = borrow(kEmpty);
     q.query_id = ++query_id;
     q.text = borrow(text);
     query_w.write(q);
@@ -425,10 +426,7 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
           mi.box_min_m = o.config.map.box_min_m;
           mi.box_max_m = o.config.map.box_max_m;
         }
-        if (ex.running()) {
-          cmd_rejects.reject("START refused", "mission '" + ex.status().mission_id +
-                                                  "' is running; stop it first");
-        } else if ((mi.planner == "sage" || mi.planner == "semantics") && mi.query.empty()) {
+        if ((mi.planner == "sage" || mi.planner == "semantics") && mi.query.empty()) {
           cmd_rejects.reject("START refused", "planner '" + mi.planner + "' needs a query");
         } else if (auto s = ex.start(mi); !s.ok()) {
           cmd_rejects.reject("START refused", s.error().message);

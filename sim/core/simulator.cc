@@ -13,6 +13,7 @@ void declare_config(SimConfig& c, common::ConfigDeclarer& d) {
   d.field("camera_rig", c.camera_rig).one_of({"epee", "starling2"});
   d.field("odometry_rate_hz", c.odometry_rate_hz, "Hz").in_range(1.0, 1000.0);
   d.field("camera_every_n_ticks", c.camera_every_n_ticks, "ticks").in_range(1, 100);
+  d.field("color_every_n_frames", c.color_every_n_frames, "frames").in_range(1, 100);
   d.field("max_mission_s", c.max_mission_s, "s").greater_than(0.0);
   d.field("depth_noise_sigma_m_at_1m", c.depth_noise_sigma_m_at_1m, "m").at_least(0.0);
   d.field("depth_dropout_probability", c.depth_dropout_probability).in_range(0.0, 1.0);
@@ -150,13 +151,21 @@ void Simulator::sense() {
   o.angular_velocity_body = s.angular_velocity_body_rad_s;
   trajectory_.push_back({frame_.stamp, s.position});
 
-  frame_.has_camera = frame_.tick % static_cast<uint64_t>(config_.camera_every_n_ticks) == 0;
+  const auto every = static_cast<uint64_t>(config_.camera_every_n_ticks);
+  frame_.has_camera = frame_.tick % every == 0;
+  frame_.has_color = frame_.has_camera &&
+                     (frame_.tick / every) % static_cast<uint64_t>(config_.color_every_n_frames) == 0;
   if (!frame_.has_camera) return;
   Eigen::Isometry3d T_world_body = Eigen::Isometry3d::Identity();
   T_world_body.linear() = s.orientation.toRotationMatrix();
   T_world_body.translation() = s.position;
   // A per-frame noise seed derived from the run seed and the tick: deterministic.
-  frame_.images = renderer_->render_rig(rig_, T_world_body, noise_seed_ * 1000003u + frame_.tick);
+  const uint64_t seed = noise_seed_ * 1000003u + frame_.tick;
+  if (frame_.has_color) {
+    frame_.images = renderer_->render_rig(rig_, T_world_body, seed);
+  } else {
+    renderer_->render_depth(rig_.depth, T_world_body, seed, &frame_.images.depth);
+  }
   const auto& depth = frame_.images.depth.depth_m;
   const auto* px = reinterpret_cast<const float*>(depth.data.data());
   // Tightly packed 32FC1 (step == width * 4), as the renderer produces.

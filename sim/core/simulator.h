@@ -26,6 +26,10 @@ struct SimConfig {
   std::string camera_rig = "epee";      // "epee" (640x480, fx=fy=320) | "starling2"
   double odometry_rate_hz = 30.0;       // one simulation tick per odometry message
   int camera_every_n_ticks = 2;         // camera frames at odometry_rate / n (15 Hz)
+  // Colour (+ instance) images on every Nth camera frame only (depth on all): what a link
+  // that ships every Nth colour frame gives the CLIP server (the VOXL bridge's option).
+  // 1 = every camera frame; each skipped colour frame is a render and ~2 MB not sent.
+  int color_every_n_frames = 1;
   double max_mission_s = 600.0;         // the mission is cut (not completed) past this
   double depth_noise_sigma_m_at_1m = 0.0;  // sigma = this * z^2, 0 = noiseless
   double depth_dropout_probability = 0.0;
@@ -43,7 +47,8 @@ struct SimFrame {
   common::Time stamp;
   common::Odometry odometry;
   bool has_camera = false;
-  render::RigImages images;  // valid when has_camera
+  bool has_color = false;    // colour + instance images too (has_camera, every Nth)
+  render::RigImages images;  // depth valid when has_camera, colour when has_color
 };
 
 class Simulator {

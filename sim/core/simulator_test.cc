@@ -40,6 +40,38 @@ TEST(Simulator, FirstStepIsTheStartStateAndCameraRunsAtHalfTheTickRate) {
   EXPECT_GT(sim->reachable_m3(), 100.0);
 }
 
+TEST(Simulator, ColourOnEveryNthCameraFrameDepthOnAll) {
+  SimConfig config;
+  config.color_every_n_frames = 3;
+  auto sim = make(3, config);
+  auto reference = make(3);  // colour on every camera frame
+  int camera = 0, colour = 0;
+  for (int tick = 0; tick < 13; ++tick) {
+    const SimFrame f = sim->step();
+    const SimFrame& r = reference->step();
+    EXPECT_EQ(f.has_camera, tick % 2 == 0) << tick;
+    EXPECT_EQ(f.has_color, tick % 6 == 0) << tick;  // camera frames 0, 3, 6 (ticks 0, 6, 12)
+    EXPECT_EQ(r.has_color, r.has_camera) << tick;
+    if (!f.has_camera) continue;
+    ++camera;
+    // Depth is the same whether or not colour was rendered with it.
+    EXPECT_EQ(f.images.depth.depth_mm.data, r.images.depth.depth_mm.data) << tick;
+    if (f.has_color) {
+      ++colour;
+      EXPECT_EQ(f.images.color.rgb.data, r.images.color.rgb.data) << tick;
+      EXPECT_EQ(f.images.color.instance.data, r.images.color.instance.data) << tick;
+    }
+  }
+  EXPECT_EQ(camera, 7);
+  EXPECT_EQ(colour, 3);
+  config.color_every_n_frames = 0;
+  auto scene = load_scene("builtin:apartment");
+  ASSERT_TRUE(scene.ok());
+  auto start = seeded_start(scene.value(), 3, config.start_height_m);
+  ASSERT_TRUE(start.ok());
+  EXPECT_FALSE(Simulator::create(std::move(scene).value(), start.value(), config, 3).ok());
+}
+
 TEST(Simulator, SameSeedSameFramesAndTrajectory) {
   SimConfig c;
   c.depth_noise_sigma_m_at_1m = 0.01;

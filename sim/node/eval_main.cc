@@ -41,6 +41,9 @@ headings, through the real processes over DDS, and scores them as the paper does
                    DDS domain + tag, so results do not depend on N
   --seed K         base seed (0)
   --max-mission-s  time limit per mission (600)
+  --color-every-n N  colour + instance images on every Nth camera frame (3: 5 Hz, of which
+                   the CLIP server's 2 Hz selection takes two in five, as from 15 Hz;
+                   depth stays at 15 Hz); 1 = every frame
   --explorer-config FILE  sage-explorer YAML (ExplorerConfig) for every explorer mission
                    (default: its built-in values), e.g. for ablations
   --out FILE.json  results (runs + summary); the table goes to FILE.md, pictures to FILE_pictures/,
@@ -103,6 +106,7 @@ int main(int argc, char** argv) {
   auto log = common::logger("sage-eval");
   std::vector<std::string> scenes, queries, planners;
   std::string targets, out = "eval/run.json", max_mission_s = "600", explorer_config;
+  std::string color_every_n = "3";
   int trials = 1;
   int jobs_n = 1;
   bool resume = false;
@@ -129,6 +133,9 @@ int main(int argc, char** argv) {
           throw std::invalid_argument("--explorer-config: no file " + explorer_config);
         }
         explorer_config = std::filesystem::absolute(explorer_config).string();
+      } else if (a.is("--color-every-n")) {
+        color_every_n = a.value();
+        if (std::stoi(color_every_n) < 1) throw std::invalid_argument("--color-every-n must be >= 1");
       } else if (a.is("--resume")) {
         resume = true;
       } else if (a.is("--report-only")) {
@@ -232,6 +239,7 @@ int main(int argc, char** argv) {
           "--scene", j.scene, "--query", j.query, "--planner", j.planner,
           "--trial", std::to_string(j.trial), "--seed", std::to_string(s),
           "--lockstep", "--require", pp.node, "--max-mission-s", max_mission_s,
+          "--color-every-n", color_every_n,
           "--result-out", result_file.string(), "--picture", picture.string()};
       for (const auto& q : j.score_queries) {
         sim_args.push_back("--score-query");

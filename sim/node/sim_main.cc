@@ -36,6 +36,8 @@ FINISHED/STOPPED/FAILED or at the time limit; then scores the mission.
   --objects-out FILE.md write the explorer's object instances matched to the ground truth
   --color-jpeg Q        also publish colour frames as JPEG (quality Q, 1..100) on
                         rt/sage/camera/color/compressed
+  --color-every-n N     colour + instance images on every Nth camera frame only (1; depth
+                        on every frame): SimConfig color_every_n_frames
   --domain/--tag/--dds-config   DDS settings (else SAGE_DDS_* environment)
 )";
 }  // namespace
@@ -49,6 +51,7 @@ int main(int argc, char** argv) {
     dds.consume_flags(args);
     sim::SimNodeOptions o;
     std::optional<double> max_mission_s;
+    std::optional<int> color_every_n;
     for (common::ArgCursor a(args); a.next();) {
       if (a.is_help()) {
         std::cout << kHelp;
@@ -89,6 +92,8 @@ int main(int argc, char** argv) {
         o.objects_out = a.value();
       } else if (a.is("--picture")) {
         o.picture_out = a.value();
+      } else if (a.is("--color-every-n")) {
+        color_every_n = std::stoi(a.value());
       } else if (a.is("--color-jpeg")) {
         o.color_jpeg_quality = std::stoi(a.value());
         if (o.color_jpeg_quality < 1 || o.color_jpeg_quality > 100) {
@@ -99,6 +104,7 @@ int main(int argc, char** argv) {
       }
     }
     if (max_mission_s) o.sim.max_mission_s = *max_mission_s;
+    if (color_every_n) o.sim.color_every_n_frames = *color_every_n;
     return sim::run_sim_node(o, dds);
   } catch (const std::exception& e) {
     log->error("{}", e.what());

@@ -238,7 +238,9 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
   std::map<std::string, uint32_t> acked_command_id;
   uint32_t newest_command_id = 0;
   MissionEnd end;
-  double explored_m3 = 0;
+  // The planner's explored volume by status stamp: the score takes the newest at or before
+  // the end, whatever DDS delivered by the time the loop stopped (deterministic).
+  std::map<int64_t, double> explored_by_stamp;
   uint32_t replan_count = 0;
   std::vector<double> replan_ms;
   uint64_t hb_seq = 0;
@@ -274,7 +276,7 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
       }
     });
     status_r.take([&](const sage_msgs_msg_dds__MissionStatus_& m, const dds_sample_info_t&) {
-      explored_m3 = m.explored_m3;
+      explored_by_stamp[transport::from_msg(m.header.stamp).nanoseconds()] = m.explored_m3;
       if (m.replan_count > replan_count) {
         replan_count = m.replan_count;
         replan_ms.push_back(m.last_replan_ms);
@@ -329,6 +331,8 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
     odom_w.write(transport::borrow_msg(f.odometry));
     if (f.has_camera) {
       depth_w.write(image_msg(f.images.depth.depth_mm, f.stamp, kDepthFrame));
+    }
+    if (f.has_color) {
       color_w.write(image_msg(f.images.color.rgb, f.stamp, kColorFrame));
       if (jpeg_w) {
         const render::Image& rgb = f.images.color.rgb;
@@ -362,6 +366,7 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
     hb.sequence = f.tick;
     hb.lockstep = false;
     hb.has_camera = f.has_camera;
+    hb.has_color = f.has_color;
     hb_w.write(hb);
     ++hb_seq;
 
@@ -447,7 +452,17 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
   in.collisions = sim.collisions();
   in.completed = end.completed;
   in.wall_s = wall_s;
-  in.explored_m3 = explored_m3;
+  {
+    // Statuses up to the end were written before the planner acked those frames; give the
+    // last ones time to arrive (the planner is blocked on the next frame meanwhile).
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(300);
+    while (std::chrono::steady_clock::now() < until) {
+      drain();
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    auto it = explored_by_stamp.upper_bound(end.at.nanoseconds());
+    in.explored_m3 = it == explored_by_stamp.begin() ? 0.0 : std::prev(it)->second;
+  }
   in.explored_gt_m3 = sim.explored_gt_m3();
   in.reachable_m3 = sim.reachable_m3();
   in.reachable_covered = sim.reachable_covered();
