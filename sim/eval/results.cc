@@ -384,6 +384,17 @@ common::Status write_results_json(const std::string& path, const std::vector<Run
   return common::ok_status();
 }
 
+std::string scene_label(const std::string& spec) {
+  if (spec.rfind("procthor:", 0) != 0) return spec;
+  std::string file = spec.substr(9, spec.find(',') == std::string::npos ? std::string::npos
+                                                                         : spec.find(',') - 9);
+  if (auto slash = file.rfind('/'); slash != std::string::npos) file = file.substr(slash + 1);
+  if (file.size() > 5 && file.compare(file.size() - 5, 5, ".json") == 0) {
+    file.resize(file.size() - 5);
+  }
+  return "procthor:" + file;
+}
+
 std::string markdown_table(const std::vector<SummaryRow>& rows) {
   std::vector<double> thresholds;
   {
@@ -405,7 +416,7 @@ std::string markdown_table(const std::vector<SummaryRow>& rows) {
   for (size_t i = 0; i < thresholds.size(); ++i) os << "---:|---:|---:|";
   os << "\n";
   for (const SummaryRow& r : rows) {
-    os << "| " << r.scene << " | " << r.query << " | " << r.planner << " | "
+    os << "| " << scene_label(r.scene) << " | " << r.query << " | " << r.planner << " | "
        << fixed(r.duration_s, 2) << " | " << fixed(r.path_m, 2) << " | "
        << (r.p_over_pf ? fixed(*r.p_over_pf, 2) : "--") << " | " << fixed(r.explored_m3, 2) << " |";
     const double rt = std::round(r.total * 10.0) / 10.0;
@@ -437,7 +448,7 @@ std::string coverage_table(const std::vector<SummaryRow>& rows) {
         "| Replan max (ms) |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
   const auto opt = [](const std::optional<double>& v) { return v ? fixed(*v, 1) : "--"; };
   for (const SummaryRow& r : rows) {
-    os << "| " << r.scene << " | " << r.query << " | " << r.planner << " | " << r.runs << " | "
+    os << "| " << scene_label(r.scene) << " | " << r.query << " | " << r.planner << " | " << r.runs << " | "
        << r.completed << " | " << fixed(r.collisions, 1) << " | "
        << fixed(100.0 * r.reachable_covered, 1) << " | " << fixed(100.0 * r.min_reachable_covered, 1)
        << " | " << opt(r.replan_p95_ms) << " | " << opt(r.replan_max_ms) << " |\n";

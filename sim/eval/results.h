@@ -112,6 +112,10 @@ common::Result<std::vector<RunResult>> parse_runs_json(std::string_view text);
 common::Status write_results_json(const std::string& path, const std::vector<RunResult>& runs,
                                   const SummaryOptions& options = {});
 
+// Scene spec as the tables print it: "procthor:<dir>/<house>.json,assets=<db>" ->
+// "procthor:<house>"; other specs unchanged.
+std::string scene_label(const std::string& spec);
+
 // The paper's Table "full" columns: Map | Query | Method | Dur. | Path (m) | P/P_F | Vol. |
 // then per threshold T_1st | R/T | All. Vol. is the planner's explored_m3. T_1st prints "--"
 // when some run of the group started within the threshold (as the paper does), "n/a" when no

@@ -174,6 +174,15 @@ namespace {
 
 // The pairwise table of the paper ("sage_reach_ratios") on hand-made groups: the win counts
 // and ratios computed by hand below.
+TEST(EvalTables, SceneLabelsShortenProcthorPaths) {
+  EXPECT_EQ(scene_label("procthor:../shared/data/procthor/houses/mq_temp_4room.json,"
+                        "assets=../shared/data/procthor/asset-database.json"),
+            "procthor:mq_temp_4room");
+  EXPECT_EQ(scene_label("procthor:house.json"), "procthor:house");
+  EXPECT_EQ(scene_label("builtin:apartment"), "builtin:apartment");
+  EXPECT_EQ(scene_label("gen:7"), "gen:7");
+}
+
 TEST(EvalPairwiseTable, WinCountsAndMeanRatios) {
   std::vector<RunResult> runs = {
       // map1 chair: SAGE first reach 5 / 5 s (mean 5.5 with trial 1 -> 6), FALCON 5 / 6 s.
