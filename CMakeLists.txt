@@ -52,6 +52,7 @@ set(SAGE_CLIP_DEFS
 
 add_subdirectory(idl)
 add_subdirectory(components)
+add_subdirectory(platform/voxl)  # VOXL 2 adapter ([7/7]): MPA packet codecs, frames
 if(SAGE_BUILD_SIM)
   add_subdirectory(sim)
 endif()

@@ -1,0 +1,18 @@
+# sage_voxl_mpa: VOXL 2 Modal Pipe Architecture packet codecs, VOXL -> SAGE frame
+# conversions and the extrinsics.conf parser. Core library: no DDS, no ModalAI library.
+sage_library(NAME sage_voxl_mpa CORE
+  SOURCES
+    extrinsics.cc
+    mpa_packets.cc
+    voxl_frames.cc
+  DEPS
+    sage_common
+    Eigen3::Eigen
+    nlohmann_json::nlohmann_json)
+
+sage_test(NAME voxl_mpa_test
+  SOURCES
+    extrinsics_test.cc
+    mpa_packets_test.cc
+    voxl_frames_test.cc
+  DEPS sage_voxl_mpa)
