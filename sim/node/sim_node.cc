@@ -124,19 +124,25 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
     log->error("{}", scene.error().message);
     return 2;
   }
-  std::set<std::string> categories;
-  if (o.targets.empty()) {
-    categories = CategoryTable::default_table().relevant_categories(o.query);
-  } else {
-    auto r = CategoryTable::default_table().relevant_categories(
-        o.query, std::vector<std::string>(o.targets.begin(), o.targets.end()));
-    if (!r.ok()) {
-      log->error("{}", r.error().message);
+  // Targets of the query and of every further query scored (explicit --targets override
+  // them all); checked before the mission flies.
+  std::vector<std::vector<eval::TargetObject>> score_targets;
+  for (const std::string& q : o.score_queries) {
+    auto cats = CategoryTable::default_table().relevant_categories(
+        q, std::vector<std::string>(o.targets.begin(), o.targets.end()));
+    if (!cats.ok()) {
+      log->error("{}", cats.error().message);
       return 2;
     }
-    categories = r.value();
+    score_targets.push_back(eval::relevant_targets(scene.value(), cats.value()));
   }
-  const auto targets = eval::relevant_targets(scene.value(), categories);
+  auto categories = CategoryTable::default_table().relevant_categories(
+      o.query, std::vector<std::string>(o.targets.begin(), o.targets.end()));
+  if (!categories.ok()) {
+    log->error("{}", categories.error().message);
+    return 2;
+  }
+  const auto targets = eval::relevant_targets(scene.value(), categories.value());
   auto start = seeded_start(scene.value(), o.seed, o.sim.start_height_m);
   if (!start.ok()) {
     log->error("{}", start.error().message);
@@ -477,24 +483,16 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
       eval::make_run_result(o.scene_spec, o.query, o.planner, o.trial, o.seed, metrics.value())};
   // A query-agnostic planner's trajectory scored for further queries (the paper reuses
   // FALCON's runs for every query of a scene).
-  for (const std::string& q : o.score_queries) {
-    auto cats = o.targets.empty()
-                    ? common::Result<std::set<std::string>>(
-                          CategoryTable::default_table().relevant_categories(q))
-                    : CategoryTable::default_table().relevant_categories(
-                          q, std::vector<std::string>(o.targets.begin(), o.targets.end()));
-    if (!cats.ok()) {
-      log->error("{}", cats.error().message);
-      return 2;
-    }
+  for (size_t i = 0; i < o.score_queries.size(); ++i) {
     eval::MissionInputs in_q = in;
-    in_q.targets = eval::relevant_targets(scene.value(), cats.value());
+    in_q.targets = score_targets[i];
     auto m = eval::compute_mission_metrics(in_q);
     if (!m.ok()) {
-      log->error("metrics ('{}'): {}", q, m.error().message);
+      log->error("metrics ('{}'): {}", o.score_queries[i], m.error().message);
       return 4;
     }
-    runs.push_back(eval::make_run_result(o.scene_spec, q, o.planner, o.trial, o.seed, m.value()));
+    runs.push_back(eval::make_run_result(o.scene_spec, o.score_queries[i], o.planner, o.trial,
+                                         o.seed, m.value()));
   }
   if (!o.result_out.empty()) {
     if (auto s = eval::write_results_json(o.result_out, runs); !s.ok()) {
