@@ -90,6 +90,16 @@ std::string sanitize(std::string s) {
   return s;
 }
 
+// The runs of one mission's result file (the simulator writes one run per scored query).
+sage::common::Result<std::vector<sage::sim::eval::RunResult>> read_runs(
+    const std::filesystem::path& path) {
+  std::ifstream f(path);
+  if (!f) return sage::common::Error{"cannot read " + path.string()};
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return sage::sim::eval::parse_runs_json(ss.str());
+}
+
 std::string self_bin_dir() {
   char buf[4096];
   const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
@@ -214,18 +224,17 @@ int main(int argc, char** argv) {
       const uint64_t s = seed + static_cast<uint64_t>(j.trial);
       const auto result_file = run_dir / (j.name + ".json");
       if (resume && std::filesystem::exists(result_file)) {
-        std::ifstream f(result_file);
-        std::stringstream ss;
-        ss << f.rdbuf();
-        auto parsed = sim::eval::parse_runs_json(ss.str());
-        if (parsed.ok() && parsed->size() == 1 + j.score_queries.size()) {
+        auto parsed = read_runs(result_file);
+        // The file name holds scene, query, planner and trial; the seed is checked too.
+        if (parsed.ok() && parsed->size() == 1 + j.score_queries.size() &&
+            parsed->front().seed == s) {
           std::lock_guard lk(mu);
           job_runs[ji] = *parsed;
           ++done;
           log->info("[{}/{}] {}: from {}", done, total, j.name, result_file.string());
           return;
         }
-        log->warn("{}: unreadable earlier result, flying it again", result_file.string());
+        log->warn("{}: unreadable or from another seed, flying it again", result_file.string());
       }
       if (report_only) {
         std::lock_guard lk(mu);
@@ -272,10 +281,7 @@ int main(int argc, char** argv) {
                          "):\n" + simp.stderr_text() + "\n" + pp.binary + ":\n" + plan.stderr_text();
         return;
       }
-      std::ifstream f(result_file);
-      std::stringstream ss;
-      ss << f.rdbuf();
-      auto parsed = sim::eval::parse_runs_json(ss.str());
+      auto parsed = read_runs(result_file);
       if (!parsed.ok() || parsed->size() != 1 + j.score_queries.size()) {
         job_errors[ji] = j.name + ": cannot read the run result: " +
                          (parsed.ok() ? "wrong number of runs" : parsed.error().message);
