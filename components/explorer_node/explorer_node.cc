@@ -528,7 +528,7 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
       ExplorerStep st = ex.step(*now);
       if (st.trajectory) publish_trajectory(*st.trajectory);
       if (st.replanned) {
-        if (const auto& c = ex.last_cycle()) {
+        if (const auto& c = ex.last_cycle(); c && log->should_log(spdlog::level::debug)) {
           int extras = 0;
           for (const auto& n : c->local_path) extras += n.kind == planning::LocalNode::Kind::kExtra;
           log->debug("replan #{} ({}): {:.1f} ms; goal ({:.2f}, {:.2f}, {:.2f}) {}; {} object "
@@ -605,9 +605,8 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
       // Patches arrive after their depth frame (the encoder takes ~0.1 s): fused with the
       // integrated frame of their stamp; ones newer than the newest pose wait.
       for (auto it = patch_q.begin(); it != patch_q.end();) {
-        if (newest && it->first > newest->nanoseconds()) break;
-        if (!newest && now && it->first > now->nanoseconds()) break;
-        if (!newest && !now) break;
+        const std::optional<Time> limit = newest ? newest : now;
+        if (!limit || it->first > limit->nanoseconds()) break;
         fuse_patches(it->first, it->second);
         it = patch_q.erase(it);
       }
@@ -637,7 +636,9 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
               if (clip_wait_since == std::chrono::steady_clock::time_point{}) clip_wait_since = tnow;
               if (tnow - clip_wait_since < kClipLockstepTimeout) break;
               clip_waits.reject("timeout", "no Ack / patches from " + kClipNode + " for frame " +
-                                               std::to_string(info.frame) + " within 5 s; going on");
+                                               std::to_string(info.frame) + " within " +
+                                               std::to_string(kClipLockstepTimeout.count()) +
+                                               " s; going on");
             }
             clip_wait_since = {};
             if (pq != patch_q.end()) patches = pq->second;
