@@ -9,6 +9,7 @@ sage_library(NAME sage_sim_eval CORE
     coverage_grid.cc
     found.cc
     metrics.cc
+    paired.cc
     raster.cc
     results.cc
     topdown.cc
@@ -19,6 +20,7 @@ sage_test(NAME sim_eval_test
     coverage_grid_test.cc
     found_test.cc
     metrics_test.cc
+    paired_test.cc
     raster_test.cc
     results_test.cc
     topdown_test.cc

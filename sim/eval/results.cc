@@ -1,5 +1,7 @@
 #include "sim/eval/results.h"
 
+#include "sim/eval/paired.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -187,18 +189,23 @@ std::vector<SummaryRow> summarize(const std::vector<RunResult>& runs,
       ThresholdSummary ts;
       ts.threshold_m = thr;
       double t_sum = 0.0;
+      std::vector<double> censored;
       for (const RunResult* r : g) {
         const ThresholdOutcome* t = find_threshold(*r, thr);
         if (t == nullptr) continue;
         ts.reached += t->reached / n;
         if (r->total > 0 && t->reached == r->total) ++ts.all;
-        if (t->within_at_start) ++ts.at_start_n;
-        if (t->t_first_s) {
+        if (t->within_at_start) {
+          ++ts.at_start_n;  // left out of both T_1st figures (per trial)
+        } else if (t->t_first_s) {
           ++ts.t_first_n;
           t_sum += *t->t_first_s;
         }
+        if (auto c = censored_t_first(*r, thr)) censored.push_back(*c);
       }
       if (ts.t_first_n > 0) ts.t_first_s = t_sum / ts.t_first_n;
+      ts.t_first_censored_n = static_cast<int32_t>(censored.size());
+      ts.t_first_censored_median_s = median(std::move(censored));
       row.thresholds.push_back(ts);
     }
     const std::vector<const RunResult*>* ref_runs = nullptr;
@@ -266,18 +273,23 @@ Json to_json(const SummaryRow& s) {
   j["min_reachable_covered"] = real(s.min_reachable_covered);
   j["wall_s"] = real(s.wall_s);
   Json t_first = Json::object(), t_n = Json::object(), at_start = Json::object(),
-       reached = Json::object(), all = Json::object();
+       reached = Json::object(), all = Json::object(), cens = Json::object(),
+       cens_n = Json::object();
   for (const ThresholdSummary& t : s.thresholds) {
     const std::string key = threshold_key(t.threshold_m);
     t_first[key] = real(t.t_first_s);
     t_n[key] = t.t_first_n;
     at_start[key] = t.at_start_n;
+    cens[key] = real(t.t_first_censored_median_s);
+    cens_n[key] = t.t_first_censored_n;
     reached[key] = real(t.reached);
     all[key] = t.all;
   }
   j["t_first_s"] = t_first;
   j["t_first_n"] = t_n;
   j["t_first_at_start"] = at_start;
+  j["t_first_censored_median_s"] = cens;
+  j["t_first_censored_n"] = cens_n;
   j["reached"] = reached;
   j["total"] = real(s.total);
   j["p_over_pf"] = real(s.p_over_pf);
@@ -291,6 +303,12 @@ std::string results_json(const std::vector<RunResult>& runs, const SummaryOption
   for (const RunResult& r : runs) doc["runs"].push_back(to_json(r));
   doc["summary"] = Json::array();
   for (const SummaryRow& s : summarize(runs, options)) doc["summary"].push_back(to_json(s));
+  doc["paired"] = Json::array();
+  if (!options.paired_planner.empty()) {
+    for (const PairedComparison& c : paired_comparisons(runs, options.paired_planner)) {
+      doc["paired"].push_back(to_json(c));
+    }
+  }
   return doc.dump(2) + "\n";
 }
 
@@ -410,10 +428,11 @@ std::string markdown_table(const std::vector<SummaryRow>& rows) {
   os << "| Map | Query | Method | Dur. | Path (m) | P/P_F | Vol. |";
   for (double thr : thresholds) {
     const std::string k = threshold_key(thr);
-    os << " T_1st " << k << " m | R/T " << k << " m | All " << k << " m |";
+    os << " T_1st " << k << " m | T_1st cens. " << k << " m | R/T " << k << " m | All " << k
+       << " m |";
   }
   os << "\n|---|---|---|---:|---:|---:|---:|";
-  for (size_t i = 0; i < thresholds.size(); ++i) os << "---:|---:|---:|";
+  for (size_t i = 0; i < thresholds.size(); ++i) os << "---:|---:|---:|---:|";
   os << "\n";
   for (const SummaryRow& r : rows) {
     os << "| " << scene_label(r.scene) << " | " << r.query << " | " << r.planner << " | "
@@ -428,14 +447,21 @@ std::string markdown_table(const std::vector<SummaryRow>& rows) {
         if (threshold_key(x.threshold_m) == key) t = &x;
       }
       if (t == nullptr) {
-        os << " -- | -- | -- |";
+        os << " -- | -- | -- | -- |";
         continue;
       }
-      const std::string t_first = t->at_start_n > 0 ? "--"
-                                  : t->t_first_s    ? fixed(*t->t_first_s, 2)
-                                                    : "n/a";
-      os << " " << t_first << " | " << fixed(t->reached, 1) << "/" << total << " | " << t->all
-         << " |";
+      // Every run within the threshold at start: "--" (the paper's mark); else the runs that
+      // did not start within it.
+      const bool all_at_start = t->at_start_n > 0 && t->at_start_n == r.runs;
+      const std::string t_first = all_at_start  ? "--"
+                                  : t->t_first_s ? fixed(*t->t_first_s, 2)
+                                                 : "n/a";
+      const std::string cens = all_at_start ? "--"
+                               : t->t_first_censored_median_s
+                                   ? fixed(*t->t_first_censored_median_s, 2)
+                                   : "n/a";
+      os << " " << t_first << " | " << cens << " | " << fixed(t->reached, 1) << "/" << total
+         << " | " << t->all << " |";
     }
     os << "\n";
   }
@@ -494,7 +520,7 @@ std::string pairwise_table(const std::vector<SummaryRow>& rows, const std::strin
     std::string str() const { return std::to_string(wins) + "/" + std::to_string(decided); }
   };
   std::ostringstream os;
-  os << "| Thr. | Baseline | Pairs | T_1st (wins) | All (wins) | R/T (wins) | Dur. " << planner
+  os << "| Thr. | Baseline | Pairs | T_1st cens. (wins) | All (wins) | R/T (wins) | Dur. " << planner
      << "/base | Path " << planner << "/base | Vol. " << planner << "/base |\n"
      << "|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
   for (double thr : thresholds) {
@@ -510,10 +536,7 @@ std::string pairwise_table(const std::vector<SummaryRow>& rows, const std::strin
         const ThresholdSummary* ts = at(s, thr);
         const ThresholdSummary* tb = at(r, thr);
         if (ts && tb) {
-          auto first = [](const ThresholdSummary& t) {
-            return t.at_start_n > 0 ? std::optional<double>() : t.t_first_s;
-          };
-          t1.add(first(*ts), first(*tb), true);
+          t1.add(ts->t_first_censored_median_s, tb->t_first_censored_median_s, true);
           all.add(static_cast<double>(ts->all), static_cast<double>(tb->all), false);
           rt.add(ts->reached, tb->reached, false);
         }

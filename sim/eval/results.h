@@ -13,8 +13,11 @@
 //                 "duration_s", "path_m", "explored_m3", "explored_gt_m3", "reachable_m3",
 //                 "reachable_covered", "min_reachable_covered", "wall_s", "t_first_s": {..: mean|null}, "t_first_n": {..: runs with a
 //                 value}, "t_first_at_start": {..: runs within the threshold at start},
+//                 "t_first_censored_median_s": {..: x|null}, "t_first_censored_n": {..: n},
 //                 "reached": {..: mean}, "total": mean, "p_over_pf": x|null,
-//                 "all": {..: trials with every relevant instance reached}}]}
+//                 "all": {..: trials with every relevant instance reached}}],
+//    "paired": [paired.h to_json(PairedComparison) ...]}
+// t_first_s (summary): mean over the runs that reached a target, at-start runs left out.
 // Determinism: every real is rounded to 1e-3 before serialisation (printed as the shortest
 // decimal that round-trips), groups appear in first-appearance order, so identical runs give
 // byte-identical text.
@@ -65,11 +68,17 @@ RunResult make_run_result(std::string scene, std::string query, std::string plan
 
 struct ThresholdSummary {
   double threshold_m = 0.0;
-  std::optional<double> t_first_s;  // mean over runs with a value (at-start runs count as 0)
-  int32_t t_first_n = 0;            // runs with a value
-  int32_t at_start_n = 0;           // runs within the threshold at start
-  double reached = 0.0;             // mean
-  int32_t all = 0;                  // runs with reached == total (and total > 0)
+  // The paper's T_1st: mean over the runs that reached a relevant object, the runs that
+  // started within the threshold left out (per trial: the same start pose for every planner).
+  std::optional<double> t_first_s;
+  int32_t t_first_n = 0;   // runs behind t_first_s
+  int32_t at_start_n = 0;  // runs within the threshold at start
+  // Censored T_1st (paired.h): a run that reached nothing counts its mission duration; median
+  // over the runs with a target that did not start within the threshold.
+  std::optional<double> t_first_censored_median_s;
+  int32_t t_first_censored_n = 0;
+  double reached = 0.0;  // mean
+  int32_t all = 0;       // runs with reached == total (and total > 0)
 };
 
 struct SummaryRow {
@@ -91,6 +100,9 @@ struct SummaryRow {
 
 struct SummaryOptions {
   std::string reference_planner = "FALCON";  // compared case-insensitively
+  // results_json: the paired comparisons (paired.h) of this planner against every other one
+  // ("paired" array; none when it has no runs).
+  std::string paired_planner = "sage";
 };
 
 // Groups by (scene, query, planner) in first-appearance order. Thresholds: the union over the
@@ -117,10 +129,11 @@ common::Status write_results_json(const std::string& path, const std::vector<Run
 std::string scene_label(const std::string& spec);
 
 // The paper's Table "full" columns: Map | Query | Method | Dur. | Path (m) | P/P_F | Vol. |
-// then per threshold T_1st | R/T | All. Vol. is the planner's explored_m3. T_1st prints "--"
-// when some run of the group started within the threshold (as the paper does), "n/a" when no
-// run reached a relevant object. R/T = mean reached (1 decimal) / total. Two decimals
-// elsewhere.
+// then per threshold T_1st | T_1st cens. | R/T | All. Vol. is the planner's explored_m3.
+// T_1st is the mean over the runs that reached a relevant object with the at-start runs left
+// out ("--" when every run started within the threshold, "n/a" when no other run reached
+// one); T_1st cens. the censored median (paired.h; "--" / "n/a" likewise). R/T = mean
+// reached (1 decimal) / total. Two decimals elsewhere.
 std::string markdown_table(const std::vector<SummaryRow>& rows);
 // Mission quality per group: Map | Query | Method | Runs | Done | Coll. | Cov. (mean observed
 // fraction of the reachable volume, %) | Cov. min | Replan p95 (ms, worst run) | Replan max.
@@ -128,10 +141,10 @@ std::string coverage_table(const std::vector<SummaryRow>& rows);
 
 // The paper's Table "sage_reach_ratios": `planner` (e.g. "sage") against every other planner
 // over the (map, query) pairs both have. Per threshold and baseline: strict win counts for
-// T_1st (lower wins), All and R/T (higher win) as "wins/decided" (pairs with a tie or no value
-// on either side are left out), then the mean over the pairs of planner / baseline for
-// Dur., Path and Vol. Planner names compare case-insensitively; an empty string when the
-// planner or every baseline has no rows.
+// T_1st (the censored median; lower wins), All and R/T (higher win) as "wins/decided" (pairs
+// with a tie or no value on either side are left out), then the mean over the pairs of
+// planner / baseline for Dur., Path and Vol. Planner names compare case-insensitively; an
+// empty string when the planner or every baseline has no rows.
 std::string pairwise_table(const std::vector<SummaryRow>& rows, const std::string& planner = "sage");
 
 }  // namespace sage::sim::eval

@@ -75,7 +75,7 @@ TEST(EvalResultsJson, ShapeAndKeyOrder) {
   const nlohmann::ordered_json doc = nlohmann::ordered_json::parse(results_json(hand_made_runs()));
   std::vector<std::string> top;
   for (auto it = doc.begin(); it != doc.end(); ++it) top.push_back(it.key());
-  EXPECT_EQ(top, (std::vector<std::string>{"runs", "summary"}));
+  EXPECT_EQ(top, (std::vector<std::string>{"runs", "summary", "paired"}));
   const auto& r = doc["runs"][0];
   std::vector<std::string> keys;
   for (auto it = r.begin(); it != r.end(); ++it) keys.push_back(it.key());
@@ -128,14 +128,16 @@ TEST(EvalMarkdownTable, PaperColumns) {
   runs[5].thresholds[1].t_first_s = 0.0;
   const std::string md = markdown_table(summarize(runs));
   EXPECT_EQ(md.substr(0, md.find('\n')),
-            "| Map | Query | Method | Dur. | Path (m) | P/P_F | Vol. | T_1st 1.0 m | R/T 1.0 m | "
-            "All 1.0 m | T_1st 1.5 m | R/T 1.5 m | All 1.5 m |");
-  EXPECT_NE(md.find("| map1 | chair | SAGE | 76.00 | 95.00 | 1.27 | 250.50 | 5.50 | 9.5/11 | 1 | "
-                    "3.00 | 11.0/11 | 2 |"),
+            "| Map | Query | Method | Dur. | Path (m) | P/P_F | Vol. | T_1st 1.0 m | T_1st cens. "
+            "1.0 m | R/T 1.0 m | All 1.0 m | T_1st 1.5 m | T_1st cens. 1.5 m | R/T 1.5 m | "
+            "All 1.5 m |");
+  EXPECT_NE(md.find("| map1 | chair | SAGE | 76.00 | 95.00 | 1.27 | 250.50 | 5.50 | 5.50 | 9.5/11 "
+                    "| 1 | 3.00 | 3.00 | 11.0/11 | 2 |"),
             std::string::npos)
       << md;
-  EXPECT_NE(md.find("| map2 | picture | SAGE | 40.00 | 50.00 | -- | 250.00 | n/a | 0.0/20 | 0 | "
-                    "-- | 3.0/20 | 0 |"),
+  // 1.0 m: nothing reached -> the paper's T_1st n/a, the censored one the duration (40 s).
+  EXPECT_NE(md.find("| map2 | picture | SAGE | 40.00 | 50.00 | -- | 250.00 | n/a | 40.00 | 0.0/20 "
+                    "| 0 | -- | -- | 3.0/20 | 0 |"),
             std::string::npos)
       << md;
 }
@@ -210,6 +212,34 @@ TEST(EvalPairwiseTable, WinCountsAndMeanRatios) {
   const std::vector<RunResult> alone = {run("map1", "chair", "sage", 0, 90.0, 11, 11, 11)};
   EXPECT_EQ(pairwise_table(summarize(alone), "sage"), "");  // no baseline: no table
   EXPECT_NE(pairwise_table(summarize(runs), "SAGE").find("| 1.0 m | falcon |"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace sage::sim::eval
+
+namespace sage::sim::eval {
+namespace {
+
+// At-start trials are left out per trial: one trial within 1.5 m at the start does not hide
+// the T_1st of the others behind "--", and does not pull the mean towards 0.
+TEST(EvalSummary, AtStartTrialsAreLeftOutPerTrial) {
+  RunResult a = run("m", "chair", "sage", 0, 90.0, 1, 1, 2);
+  RunResult b = run("m", "chair", "sage", 1, 90.0, 1, 1, 2);
+  RunResult c = run("m", "chair", "sage", 2, 90.0, 0, 0, 2);  // never reached: censored
+  a.thresholds[1].within_at_start = true;
+  a.thresholds[1].t_first_s = 0.0;
+  b.thresholds[1].t_first_s = 9.0;
+  const auto rows = summarize({a, b, c});
+  ASSERT_EQ(rows.size(), 1u);
+  const ThresholdSummary& t15 = rows[0].thresholds[1];
+  EXPECT_EQ(t15.at_start_n, 1);
+  EXPECT_EQ(t15.t_first_n, 1);
+  EXPECT_DOUBLE_EQ(*t15.t_first_s, 9.0);
+  // Censored: b 9 s, c its duration 72 s (0.8 x 90); a left out.
+  EXPECT_EQ(t15.t_first_censored_n, 2);
+  EXPECT_DOUBLE_EQ(*t15.t_first_censored_median_s, (9.0 + 72.0) / 2.0);
+  const std::string md = markdown_table(rows);
+  EXPECT_NE(md.find("| 9.00 | 40.50 | 0.7/2 | 0 |"), std::string::npos) << md;
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 
 #include "components/common/args.h"
 #include "components/common/log.h"
+#include "sim/eval/paired.h"
 #include "sim/eval/results.h"
 #include "sim/scene/scene.h"
 #include "tests/harness/process_group.h"
@@ -48,6 +49,8 @@ headings, through the real processes over DDS, and scores them as the paper does
                    (default: its built-in values), e.g. for ablations
   --out FILE.json  results (runs + summary); the table goes to FILE.md, pictures to FILE_pictures/,
                    each mission's result to FILE_runs/<mission>.json as it finishes
+  --compare P      the planner the pairwise and paired tables compare with every other one
+                   (sage)
   --resume         reuse the results in FILE_runs/ from an earlier (interrupted) run with the
                    same arguments; only the missing missions fly
   --report-only    with --resume: fly nothing, tabulate the results there are (and say how
@@ -117,6 +120,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> scenes, queries, planners;
   std::string targets, out = "eval/run.json", max_mission_s = "600", explorer_config;
   std::string color_every_n = "3";
+  std::string compare = "sage";
   int trials = 1;
   int jobs_n = 1;
   bool resume = false;
@@ -146,6 +150,8 @@ int main(int argc, char** argv) {
       } else if (a.is("--color-every-n")) {
         color_every_n = a.value();
         if (std::stoi(color_every_n) < 1) throw std::invalid_argument("--color-every-n must be >= 1");
+      } else if (a.is("--compare")) {
+        compare = a.value();
       } else if (a.is("--resume")) {
         resume = true;
       } else if (a.is("--report-only")) {
@@ -332,15 +338,24 @@ int main(int argc, char** argv) {
     }
     std::vector<sim::eval::RunResult> runs;
     for (auto& jr : job_runs) runs.insert(runs.end(), jr.begin(), jr.end());
-    if (auto st = sim::eval::write_results_json(out, runs); !st.ok()) {
+    sim::eval::SummaryOptions summary_options;
+    summary_options.paired_planner = compare;
+    if (auto st = sim::eval::write_results_json(out, runs, summary_options); !st.ok()) {
       log->error("{}", st.error().message);
       return 1;
     }
     const auto summary = sim::eval::summarize(runs);
     std::string table =
         sim::eval::markdown_table(summary) + "\n" + sim::eval::coverage_table(summary);
-    if (const std::string pw = sim::eval::pairwise_table(summary, "sage"); !pw.empty()) {
+    if (const std::string pw = sim::eval::pairwise_table(summary, compare); !pw.empty()) {
       table += "\n" + pw;
+    }
+    const auto paired = sim::eval::paired_comparisons(runs, compare);
+    if (const std::string pt = sim::eval::paired_pooled_table(paired); !pt.empty()) {
+      table += "\nPaired differences " + compare + " - baseline (same seeds), pooled over the "
+               "map-query pairs (two-stage bootstrap 95 % CI):\n\n" + pt +
+               "\nPer map-query pair (bootstrap over trials):\n\n" +
+               sim::eval::paired_pairs_table(paired);
     }
     if (missing > 0) {
       table += "\n" + std::to_string(missing) + " of " + std::to_string(total) +
