@@ -8,6 +8,7 @@ sage_library(NAME sage_explorer CORE
     sage_semantics
     sage_trajectory_planner
     sage_mapping
+    sage_mission
     sage_common)
 
 sage_test(NAME explorer_test

@@ -423,6 +423,81 @@ void Explorer::look_around(Time now, Time t0, const trajectory::BoundaryState& s
             out);
 }
 
+mission::GoalDecision Explorer::decision(Time now, const std::string& trigger, mission::CycleEnd end,
+                                         const planning::CycleResult* cycle,
+                                         const Eigen::Vector3d& start) const {
+  mission::GoalDecision d;
+  d.stamp = now;
+  d.replan = status_.replan_count;
+  d.trigger = trigger;
+  d.end = end;
+  d.start_m = start;
+  d.goal_m = start;
+  if (cycle == nullptr) return d;
+  for (const auto& n : cycle->local_path) {
+    if (n.kind == planning::LocalNode::Kind::kFrontier) ++d.sop_frontiers;
+    if (n.kind == planning::LocalNode::Kind::kExtra) ++d.sop_objects;
+  }
+  const semantics::SemanticPipeline* sem = semantics_.get();
+  for (const planning::ExtraViewpoint& e : cycle->extras) {
+    mission::ObjectCandidate c;
+    c.instance_id = e.tag;
+    c.position_m = e.position_m;
+    if (sem != nullptr) {
+      if (const semantics::ObjectInstance* inst = sem->memory().find(e.tag)) {
+        c.similarity = inst->similarity;
+        c.similarity_normalized = inst->normalized_similarity;
+        c.box_min_m = inst->box_m.min;
+        c.box_max_m = inst->box_m.max;
+      }
+    }
+    d.candidates.push_back(c);
+  }
+  if (cycle->coverage_path.size() >= 2 &&
+      cycle->coverage_path[1].kind != planning::CoverageNode::Kind::kRobot) {
+    d.has_zone = true;
+    d.zone_id = cycle->coverage_path[1].zone;
+    if (sem != nullptr && cycle->coverage_path[1].kind == planning::CoverageNode::Kind::kFreeZone) {
+      d.zone_similarity = semantics::sanitize_similarity(
+          sem->region_similarity(cycle->coverage_path[1].zone).value_or(0.0));
+    }
+  }
+  const bool with_goal =
+      end == mission::CycleEnd::kGoal || end == mission::CycleEnd::kTrajectoryFailed;
+  if (!with_goal || cycle->outcome != planning::CycleOutcome::kGoal) return d;
+  d.goal_m = cycle->goal_m;
+  d.goal_yaw_rad = cycle->goal_yaw_rad;
+  for (size_t i = 1; i < cycle->path.size(); ++i) {
+    d.path_length_m += (cycle->path[i] - cycle->path[i - 1]).norm();
+  }
+  d.geometric_cost_s = std::isfinite(cycle->goal_geometric_s) ? cycle->goal_geometric_s : 0.0;
+  d.cost = std::isfinite(cycle->goal_cost) ? std::max(0.0, cycle->goal_cost) : 0.0;
+  d.first_choice = cycle->goal_first_choice;
+  if (cycle->goal_tag) {
+    d.kind = mission::GoalKind::kObject;
+    d.instance_id = *cycle->goal_tag;
+    if (sem != nullptr) {
+      if (const semantics::ObjectInstance* inst = sem->memory().find(*cycle->goal_tag)) {
+        d.instance_similarity = inst->similarity;
+        d.instance_similarity_normalized = inst->normalized_similarity;
+        d.instance_box_min_m = inst->box_m.min;
+        d.instance_box_max_m = inst->box_m.max;
+      }
+    }
+  } else {
+    d.kind = mission::GoalKind::kFrontier;
+    d.frontier_id = cycle->goal_frontier == planning::kNoFrontier
+                        ? 0
+                        : static_cast<uint64_t>(cycle->goal_frontier);
+    if (sem != nullptr && cycle->goal_frontier != planning::kNoFrontier) {
+      const semantics::FrontierSemantics fs = sem->frontier_semantics(cycle->goal_frontier);
+      d.frontier_similarity = semantics::sanitize_similarity(fs.similarity);
+      d.frontier_confidence = semantics::sanitize_confidence(fs.confidence);
+    }
+  }
+  return d;
+}
+
 void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTime> stages) {
   const Time clock0 = clock_->now();
   const double offset_s = last_plan_duration_ms_ < config_.fast_plan_ms  ? config_.future_offset_fast_s
@@ -469,6 +544,7 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
   auto cycle = manager_->plan(*map_, robot, *policy_);
   if (!cycle.ok()) {
     finish_timing(stages);
+    out.decision = decision(now, out.reason, mission::CycleEnd::kError, nullptr, start.position);
     out.trajectory = stop_trajectory(now);
     set_state(State::kFailed, "planning error: " + cycle.error().message, out);
     return;
@@ -477,6 +553,7 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
   status_.frontier_count = static_cast<uint32_t>(cycle->frontier_count);
   if (cycle->outcome == planning::CycleOutcome::kFinished) {
     finish_timing(stages);
+    out.decision = decision(now, out.reason, mission::CycleEnd::kFinished, &*cycle, start.position);
     last_cycle_ = *cycle;
     out.trajectory = stop_trajectory(now);
     set_state(State::kFinished, "exploration complete: " + cycle->message, out);
@@ -497,7 +574,13 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
     last_cycle_ = *cycle;
     if (cycle->unplannable_frontiers > 0) {
       look_around(now, t0, start, yaw, cycle->unplannable_frontiers, out);
+      out.decision = decision(now, out.reason,
+                              status_.state == State::kFinished ? mission::CycleEnd::kFinished
+                                                                : mission::CycleEnd::kLookAround,
+                              &*cycle, start.position);
     } else {
+      out.decision =
+          decision(now, out.reason, mission::CycleEnd::kNoReachableGoal, &*cycle, start.position);
       fail(cycle->message);
     }
     return;
@@ -531,9 +614,12 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
       semantics_->drop_object(*cycle->goal_tag);
     }
     last_failed_tag_ = cycle->goal_tag;
+    out.decision =
+        decision(now, out.reason, mission::CycleEnd::kTrajectoryFailed, &*cycle, start.position);
     fail("trajectory: " + (plan.ok() ? plan->reason : plan.error().message));
     return;
   }
+  out.decision = decision(now, out.reason, mission::CycleEnd::kGoal, &*cycle, start.position);
   failures_ = 0;
   last_failed_frontier_ = planning::kNoFrontier;
   last_failed_tag_.reset();

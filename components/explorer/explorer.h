@@ -50,6 +50,7 @@
 #include "components/mapping/depth_integrator.h"
 #include "components/mapping/pose_buffer.h"
 #include "components/mapping/voxel_map.h"
+#include "components/mission/goal_decision.h"
 #include "components/planning/cost_policy.h"
 #include "components/planning/exploration_manager.h"
 #include "components/semantics/sage_cost.h"
@@ -156,6 +157,8 @@ struct InstanceReach {
 struct ExplorerStep {
   std::optional<trajectory::PolyTrajectory> trajectory;  // publish when set
   bool replanned = false;
+  // What the replan decided (set when replanned): the goal trace.
+  std::optional<mission::GoalDecision> decision;
   bool state_changed = false;
   std::string reason;  // replan trigger, for logs
 };
@@ -226,6 +229,10 @@ class Explorer {
   std::optional<std::string> replan_trigger(common::Time now) const;
   void replan(common::Time now, ExplorerStep& out, std::vector<planning::StageTime> stages);
   trajectory::PolyTrajectory stop_trajectory(common::Time now);
+  // The goal-trace record of a cycle (goal fields when the cycle has a goal).
+  mission::GoalDecision decision(common::Time now, const std::string& trigger,
+                                 mission::CycleEnd end, const planning::CycleResult* cycle,
+                                 const Eigen::Vector3d& start) const;
   // Every frontier dormant / blacklisted: turn in place, then retry the blacklisted ones,
   // then finish.
   void look_around(common::Time now, common::Time t0, const trajectory::BoundaryState& start,

@@ -158,6 +158,7 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
   transport::Reader<sage_msgs_msg_dds__Ack_> ack_r(p, t::kLockstepAck);
   transport::Writer<sage_msgs_msg_dds__TextQuery_> query_w(p, t::kTextQuery);
   transport::Writer<sage_msgs_msg_dds__ObjectInstances_> objects_w(p, t::kObjects);
+  transport::Writer<sage_msgs_msg_dds__GoalDecision_> decision_w(p, t::kGoalDecision);
   auto octomap = mapping::OctomapPublisher::create(p, {});
   if (!octomap.ok()) {
     log->error("{}", octomap.error().message);
@@ -528,6 +529,8 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
       const bool was_running = ex.running();
       ExplorerStep st = ex.step(*now);
       if (st.trajectory) publish_trajectory(*st.trajectory);
+      // The goal trace (before the lockstep Ack, like the trajectory).
+      if (st.decision) decision_w.write(transport::GoalDecisionMsg(*st.decision, kWorld).get());
       if (ex.status().replans_from_odometry > replans_from_odometry) {
         replans_from_odometry = ex.status().replans_from_odometry;
         log->info("replan #{} starts from the odometry: the vehicle is more than {} m off its "

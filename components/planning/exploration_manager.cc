@@ -397,7 +397,11 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
     if (!r.ok()) return r.error();
     tour = r->tour;
   }
-  for (int i : tour) out.coverage_path.push_back(nodes[static_cast<size_t>(i)]);
+  for (size_t k = 0; k < tour.size(); ++k) {
+    out.coverage_path.push_back(nodes[static_cast<size_t>(tour[k])]);
+    out.coverage_arc_geometric_s.push_back(k == 0 ? 0.0 : geo(tour[k - 1], tour[k]));
+    out.coverage_arc_cost.push_back(k == 0 ? 0.0 : atsp_cost(tour[k - 1], tour[k]));
+  }
   for (const auto& n : out.coverage_path) {
     if (n.kind != CoverageNode::Kind::kRobot) ctx.coverage_path.push_back(n.zone);
   }
@@ -573,7 +577,12 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
     if (!r.ok()) return r.error();
     order = r->order;
   }
-  for (int i : order) out.local_path.push_back(ln[static_cast<size_t>(i)]);
+  for (size_t k = 0; k < order.size(); ++k) {
+    out.local_path.push_back(ln[static_cast<size_t>(order[k])]);
+    out.local_arc_geometric_s.push_back(k == 0 ? 0.0 : sop_geo(order[k - 1], order[k]));
+    out.local_arc_cost.push_back(k == 0 ? 0.0 : sp.cost(order[k - 1], order[k]));
+  }
+  out.extras = extras;
   std::vector<int> sel;  // local node indices before the first coverage node
   for (size_t k = 1; k < order.size(); ++k) {
     const auto kind = ln[static_cast<size_t>(order[k])].kind;
@@ -741,6 +750,12 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
             static_cast<size_t>(a.extra_index) < extras.size()) {
           out.goal_tag = extras[static_cast<size_t>(a.extra_index)].tag;
         }
+        const auto pos = std::find(order.begin(), order.end(), goal_nodes[gi]);
+        out.goal_local_index =
+            pos == order.end() ? -1 : static_cast<int>(std::distance(order.begin(), pos));
+        out.goal_first_choice = gi == 0 && k == 0;
+        out.goal_geometric_s = sop_geo(0, goal_nodes[gi]);
+        out.goal_cost = sp.cost(0, goal_nodes[gi]);
         reached = true;
         break;
       }

@@ -160,6 +160,21 @@ struct CycleResult {
   std::vector<LocalNode> local_path;         // SOP order, [0] = robot
   std::vector<FrontierId> selected;          // frontiers before the first coverage node
   std::vector<Eigen::Vector3d> refined_m;    // refined viewpoints, in order
+  // What the solvers saw (goal traces, docs/exploration.md): per node of coverage_path /
+  // local_path, the geometric cost (s) and the policy's cost of the arc that enters it in that
+  // order (0 for the robot at [0]).
+  std::vector<double> coverage_arc_geometric_s, coverage_arc_cost;
+  std::vector<double> local_arc_geometric_s, local_arc_cost;
+  // The policy's extra viewpoints of this cycle (e.g. SAGE's object frontiers), in the order
+  // the local path's kExtra nodes index them.
+  std::vector<ExtraViewpoint> extras;
+  // The goal's node (kGoal): its index in local_path (-1 when the goal was not on the SOP
+  // order, i.e. a fallback), whether it was the SOP's first choice, and the robot -> goal arc
+  // of the SOP matrix (geometric and policy cost).
+  int goal_local_index = -1;
+  bool goal_first_choice = false;
+  double goal_geometric_s = 0.0;
+  double goal_cost = 0.0;
   std::vector<StageTime> timings;            // activation, coverage, local, refine, goal
   int active_zones = 0;
   int frontier_count = 0;  // regular frontiers with a viewpoint, not blacklisted

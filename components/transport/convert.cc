@@ -253,4 +253,102 @@ Checked<trajectory::PolyTrajectory> from_msg(const sage_msgs_msg_dds__PolyTrajec
   return Checked<trajectory::PolyTrajectory>{std::move(t), {}};
 }
 
+// ---- goal decisions ----
+
+namespace {
+geometry_msgs_msg_dds__Point_ point(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z()}; }
+Eigen::Vector3d vec(const geometry_msgs_msg_dds__Point_& p) { return {p.x, p.y, p.z}; }
+}  // namespace
+
+GoalDecisionMsg::GoalDecisionMsg(const mission::GoalDecision& d, const std::string& frame_id)
+    : candidates_(d.candidates.size()) {
+  std::memset(&msg_, 0, sizeof(msg_));
+  msg_.header.stamp = to_msg(d.stamp);
+  msg_.header.frame_id = borrow(frame_id);
+  msg_.replan = d.replan;
+  msg_.trigger = borrow(d.trigger);
+  msg_.end = static_cast<uint8_t>(d.end);
+  msg_.goal_kind = static_cast<uint8_t>(d.kind);
+  msg_.frontier_id = static_cast<uint32_t>(d.frontier_id);
+  msg_.instance_id = static_cast<uint32_t>(d.instance_id);
+  msg_.start = point(d.start_m);
+  msg_.goal = point(d.goal_m);
+  msg_.goal_yaw_rad = d.goal_yaw_rad;
+  msg_.path_length_m = d.path_length_m;
+  msg_.geometric_cost_s = d.geometric_cost_s;
+  msg_.cost = d.cost;
+  msg_.first_choice = d.first_choice;
+  msg_.frontier_similarity = d.frontier_similarity;
+  msg_.frontier_confidence = d.frontier_confidence;
+  msg_.instance_similarity = d.instance_similarity;
+  msg_.instance_similarity_normalized = d.instance_similarity_normalized;
+  msg_.instance_box_min = point(d.instance_box_min_m);
+  msg_.instance_box_max = point(d.instance_box_max_m);
+  msg_.has_zone = d.has_zone;
+  msg_.zone_id = static_cast<uint32_t>(d.zone_id);
+  msg_.zone_similarity = d.zone_similarity;
+  msg_.sop_frontiers = d.sop_frontiers;
+  msg_.sop_objects = d.sop_objects;
+  for (size_t i = 0; i < candidates_.size(); ++i) {
+    const mission::ObjectCandidate& c = d.candidates[i];
+    auto& m = candidates_[i];
+    std::memset(&m, 0, sizeof(m));
+    m.instance_id = static_cast<uint32_t>(c.instance_id);
+    m.position = point(c.position_m);
+    m.similarity = c.similarity;
+    m.similarity_normalized = c.similarity_normalized;
+    m.box_min = point(c.box_min_m);
+    m.box_max = point(c.box_max_m);
+  }
+  borrow(msg_.candidates, candidates_.data(), candidates_.size());
+}
+
+Checked<mission::GoalDecision> from_msg(const sage_msgs_msg_dds__GoalDecision_& m) {
+  using R = Checked<mission::GoalDecision>;
+  if (m.end > sage_msgs_msg_dds__GoalDecision_Constants_END_ERROR) {
+    return R::reject("unknown end", "end " + std::to_string(m.end));
+  }
+  if (m.goal_kind > sage_msgs_msg_dds__GoalDecision_Constants_GOAL_OBJECT) {
+    return R::reject("unknown goal kind", "goal_kind " + std::to_string(m.goal_kind));
+  }
+  mission::GoalDecision d;
+  d.stamp = from_msg(m.header.stamp);
+  d.replan = m.replan;
+  d.trigger = std::string(view_string(m.trigger));
+  d.end = static_cast<mission::CycleEnd>(m.end);
+  d.kind = static_cast<mission::GoalKind>(m.goal_kind);
+  d.frontier_id = m.frontier_id;
+  d.instance_id = m.instance_id;
+  d.start_m = vec(m.start);
+  d.goal_m = vec(m.goal);
+  d.goal_yaw_rad = m.goal_yaw_rad;
+  d.path_length_m = m.path_length_m;
+  d.geometric_cost_s = m.geometric_cost_s;
+  d.cost = m.cost;
+  d.first_choice = m.first_choice;
+  d.frontier_similarity = m.frontier_similarity;
+  d.frontier_confidence = m.frontier_confidence;
+  d.instance_similarity = m.instance_similarity;
+  d.instance_similarity_normalized = m.instance_similarity_normalized;
+  d.instance_box_min_m = vec(m.instance_box_min);
+  d.instance_box_max_m = vec(m.instance_box_max);
+  d.has_zone = m.has_zone;
+  d.zone_id = m.zone_id;
+  d.zone_similarity = m.zone_similarity;
+  d.sop_frontiers = m.sop_frontiers;
+  d.sop_objects = m.sop_objects;
+  for (const auto& c : view(m.candidates)) {
+    mission::ObjectCandidate oc;
+    oc.instance_id = c.instance_id;
+    oc.position_m = vec(c.position);
+    oc.similarity = c.similarity;
+    oc.similarity_normalized = c.similarity_normalized;
+    oc.box_min_m = vec(c.box_min);
+    oc.box_max_m = vec(c.box_max);
+    d.candidates.push_back(oc);
+  }
+  if (auto s = mission::validate(d); !s.ok()) return R::reject("invalid decision", s.error().message);
+  return R{std::move(d), {}};
+}
+
 }  // namespace sage::transport

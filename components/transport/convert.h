@@ -13,6 +13,7 @@
 #include "components/common/image.h"
 #include "components/common/odometry.h"
 #include "components/common/time.h"
+#include "components/mission/goal_decision.h"
 #include "components/trajectory/poly_trajectory.h"
 #include "sage_msgs/builtin_interfaces.h"
 #include "sage_msgs/nav_msgs.h"
@@ -98,5 +99,24 @@ Checked<StampedPatches> from_msg(const sage_msgs_msg_dds__PatchEmbeddings_& m);
 // A message that BORROWS the buffers and strings of `p` and `frame_id` (no copy).
 sage_msgs_msg_dds__PatchEmbeddings_ borrow_msg(const clip::PatchEmbeddings& p, common::Time stamp,
                                                const std::string& frame_id);
+
+// ---- goal decisions (the goal trace) ----
+// Rejects an unknown end / goal kind and what mission::validate(GoalDecision) refuses
+// (non-finite values, negative costs, a goal kind without a goal, inverted boxes).
+Checked<mission::GoalDecision> from_msg(const sage_msgs_msg_dds__GoalDecision_& m);
+
+// A GoalDecision_ message that BORROWS the strings of `d` and `frame_id`; it owns the
+// candidate array.
+class GoalDecisionMsg {
+ public:
+  GoalDecisionMsg(const mission::GoalDecision& d, const std::string& frame_id);
+  GoalDecisionMsg(const GoalDecisionMsg&) = delete;
+  GoalDecisionMsg& operator=(const GoalDecisionMsg&) = delete;
+  const sage_msgs_msg_dds__GoalDecision_& get() const { return msg_; }
+
+ private:
+  std::vector<sage_msgs_msg_dds__ObjectCandidate_> candidates_;
+  sage_msgs_msg_dds__GoalDecision_ msg_;
+};
 
 }  // namespace sage::transport

@@ -230,5 +230,67 @@ TEST(ConvertPatches, RoundTripAndNormalisationCheck) {
   borrow(m.global_embedding, static_cast<float*>(nullptr), 0);
   EXPECT_EQ(from_msg(m).rejection.reason, "global length");
 }
+
+TEST(ConvertGoalDecision, RoundTripAndRejections) {
+  mission::GoalDecision d;
+  d.stamp = common::Time::from_seconds(12.25);
+  d.replan = 7;
+  d.trigger = "period";
+  d.end = mission::CycleEnd::kGoal;
+  d.kind = mission::GoalKind::kObject;
+  d.instance_id = 42;
+  d.start_m = {1, 2, 1.2};
+  d.goal_m = {3, 2.5, 1.1};
+  d.goal_yaw_rad = 0.5;
+  d.path_length_m = 2.3;
+  d.geometric_cost_s = 3.1;
+  d.cost = 3.1;
+  d.first_choice = true;
+  d.instance_similarity = 0.27f;
+  d.instance_similarity_normalized = 0.9f;
+  d.instance_box_min_m = {3.5, 2, 0};
+  d.instance_box_max_m = {4, 2.6, 0.9};
+  d.has_zone = true;
+  d.zone_id = 1025;
+  d.zone_similarity = 0.6;
+  d.sop_frontiers = 5;
+  d.sop_objects = 2;
+  d.candidates.push_back({42, {3, 2.5, 1.1}, 0.27f, 0.9f, {3.5, 2, 0}, {4, 2.6, 0.9}});
+  d.candidates.push_back({43, {1, 1, 1}, 0.2f, 0.7f, {0, 0, 0}, {0.5, 0.5, 0.5}});
+  const std::string frame = "world";
+  GoalDecisionMsg msg(d, frame);
+  auto back = from_msg(msg.get());
+  ASSERT_TRUE(back.ok()) << back.rejection.detail;
+  const mission::GoalDecision& b = *back.value;
+  EXPECT_EQ(b.stamp, d.stamp);
+  EXPECT_EQ(b.replan, 7u);
+  EXPECT_EQ(b.trigger, "period");
+  EXPECT_EQ(b.kind, mission::GoalKind::kObject);
+  EXPECT_EQ(b.instance_id, 42u);
+  EXPECT_EQ(b.goal_m, d.goal_m);
+  EXPECT_TRUE(b.first_choice);
+  EXPECT_FLOAT_EQ(b.instance_similarity_normalized, 0.9f);
+  EXPECT_EQ(b.zone_id, 1025u);
+  ASSERT_EQ(b.candidates.size(), 2u);
+  EXPECT_EQ(b.candidates[1].instance_id, 43u);
+  EXPECT_EQ(b.candidates[1].box_max_m, Eigen::Vector3d(0.5, 0.5, 0.5));
+
+  sage_msgs_msg_dds__GoalDecision_ m = msg.get();
+  m.goal_kind = 9;
+  EXPECT_EQ(from_msg(m).rejection.reason, "unknown goal kind");
+  m = msg.get();
+  m.end = 17;
+  EXPECT_EQ(from_msg(m).rejection.reason, "unknown end");
+  m = msg.get();
+  m.cost = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(from_msg(m).rejection.reason, "invalid decision");
+  m = msg.get();
+  m.end = sage_msgs_msg_dds__GoalDecision_Constants_END_FINISHED;  // a goal without a goal
+  EXPECT_EQ(from_msg(m).rejection.reason, "invalid decision");
+  m = msg.get();
+  m.instance_box_min.x = 9.0;  // min > max
+  EXPECT_NE(from_msg(m).rejection.detail.find("instance box"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace sage::transport

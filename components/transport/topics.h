@@ -73,6 +73,8 @@ struct TopicInfo {
     "sage-explorer", "sage-sim, sage-voxl-bridge", "Piecewise-polynomial trajectory, world ENU")   \
   X(kSetpoint, "rt/sage/planner/setpoint", sage_msgs_msg_dds__Setpoint_, kStream, "50 Hz",          \
     "sage-explorer", "sage-sim, sage-voxl-bridge", "Sampled trajectory setpoint, world ENU")       \
+  X(kGoalDecision, "rt/sage/planner/decision", sage_msgs_msg_dds__GoalDecision_, kCommand, "per replan", \
+    "sage-explorer", "sage-sim (goal trace), operators", "What each replanning cycle chose: goal kind, id, cost terms, object candidates") \
   X(kObjects, "rt/sage/semantics/objects", sage_msgs_msg_dds__ObjectInstances_, kLatched, "per replan", \
     "sage-explorer", "sage objects (CLI), viewers", "Object instances with query similarity")      \
   X(kOctomap, "rt/sage/map/octomap", octomap_msgs_msg_dds__Octomap_, kLatched, "0.2 Hz",            \

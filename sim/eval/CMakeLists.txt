@@ -8,17 +8,19 @@ sage_library(NAME sage_sim_eval CORE
   SOURCES
     coverage_grid.cc
     found.cc
+    goal_trace.cc
     metrics.cc
     paired.cc
     raster.cc
     results.cc
     topdown.cc
-  DEPS sage_common sage_sim_scene nlohmann_json::nlohmann_json PNG::PNG)
+  DEPS sage_common sage_mission sage_sim_scene nlohmann_json::nlohmann_json PNG::PNG)
 
 sage_test(NAME sim_eval_test
   SOURCES
     coverage_grid_test.cc
     found_test.cc
+    goal_trace_test.cc
     metrics_test.cc
     paired_test.cc
     raster_test.cc

@@ -18,6 +18,7 @@
 
 #include "components/common/args.h"
 #include "components/common/log.h"
+#include "sim/eval/goal_trace.h"
 #include "sim/eval/paired.h"
 #include "sim/eval/results.h"
 #include "sim/scene/scene.h"
@@ -255,7 +256,8 @@ int main(int argc, char** argv) {
           "--trial", std::to_string(j.trial), "--seed", std::to_string(s),
           "--lockstep", "--require", pp.node, "--max-mission-s", max_mission_s,
           "--color-every-n", color_every_n,
-          "--result-out", result_file.string(), "--picture", picture.string()};
+          "--result-out", result_file.string(), "--picture", picture.string(),
+          "--trace-out", (pictures / (j.name + "_trace.json")).string()};
       for (const auto& q : j.score_queries) {
         sim_args.push_back("--score-query");
         sim_args.push_back(q);
@@ -363,6 +365,39 @@ int main(int argc, char** argv) {
     }
     const auto md = out_path.parent_path() / (out_path.stem().string() + ".md");
     std::ofstream(md) << table;
+    // Goal traces: each mission explained (<name>_trace.md) and the T_1st breakdown of all.
+    std::vector<sim::eval::GoalTrace> traces;
+    int missing_traces = 0;
+    for (const Job& j : jobs) {
+      const auto trace_file = pictures / (j.name + "_trace.json");
+      if (!std::filesystem::exists(trace_file)) {
+        ++missing_traces;
+        continue;
+      }
+      auto t = sim::eval::read_goal_traces(trace_file.string());
+      if (!t.ok()) {
+        log->warn("{}", t.error().message);
+        ++missing_traces;
+        continue;
+      }
+      std::ofstream em(pictures / (j.name + "_trace.md"));
+      for (const auto& one : *t) em << sim::eval::explain(one);
+      traces.insert(traces.end(), t->begin(), t->end());
+    }
+    if (!traces.empty()) {
+      const auto t1 = out_path.parent_path() / (out_path.stem().string() + "_t1st.md");
+      std::ofstream f(t1);
+      f << "# What the vehicle did before its first reach (goal traces)\n\n"
+        << "Per mission: censored T_1st, when a target was first visible / in memory / offered "
+           "as an object viewpoint / chosen, and the seconds before T_1st by what the vehicle "
+           "flew to (docs/benchmarks.md). Each mission in detail: " << pictures.string()
+        << "/<mission>_trace.md.\n";
+      for (double thr : {1.0, 1.5}) {
+        f << "\n## " << sim::eval::threshold_key(thr) << " m\n\n"
+          << sim::eval::breakdown_table(traces, thr);
+      }
+      log->info("wrote {} ({} missions without a goal trace)", t1.string(), missing_traces);
+    }
     std::cout << table << "\n";
     log->info("{} runs in {:.1f} s; wrote {}, {} and {}/", runs.size(),
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t_all).count(), out,

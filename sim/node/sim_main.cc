@@ -34,6 +34,8 @@ FINISHED/STOPPED/FAILED or at the time limit; then scores the mission.
   --picture FILE.png    write the top-down picture (with the explorer's object instances
                         at >= 0.5 of the running max, when it publishes them)
   --objects-out FILE.md write the explorer's object instances matched to the ground truth
+  --trace-out FILE.json write the goal trace: the explorer's decisions (rt/sage/planner/decision)
+                        matched to the ground truth and each target's timeline, per query
   --color-jpeg Q        also publish colour frames as JPEG (quality Q, 1..100) on
                         rt/sage/camera/color/compressed
   --color-every-n N     colour + instance images on every Nth camera frame only (1; depth
@@ -90,6 +92,8 @@ int main(int argc, char** argv) {
         o.result_out = a.value();
       } else if (a.is("--objects-out")) {
         o.objects_out = a.value();
+      } else if (a.is("--trace-out")) {
+        o.trace_out = a.value();
       } else if (a.is("--picture")) {
         o.picture_out = a.value();
       } else if (a.is("--color-every-n")) {

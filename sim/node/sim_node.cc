@@ -15,6 +15,7 @@
 #include "components/transport/endpoint.h"
 #include "components/transport/sequence.h"
 #include "components/transport/waitset.h"
+#include "sim/eval/goal_trace.h"
 #include "sim/eval/results.h"
 #include "sim/eval/topdown.h"
 #include "sim/scene/categories.h"
@@ -145,6 +146,22 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
   transport::Reader<sage_msgs_msg_dds__Ack_> ack_r(p, t::kLockstepAck);
   // The explorer's object instances (sage / semantics), for the picture.
   transport::Reader<sage_msgs_msg_dds__ObjectInstances_> objects_r(p, t::kObjects);
+  // The explorer's decisions (goal trace), one recorder per scored query.
+  transport::Reader<sage_msgs_msg_dds__GoalDecision_> decision_r(p, t::kGoalDecision);
+  common::RejectCounter decision_rejects(log, "goal decision");
+  std::vector<eval::TraceRecorder> recorders;
+  recorders.emplace_back(scene.value(), targets, Simulator::epoch());
+  for (const auto& st : score_targets) recorders.emplace_back(scene.value(), st, Simulator::epoch());
+  auto take_decisions = [&] {
+    decision_r.take([&](const sage_msgs_msg_dds__GoalDecision_& m, const dds_sample_info_t&) {
+      auto d = transport::from_msg(m);
+      if (!d.ok()) {
+        decision_rejects.reject(d.rejection.reason, d.rejection.detail);
+        return;
+      }
+      for (auto& r : recorders) r.on_decision(*d.value);
+    });
+  };
   std::vector<eval::FoundObject> found;
   std::optional<common::Time> found_stamp;
   auto take_objects = [&] {
@@ -163,10 +180,12 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
         found.push_back(f);
       }
       found_stamp = transport::from_msg(m.header.stamp);
+      for (auto& r : recorders) r.on_objects(*found_stamp, found);
     });
   };
   transport::WaitSet ws(p);
-  for (auto* r : {&traj_r.raw(), &setpoint_r.raw(), &status_r.raw(), &hb_r.raw(), &ack_r.raw()}) {
+  for (auto* r : {&traj_r.raw(), &setpoint_r.raw(), &status_r.raw(), &hb_r.raw(), &ack_r.raw(),
+                  &decision_r.raw(), &objects_r.raw()}) {
     ws.attach(*r, 0);
   }
   common::RejectCounter traj_rejects(log, "trajectory");
@@ -216,6 +235,8 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
   uint64_t hb_seq = 0;
 
   auto drain = [&] {
+    take_decisions();
+    take_objects();
     hb_r.take([&](const sage_msgs_msg_dds__Heartbeat_& m, const dds_sample_info_t&) {
       const std::string node(view_string(m.node));
       if (node != "sage-sim" && m.lockstep) coordinator.on_heartbeat(node, wall_now());
@@ -331,6 +352,11 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
         }
       }
       instance_w.write(image_msg(f.images.color.instance, f.stamp, kColorFrame));
+      const render::Image& inst = f.images.color.instance;
+      for (auto& r : recorders) {
+        r.on_color_frame(f.stamp, inst.data.data(), inst.width, inst.height,
+                         static_cast<size_t>(inst.step), f.odometry.T_world_body.position);
+      }
     }
     sage_msgs_msg_dds__Heartbeat_ hb;
     std::memset(&hb, 0, sizeof(hb));
@@ -469,6 +495,25 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
     }
     log->info("wrote {}", o.result_out);
   }
+  if (!o.trace_out.empty()) {
+    take_decisions();
+    std::vector<eval::GoalTrace> traces;
+    traces.push_back(recorders[0].finish({o.scene_spec, o.query, o.planner, o.trial, o.seed},
+                                         metrics.value()));
+    for (size_t i = 0; i < o.score_queries.size(); ++i) {
+      eval::MissionInputs in_q = in;
+      in_q.targets = score_targets[i];
+      auto m = eval::compute_mission_metrics(in_q);
+      if (!m.ok()) continue;  // reported above
+      traces.push_back(recorders[i + 1].finish(
+          {o.scene_spec, o.score_queries[i], o.planner, o.trial, o.seed}, m.value()));
+    }
+    if (auto s = eval::write_goal_traces(o.trace_out, traces); !s.ok()) {
+      log->error("{}", s.error().message);
+      return 4;
+    }
+    log->info("wrote {}", o.trace_out);
+  }
   if (!o.picture_out.empty()) {
     if (auto s = eval::write_top_down_png(o.picture_out, scene.value(), targets, in.trajectory,
                                           metrics->thresholds, {}, found);
@@ -480,6 +525,7 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
   }
   traj_rejects.log_summary();
   setpoint_rejects.log_summary();
+  decision_rejects.log_summary();
   return 0;
 }
 

@@ -29,6 +29,9 @@ struct SimNodeOptions {
   std::string result_out;            // run JSON (empty = none)
   std::string picture_out;           // top-down PNG (empty = none)
   std::string objects_out;           // the explorer's object instances vs ground truth (Markdown)
+  // Goal trace (sim/eval/goal_trace.h): the explorer's decisions matched to the ground truth
+  // and each target's timeline, one trace per scored query (JSON; empty = none).
+  std::string trace_out;
   // Also publish each colour frame as JPEG on rt/sage/camera/color/compressed, at this
   // quality (1..100); 0 = off. (The link a real drone uses for its colour stream.)
   int color_jpeg_quality = 0;
