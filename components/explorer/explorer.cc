@@ -103,12 +103,14 @@ Status Explorer::start(const Mission& mission, std::unique_ptr<planning::CostPol
     return Error{"task box must be finite with min < max on every axis"};
   }
   std::shared_ptr<semantics::SemanticPipeline> pipeline;
-  if (mission.planner == "sage" || mission.planner == "semantics") {
-    auto p = semantics::SemanticPipeline::create(config_.semantics);
+  auto planner = mission::parse_planner(mission.planner);
+  if (!planner.ok()) return planner.error();
+  const bool paper = *planner == mission::Planner::kSagePaper;
+  if (mission::is_semantic(*planner)) {
+    auto p = semantics::SemanticPipeline::create(
+        paper ? semantics::paper_faithful(config_.semantics) : config_.semantics);
     if (!p.ok()) return Error{"semantics: " + p.error().message};
     pipeline = std::move(*p);
-  } else if (mission.planner != "falcon") {
-    return Error{"unknown planner '" + mission.planner + "' (falcon, sage or semantics)"};
   }
   if (!policy) {
     auto made = semantics::make_cost_policy(mission.planner, pipeline, config_.semantics_policy);

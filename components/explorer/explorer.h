@@ -51,6 +51,7 @@
 #include "components/mapping/pose_buffer.h"
 #include "components/mapping/voxel_map.h"
 #include "components/mission/goal_decision.h"
+#include "components/mission/mission.h"
 #include "components/planning/cost_policy.h"
 #include "components/planning/exploration_manager.h"
 #include "components/semantics/sage_cost.h"

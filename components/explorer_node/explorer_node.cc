@@ -428,7 +428,7 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
           mi.box_min_m = o.config.map.box_min_m;
           mi.box_max_m = o.config.map.box_max_m;
         }
-        if ((mi.planner == "sage" || mi.planner == "semantics") && mi.query.empty()) {
+        if (mission::is_semantic_planner(mi.planner) && mi.query.empty()) {
           cmd_rejects.reject("START refused", "planner '" + mi.planner + "' needs a query");
         } else if (auto s = ex.start(mi); !s.ok()) {
           cmd_rejects.reject("START refused", s.error().message);

@@ -16,15 +16,24 @@ std::string_view to_string(Planner p) {
     case Planner::kSage: return "sage";
     case Planner::kFalcon: return "falcon";
     case Planner::kSemantics: return "semantics";
+    case Planner::kSagePaper: return "sage-paper";
   }
   return "?";
 }
 
 Result<Planner> parse_planner(std::string_view name) {
-  for (Planner p : {Planner::kSage, Planner::kFalcon, Planner::kSemantics}) {
+  for (Planner p : {Planner::kSage, Planner::kFalcon, Planner::kSemantics, Planner::kSagePaper}) {
     if (name == to_string(p)) return p;
   }
-  return Error("unknown planner '" + std::string(name) + "' (expected sage, falcon or semantics)");
+  return Error("unknown planner '" + std::string(name) +
+               "' (expected sage, falcon, semantics or sage-paper)");
+}
+
+bool is_semantic(Planner p) { return p != Planner::kFalcon; }
+
+bool is_semantic_planner(std::string_view name) {
+  auto p = parse_planner(name);
+  return p.ok() && is_semantic(*p);
 }
 
 double TaskBox::volume_m3() const {

@@ -16,10 +16,18 @@ namespace sage::mission {
 
 enum class Command : uint8_t { kStart = 0, kStop = 1, kSetQuery = 2 };  // = IDL constants
 
-enum class Planner { kSage, kFalcon, kSemantics };
+// sage: SAGE with the project's defaults; sage-paper: SAGE exactly as the paper describes it
+// (the parts the paper leaves open at their first-implementation values, docs/sage.md), kept
+// so that every change is measured against it; falcon: geometric only; semantics: the
+// paper's similarity-only ablation.
+enum class Planner { kSage, kFalcon, kSemantics, kSagePaper };
 std::string_view to_string(Planner p);
-// "sage" | "falcon" | "semantics" (case-sensitive, as on the wire).
+// "sage" | "falcon" | "semantics" | "sage-paper" (case-sensitive, as on the wire).
 common::Result<Planner> parse_planner(std::string_view name);
+// Whether the planner uses the CLIP pipeline (and so needs a query): every one but falcon.
+bool is_semantic(Planner p);
+// The same for a planner name; false for unknown names.
+bool is_semantic_planner(std::string_view name);
 
 // Task box in world ENU, metres.
 struct TaskBox {

@@ -25,7 +25,7 @@ TEST(Mission, RejectsMalformedTaskBoxesWithTheReason) {
 }
 
 TEST(Mission, PlannersRoundTripAndUnknownOnesAreNamed) {
-  for (Planner p : {Planner::kSage, Planner::kFalcon, Planner::kSemantics}) {
+  for (Planner p : {Planner::kSage, Planner::kFalcon, Planner::kSemantics, Planner::kSagePaper}) {
     EXPECT_EQ(parse_planner(to_string(p)).value(), p);
   }
   EXPECT_NE(parse_planner("FALCON").error().message.find("unknown planner 'FALCON'"),

@@ -172,7 +172,7 @@ common::Result<std::unique_ptr<planning::CostPolicy>> make_cost_policy(
   if (planner == "falcon") {
     return std::unique_ptr<planning::CostPolicy>(new planning::GeometricCostPolicy());
   }
-  if (planner == "sage") {
+  if (planner == "sage" || planner == "sage-paper") {
     auto p = SagePolicy::create(std::move(field));
     if (!p.ok()) return p.error();
     return std::unique_ptr<planning::CostPolicy>(std::move(*p));
@@ -183,7 +183,7 @@ common::Result<std::unique_ptr<planning::CostPolicy>> make_cost_policy(
     return std::unique_ptr<planning::CostPolicy>(std::move(*p));
   }
   return common::Error{"unknown planner '" + std::string(planner) +
-                       "' (expected sage, falcon or semantics)"};
+                       "' (expected sage, sage-paper, falcon or semantics)"};
 }
 
 }  // namespace sage::semantics

@@ -18,6 +18,8 @@ void declare_config(SemanticPipelineConfig& c, common::ConfigDeclarer& d) {
   d.field("object_visit_radius_m", c.object_visit_radius_m, "m").in_range(0.0, 10.0);
 }
 
+SemanticPipelineConfig paper_faithful(SemanticPipelineConfig c) { return c; }
+
 namespace {
 bool all_zero(std::span<const float> v) {
   return std::all_of(v.begin(), v.end(), [](float x) { return x == 0.0f; });

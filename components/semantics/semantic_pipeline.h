@@ -44,6 +44,11 @@ struct SemanticPipelineConfig {
 };
 void declare_config(SemanticPipelineConfig& c, common::ConfigDeclarer& d);
 
+// `c` with every rule this project added to the parts the paper leaves open set back to the
+// first, paper-faithful implementation (planner "sage-paper", docs/sage.md "Changes"); the
+// constants the paper fixes and the geometric ones are left as configured.
+SemanticPipelineConfig paper_faithful(SemanticPipelineConfig c);
+
 struct PipelineCycleStats {
   size_t free_zones = 0;
   size_t zones_with_objects = 0;  // e_R != 0

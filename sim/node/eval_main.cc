@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <map>
 #include <mutex>
 #include <thread>
 #include <filesystem>
@@ -18,6 +19,7 @@
 
 #include "components/common/args.h"
 #include "components/common/log.h"
+#include "components/mission/mission.h"
 #include "sim/eval/goal_trace.h"
 #include "sim/eval/paired.h"
 #include "sim/eval/results.h"
@@ -32,8 +34,11 @@ headings, through the real processes over DDS, and scores them as the paper does
   --scene S        scene spec (repeatable): builtin:<name> | gen:<seed> | procthor:<file>[,assets=<db>]
   --query Q        text query (repeatable), e.g. chair
   --targets A,B    explicit target categories for every query (default: from the query)
-  --planner P      sage | falcon | semantics | scripted (repeatable; default falcon).
-                   sage / semantics = sage-explorer with sage-clip-server --backend oracle
+  --planner P      sage | sage-paper | falcon | semantics | scripted (repeatable; default
+                   falcon). sage-paper = SAGE exactly as the paper describes it (docs/sage.md).
+                   P@FILE.yaml: planner P with that explorer config, in a row of its own
+                   labelled P@<file stem> (ablations; overrides --explorer-config).
+                   sage / sage-paper / semantics = sage-explorer with sage-clip-server --backend oracle
                    (SIMULATED perception, docs/clip.md) in lockstep; falcon = sage-explorer's
                    FALCON planner; scripted = a seeded room tour that reads the scene (the
                    evaluator's test driver, not an explorer). falcon and scripted ignore the
@@ -64,10 +69,33 @@ struct PlannerProcess {
   bool semantic = false;  // needs the CLIP server (and the query)
 };
 
+// A planner spec: NAME or NAME@FILE.yaml (an explorer config for this row only, e.g. an
+// ablation; the row is labelled NAME@<file stem>).
+struct PlannerSpec {
+  std::string label, name, config;  // config: absolute path or empty
+};
+PlannerSpec parse_planner_spec(const std::string& spec) {
+  PlannerSpec ps;
+  const size_t at = spec.find('@');
+  ps.name = spec.substr(0, at);
+  ps.label = ps.name;
+  if (at != std::string::npos) {
+    const std::string file = spec.substr(at + 1);
+    if (file.empty() || !std::filesystem::exists(file)) {
+      throw std::invalid_argument("--planner " + spec + ": no explorer config file '" + file + "'");
+    }
+    ps.config = std::filesystem::absolute(file).string();
+    ps.label = ps.name + "@" + std::filesystem::path(file).stem().string();
+  }
+  return ps;
+}
+
 std::optional<PlannerProcess> planner_process(const std::string& p) {
   if (p == "scripted") return PlannerProcess{"sage-scripted-planner", "sage-scripted-planner"};
   if (p == "falcon") return PlannerProcess{"sage-explorer", "sage-explorer", false};
-  if (p == "sage" || p == "semantics") return PlannerProcess{"sage-explorer", "sage-explorer", true};
+  if (sage::mission::is_semantic_planner(p)) {
+    return PlannerProcess{"sage-explorer", "sage-explorer", true};
+  }
   return std::nullopt;
 }
 
@@ -175,10 +203,17 @@ int main(int argc, char** argv) {
     if (trials < 1) throw std::invalid_argument("--trials must be >= 1");
     if (jobs_n < 1 || jobs_n > 64) throw std::invalid_argument("--jobs must be in 1..64");
     if (report_only && !resume) throw std::invalid_argument("--report-only needs --resume");
-    for (const auto& p : planners) {
-      if (!planner_process(p)) {
+    std::map<std::string, PlannerSpec> specs;  // by label
+    for (auto& p : planners) {
+      PlannerSpec ps = parse_planner_spec(p);
+      if (ps.name == "scripted" && !ps.config.empty()) {
+        throw std::invalid_argument("--planner " + p + ": the scripted planner takes no config");
+      }
+      p = ps.label;
+      specs[ps.label] = ps;
+      if (!planner_process(ps.name)) {
         throw std::invalid_argument("unknown planner '" + p +
-                                    "' (sage, falcon, semantics, scripted)");
+                                    "' (sage, sage-paper, falcon, semantics, scripted)");
       }
     }
     const std::string bin = self_bin_dir();
@@ -203,7 +238,7 @@ int main(int argc, char** argv) {
     for (int trial = 0; trial < trials; ++trial) {
       for (const auto& scene : scenes) {
         for (const auto& planner : planners) {
-          const bool agnostic = !planner_process(planner)->semantic;
+          const bool agnostic = !planner_process(specs.at(planner).name)->semantic;
           for (size_t qi = 0; qi < queries.size(); ++qi) {
             if (agnostic && qi > 0) continue;
             Job j{scene, planner, queries[qi], {}, trial, ""};
@@ -249,7 +284,8 @@ int main(int argc, char** argv) {
         return;
       }
       const auto picture = pictures / (j.name + ".png");
-      const auto pp = *planner_process(j.planner);
+      const PlannerSpec& spec = specs.at(j.planner);
+      const auto pp = *planner_process(spec.name);
       testing::ProcessGroup group(testing::DdsTestEnv::make_private("eval_" + j.name));
       std::vector<std::string> sim_args{
           "--scene", j.scene, "--query", j.query, "--planner", j.planner,
@@ -275,10 +311,11 @@ int main(int argc, char** argv) {
         group.start(bin + "/sage-clip-server", {"--backend", "oracle", "--lockstep"});
       }
       auto& simp = group.start(bin + "/sage-sim", sim_args);
-      auto pargs = planner_args(j.planner, j.scene, j.query, j.name, s);
-      if (!explorer_config.empty() && pp.binary == "sage-explorer") {
+      auto pargs = planner_args(spec.name, j.scene, j.query, j.name, s);
+      const std::string& config = spec.config.empty() ? explorer_config : spec.config;
+      if (!config.empty() && pp.binary == "sage-explorer") {
         pargs.push_back("--config");
-        pargs.push_back(explorer_config);
+        pargs.push_back(config);
       }
       auto& plan = group.start(bin + "/" + pp.binary, pargs);
       const auto t0 = std::chrono::steady_clock::now();

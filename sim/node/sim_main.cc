@@ -1,5 +1,6 @@
 // sage-sim: the simulator process (see sim_node.h).
 #include <iostream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -40,6 +41,7 @@ FINISHED/STOPPED/FAILED or at the time limit; then scores the mission.
                         rt/sage/camera/color/compressed
   --color-every-n N     colour + instance images on every Nth camera frame only (1; depth
                         on every frame): SimConfig color_every_n_frames
+  --list-objects        print the scene's objects by category and exit (nothing flies)
   --domain/--tag/--dds-config   DDS settings (else SAGE_DDS_* environment)
 )";
 }  // namespace
@@ -54,6 +56,7 @@ int main(int argc, char** argv) {
     sim::SimNodeOptions o;
     std::optional<double> max_mission_s;
     std::optional<int> color_every_n;
+    bool list_objects = false;
     for (common::ArgCursor a(args); a.next();) {
       if (a.is_help()) {
         std::cout << kHelp;
@@ -92,6 +95,8 @@ int main(int argc, char** argv) {
         o.result_out = a.value();
       } else if (a.is("--objects-out")) {
         o.objects_out = a.value();
+      } else if (a.is("--list-objects")) {
+        list_objects = true;
       } else if (a.is("--trace-out")) {
         o.trace_out = a.value();
       } else if (a.is("--picture")) {
@@ -106,6 +111,16 @@ int main(int argc, char** argv) {
       } else {
         a.unknown();
       }
+    }
+    if (list_objects) {
+      // The scene's objects by category (what a query can target), then exit.
+      auto scene = sim::load_scene(o.scene_spec);
+      if (!scene.ok()) throw std::invalid_argument(scene.error().message);
+      std::map<std::string, int> counts;
+      for (const auto& obj : scene->objects) ++counts[obj.category];
+      std::cout << o.scene_spec << ": " << scene->objects.size() << " objects\n";
+      for (const auto& [category, n] : counts) std::cout << "  " << category << " " << n << "\n";
+      return 0;
     }
     if (max_mission_s) o.sim.max_mission_s = *max_mission_s;
     if (color_every_n) o.sim.color_every_n_frames = *color_every_n;
