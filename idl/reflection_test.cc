@@ -63,6 +63,7 @@ const std::set<std::string> kExpectedTypes = {
     "sage_msgs::msg::dds_::PolySegment_",
     "sage_msgs::msg::dds_::PolyTrajectory_",
     "sage_msgs::msg::dds_::QueryEmbedding_",
+    "sage_msgs::msg::dds_::ReasonCount_",
     "sage_msgs::msg::dds_::Setpoint_",
     "sage_msgs::msg::dds_::SimGroundTruth_",
     "sage_msgs::msg::dds_::SimObject_",

@@ -115,6 +115,15 @@ std::string status_line(const sage_msgs_msg_dds__MissionStatus_& m) {
      << "  query '" << transport::view_string(m.query) << "'  t " << m.elapsed_s << " s  explored "
      << m.explored_m3 << " m^3  frontiers " << m.frontier_count << "  replans " << m.replan_count
      << "  last replan " << m.last_replan_ms << " ms";
+  if (m.patches_fused + m.patches_rejected > 0) {
+    os << "  patches fused " << m.patches_fused << " / rejected " << m.patches_rejected;
+    std::string sep = " (";
+    for (const auto& r : transport::view(m.patch_rejections)) {
+      os << sep << transport::view_string(r.reason) << ": " << r.count;
+      sep = ", ";
+    }
+    if (sep == ", ") os << ")";
+  }
   const auto msg = transport::view_string(m.message);
   if (!msg.empty()) os << "  (" << msg << ")";
   return os.str();

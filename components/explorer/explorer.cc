@@ -71,8 +71,13 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
   d.field("mission_time_limit_s", c.mission_time_limit_s, "s").at_least(0.0);
   d.nested("semantics", c.semantics);
   d.nested("semantics_policy", c.semantics_policy);
-  d.field("patch_depth_max_dt_s", c.patch_depth_max_dt_s, "s").in_range(0.0, 1.0);
+  d.field("patch_window_s", c.patch_window_s, "s").in_range(0.0, 10.0);
+  d.field("patch_max_motion_m", c.patch_max_motion_m, "m").at_least(0.0);
+  d.field("patch_max_rotation_deg", c.patch_max_rotation_deg, "deg").in_range(0.0, 180.0);
   d.field("depth_history_frames", c.depth_history_frames, "frames").in_range(1, 300);
+  d.field("color_camera_same_as_depth", c.color_camera_same_as_depth);
+  d.field("color_camera_position_body_m", c.color_camera_position_body_m, "m").in_range(-10.0, 10.0);
+  d.field("color_camera_pitch_down_deg", c.color_camera_pitch_down_deg, "deg").in_range(-90.0, 90.0);
   d.check(c.fast_plan_ms <= c.slow_plan_ms, "fast_plan_ms must be <= slow_plan_ms");
   d.check(c.map.esdf_max_distance_m >= c.trajectory.optimizer.clearance_m &&
               c.map.esdf_max_distance_m >= c.exploration.decomposition.free_clearance_m &&
@@ -88,7 +93,12 @@ Result<Explorer> Explorer::create(const ExplorerConfig& config, const common::Cl
   }
   auto poses = mapping::PoseBuffer::create(config.poses);
   if (!poses.ok()) return poses.error();
-  return Explorer(config, clock, std::move(*poses));
+  Explorer e(config, clock, std::move(*poses));
+  if (!config.color_camera_same_as_depth) {
+    e.T_body_color_ = common::T_body_optical(config.color_camera_position_body_m,
+                                             config.color_camera_pitch_down_deg * M_PI / 180.0);
+  }
+  return e;
 }
 
 bool Explorer::running() const {
@@ -192,35 +202,79 @@ Status Explorer::on_color_camera_info(const common::PinholeIntrinsics& K) {
 
 Status Explorer::on_patches(std::shared_ptr<const clip::PatchEmbeddings> patches, Time stamp) {
   if (!semantics_ || !running() || !map_) return {};
-  auto reject = [&](std::string why) -> Status {
+  auto reject = [&](const std::string& reason, const std::string& detail) -> Status {
     ++status_.patches_rejected;
-    return Error{std::move(why)};
+    ++status_.patch_rejections[reason];
+    return Error{reason + ": " + detail};
   };
-  if (!patches) return reject("no patches");
-  if (!K_) return reject("patches before any camera info");
+  if (!patches) return reject("no patches", "empty message");
+  if (!K_) return reject("no camera info", "patches before any depth camera info");
+  // The body pose when the colour frame was taken.
+  auto T_world_body_color = poses_.lookup(stamp);
+  if (!T_world_body_color.ok()) {
+    return reject("no pose at the colour stamp",
+                  std::to_string(stamp.seconds()) + " s: " + T_world_body_color.error().message);
+  }
+  // The integrated depth frames within the window, nearest first; the first within the
+  // motion limit.
+  std::vector<std::pair<double, size_t>> near;
+  for (size_t i = 0; i < depth_history_.size(); ++i) {
+    const double dt = std::abs((depth_history_[i].first - stamp).seconds());
+    if (dt <= config_.patch_window_s) near.push_back({dt, i});
+  }
+  if (near.empty()) {
+    return reject("no depth frame in the window",
+                  "none integrated within " + std::to_string(config_.patch_window_s) +
+                      " s of the patches' stamp " + std::to_string(stamp.seconds()) + " s");
+  }
+  std::stable_sort(near.begin(), near.end());
   const std::pair<Time, common::Image>* best = nullptr;
-  double best_dt = config_.patch_depth_max_dt_s;
-  for (const auto& f : depth_history_) {
-    const double dt = std::abs((f.first - stamp).seconds());
-    if (dt <= best_dt) {
+  Eigen::Isometry3d T_world_body_depth = Eigen::Isometry3d::Identity();
+  double nearest_motion_m = 0.0, nearest_rotation_deg = 0.0;
+  for (size_t k = 0; k < near.size(); ++k) {
+    const auto& f = depth_history_[near[k].second];
+    auto T = poses_.lookup(f.first);
+    if (!T.ok()) continue;
+    const Eigen::Isometry3d rel = T_world_body_color->inverse() * *T;
+    const double motion = rel.translation().norm();
+    const double rotation = Eigen::AngleAxisd(rel.linear()).angle() * 180.0 / M_PI;
+    if (k == 0) {
+      nearest_motion_m = motion;
+      nearest_rotation_deg = rotation;
+    }
+    if (motion <= config_.patch_max_motion_m && rotation <= config_.patch_max_rotation_deg) {
       best = &f;
-      best_dt = dt;
+      T_world_body_depth = *T;
+      break;
     }
   }
   if (best == nullptr) {
-    return reject("no integrated depth frame within " +
-                  std::to_string(config_.patch_depth_max_dt_s) + " s of the patches' stamp " +
-                  std::to_string(stamp.seconds()) + " s");
+    return reject("motion above the limit",
+                  "the nearest depth frame is " + std::to_string(nearest_motion_m) + " m / " +
+                      std::to_string(nearest_rotation_deg) + " deg from the colour pose (limits " +
+                      std::to_string(config_.patch_max_motion_m) + " m, " +
+                      std::to_string(config_.patch_max_rotation_deg) + " deg)");
   }
-  auto T_world_body = poses_.lookup(best->first);
-  if (!T_world_body.ok()) return reject("no pose at the depth stamp: " + T_world_body.error().message);
   semantics::DepthFrame frame;
   frame.depth = best->second;
   frame.depth_K = *K_;
   frame.color_K = color_K_.value_or(*K_);
-  frame.T_world_depth = *T_world_body * integrator_->T_body_camera();
+  frame.T_world_depth = T_world_body_depth * integrator_->T_body_camera();
+  // p_color = T_color_body * T_body(t_c)^-1 * T_body(t_d) * T_body_depth * p_depth. Exact
+  // identities where they hold (same stamp, same camera), so that an RGB-D camera's patches
+  // project exactly as through one camera.
+  const bool same_stamp = best->first == stamp;
+  const Eigen::Isometry3d T_bc_bd =
+      same_stamp ? Eigen::Isometry3d::Identity() : T_world_body_color->inverse() * T_world_body_depth;
+  if (config_.color_camera_same_as_depth) {
+    frame.T_color_depth = same_stamp ? Eigen::Isometry3d::Identity()
+                                     : integrator_->T_body_camera().inverse() * T_bc_bd *
+                                           integrator_->T_body_camera();
+  } else {
+    frame.T_color_depth = T_body_color_.inverse() * T_bc_bd * integrator_->T_body_camera();
+  }
   if (auto s = semantics_->observe(std::move(patches), frame, *map_, stamp); !s.ok()) {
-    return reject(s.error().message);
+    return reject("refused by the semantic pipeline", s.error().message);
   }
   ++status_.patches_fused;
   return {};

@@ -97,10 +97,23 @@ struct ExplorerConfig {
   // SAGE (planners sage / semantics; docs/sage.md).
   semantics::SemanticPipelineConfig semantics;
   semantics::SemanticsPolicyConfig semantics_policy;
-  // A PatchEmbeddings_ is fused with the depth frame nearest its stamp within this (the
-  // simulator stamps both alike; a real RGB-D pair is a few ms apart).
-  double patch_depth_max_dt_s = 0.02;
-  int depth_history_frames = 20;  // frames kept for matching (patches arrive later)
+  // Patch fusion (docs/sage.md, "Patches in real time"). A PatchEmbeddings_ (stamped with its
+  // colour frame) is fused with the integrated depth frame nearest its stamp within
+  // patch_window_s whose body pose differs from the body pose at the colour stamp by at most
+  // patch_max_motion_m and patch_max_rotation_deg (else the next nearest); depth pixels are
+  // projected into the colour camera through both poses and the colour camera's own mount,
+  // so colour and depth need not share a stamp (dropped frames, a slow encoder) or a camera
+  // (the VOXL's ToF and hi-res camera).
+  double patch_window_s = 0.5;
+  double patch_max_motion_m = 0.3;
+  double patch_max_rotation_deg = 15.0;
+  int depth_history_frames = 20;  // integrated frames kept for fusion (patches arrive later)
+  // The colour camera's mount in the body (FLU position, pitch down; the depth camera's model,
+  // integrator.camera_*). color_camera_same_as_depth: the depth camera's mount (one RGB-D
+  // camera, or depth aligned to colour).
+  bool color_camera_same_as_depth = true;
+  Eigen::Vector3d color_camera_position_body_m = Eigen::Vector3d::Zero();
+  double color_camera_pitch_down_deg = 0.0;
 };
 void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d);
 
@@ -143,7 +156,8 @@ struct ExplorerStatus {
   uint64_t frames_integrated = 0;
   uint64_t frames_rejected = 0;
   uint64_t patches_fused = 0;     // PatchEmbeddings fused into the semantic memory
-  uint64_t patches_rejected = 0;  // ... refused (no matching depth frame, bad input)
+  uint64_t patches_rejected = 0;  // ... refused, by reason (patch_rejections)
+  std::map<std::string, uint64_t> patch_rejections;  // reason -> count
   uint64_t replans_from_odometry = 0;  // the vehicle was off its trajectory (max_tracking_error_m)
 };
 
@@ -272,6 +286,7 @@ class Explorer {
   std::shared_ptr<semantics::SemanticPipeline> semantics_;
   std::optional<common::PinholeIntrinsics> color_K_;
   std::deque<std::pair<common::Time, common::Image>> depth_history_;  // integrated frames
+  Eigen::Isometry3d T_body_color_ = Eigen::Isometry3d::Identity();  // colour camera mount
   std::map<uint64_t, InstanceReach> reach_;
   void update_reach(const Eigen::Vector3d& position_m);
 };

@@ -324,5 +324,136 @@ TEST(ExplorerMission, SameInputsSameMission) {
   EXPECT_EQ(a.final_position, b.final_position);
 }
 
+// Patch fusion in real time (docs/sage.md): the patch grid of a colour frame is fused with an
+// integrated depth frame of another stamp (a dropped frame, a slow encoder) and another camera
+// (the VOXL's hi-res camera beside the ToF), through both poses and the colour camera's mount.
+struct PatchFusionRig {
+  common::ManualClock clock{Time::from_seconds(10)};
+  Explorer e;
+  common::PinholeIntrinsics K = small_camera();
+  Eigen::Isometry3d T_body_depth, T_body_color;
+  mapping::testing::Scene scene = two_rooms();
+  mapping::testing::Box table{Vector3d(7.5, 1.0, 0), Vector3d(8.3, 1.8, 0.8)};
+
+  explicit PatchFusionRig(ExplorerConfig cfg)
+      : e(std::move(Explorer::create(cfg, clock)).value()) {
+    T_body_depth = std::move(mapping::DepthIntegrator::create(cfg.integrator)).value().T_body_camera();
+    T_body_color = cfg.color_camera_same_as_depth
+                       ? T_body_depth
+                       : common::T_body_optical(cfg.color_camera_position_body_m,
+                                                cfg.color_camera_pitch_down_deg * M_PI / 180.0);
+    Mission m;
+    m.box_min_m = Vector3d(-0.2, -0.2, -0.2);
+    m.box_max_m = Vector3d(10.2, 5.2, 2.8);
+    m.planner = "sage";
+    m.query = "table";
+    EXPECT_TRUE(e.start(m).ok());
+    EXPECT_TRUE(e.on_camera_info(K, Time()).ok());
+    EXPECT_TRUE(e.on_query_embedding({"test-model", "table", {1, 0, 0, 0}}).ok());
+  }
+  // The vehicle moves sideways (+y) at 1 m/s from (5.8, 1.0, 1.2), looking at the table (+x).
+  static Eigen::Isometry3d body_at(double t_s) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Vector3d(5.8, 1.0 + (t_s - 10.0), 1.2);
+    return T;
+  }
+  void odometry_until(double t_end_s) {
+    for (double t = 10.0; t <= t_end_s + 1e-9; t += 1.0 / 30.0) {
+      const Eigen::Isometry3d T = body_at(t);
+      EXPECT_TRUE(e.on_odometry(odom_at(Time::from_seconds(t), T.translation(), 0.0)).ok());
+    }
+  }
+  void depth_at(double t_s) {
+    const auto img = mapping::testing::render_depth(scene, K, body_at(t_s) * T_body_depth);
+    auto s = e.on_depth(img, Time::from_seconds(t_s));
+    EXPECT_TRUE(s.ok()) << s.error().message;
+  }
+  common::Status patches_at(double t_s) {
+    const Eigen::Isometry3d T_wc = body_at(t_s) * T_body_color;
+    const auto color = mapping::testing::render_depth(scene, K, T_wc);
+    return e.on_patches(test_patches(color, K, T_wc, table), Time::from_seconds(t_s));
+  }
+  // Centroid of the instances at full similarity (the table's patches).
+  std::optional<Vector3d> table_instance() const {
+    Vector3d sum = Vector3d::Zero();
+    double n = 0;
+    for (const auto& i : e.semantics()->memory().instances()) {
+      if (i.normalized_similarity < 0.99f) continue;
+      sum += static_cast<double>(i.voxel_count()) * i.centroid_m;
+      n += static_cast<double>(i.voxel_count());
+    }
+    if (n == 0) return std::nullopt;
+    return sum / n;
+  }
+};
+
+TEST(ExplorerPatches, FusesAcrossStampsAndMountsThroughBothPoses) {
+  ExplorerConfig cfg = test_config();
+  cfg.color_camera_same_as_depth = false;
+  cfg.color_camera_position_body_m = Vector3d(0.0, 0.4, 0.15);  // 40 cm to the left, above
+  PatchFusionRig rig(cfg);
+  rig.odometry_until(10.6);
+  for (double t : {10.0, 10.1, 10.2}) rig.depth_at(t);
+  // The colour frame of 10.45 s: its depth frames were lost; the nearest integrated one is
+  // 0.25 s (25 cm sideways) older and from the other camera.
+  auto s = rig.patches_at(10.45);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  EXPECT_EQ(rig.e.status().patches_fused, 1u);
+  const auto c = rig.table_instance();
+  ASSERT_TRUE(c.has_value());
+  // On the table's visible face (x = 7.5 .. 8.3, y = 1.0 .. 1.8, z <= 0.8), within a voxel.
+  EXPECT_GT(c->x(), 7.4);
+  EXPECT_LT(c->x(), 8.4);
+  EXPECT_GT(c->y(), 0.9);
+  EXPECT_LT(c->y(), 1.9);
+  EXPECT_LT(c->z(), 0.9);
+}
+
+TEST(ExplorerPatches, WithoutThePoseCorrectionThePatchesLandBesideTheObject) {
+  // The same scene with the colour camera declared at the depth camera's mount (wrong by
+  // 40 cm): the table patches are projected through the wrong camera and the most similar
+  // instance moves off the table (this is what the mount model prevents).
+  ExplorerConfig cfg = test_config();
+  cfg.color_camera_same_as_depth = false;
+  cfg.color_camera_position_body_m = Vector3d(0.0, 0.4, 0.15);
+  PatchFusionRig truth(cfg);
+  ExplorerConfig wrong = test_config();  // colour = depth mount
+  PatchFusionRig rig(wrong);
+  rig.T_body_color = truth.T_body_color;  // the patches still come from the offset camera
+  rig.odometry_until(10.6);
+  for (double t : {10.0, 10.1, 10.2}) rig.depth_at(t);
+  ASSERT_TRUE(rig.patches_at(10.45).ok());
+  const auto c = rig.table_instance();
+  ASSERT_TRUE(c.has_value());
+  EXPECT_FALSE(c->x() > 7.4 && c->x() < 8.4 && c->y() > 0.9 && c->y() < 1.9 && c->z() < 0.9)
+      << c->transpose();
+}
+
+TEST(ExplorerPatches, RejectionsAreCountedByReason) {
+  ExplorerConfig cfg = test_config();
+  cfg.patch_window_s = 0.3;
+  cfg.patch_max_motion_m = 0.15;
+  PatchFusionRig rig(cfg);
+  rig.odometry_until(11.0);
+  rig.depth_at(10.0);
+  // 0.8 s after the only depth frame: outside the window.
+  auto s = rig.patches_at(10.8);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(rig.e.status().patch_rejections.at("no depth frame in the window"), 1u);
+  // 0.25 s after it (in the window) but 25 cm away (above 15 cm).
+  s = rig.patches_at(10.25);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("0.25"), std::string::npos) << s.error().message;
+  EXPECT_EQ(rig.e.status().patch_rejections.at("motion above the limit"), 1u);
+  // No pose at the colour stamp (after the newest odometry).
+  s = rig.patches_at(12.0);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(rig.e.status().patch_rejections.at("no pose at the colour stamp"), 1u);
+  // 0.1 s: fused.
+  EXPECT_TRUE(rig.patches_at(10.1).ok());
+  EXPECT_EQ(rig.e.status().patches_fused, 1u);
+  EXPECT_EQ(rig.e.status().patches_rejected, 3u);
+}
+
 }  // namespace
 }  // namespace sage::explorer

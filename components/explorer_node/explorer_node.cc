@@ -225,6 +225,13 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
     }
     transport::borrow(m.stage_timings, st.data(), st.size());
     m.message = borrow(s.message);
+    m.patches_fused = static_cast<uint32_t>(s.patches_fused);
+    m.patches_rejected = static_cast<uint32_t>(s.patches_rejected);
+    std::vector<sage_msgs_msg_dds__ReasonCount_> rc;
+    for (const auto& [reason, count] : s.patch_rejections) {
+      rc.push_back({borrow(reason), static_cast<uint32_t>(count)});
+    }
+    transport::borrow(m.patch_rejections, rc.data(), rc.size());
     status_w.write(m);
     last_status = stamp;
     last_status_wall = std::chrono::steady_clock::now();
@@ -335,6 +342,9 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
                 "{} patch frames fused, {} rejected; {:.1f} MB",
                 sem->memory().instances().size(), above, sem->memory().running_max(), s.query,
                 s.patches_fused, s.patches_rejected, sem->footprint_bytes() / 1e6);
+      for (const auto& [reason, count] : s.patch_rejections) {
+        log->info("  patch frames rejected, {}: {}", reason, count);
+      }
     }
   };
 

@@ -168,6 +168,8 @@ common::Result<MissionMetrics> compute_mission_metrics(const MissionInputs& in,
     m.thresholds.push_back(threshold_metrics(in.trajectory, in.targets, thr, start));
   }
   m.replan_ms = sample_stats(in.replan_ms);
+  m.patches_fused = in.patches_fused;
+  m.patches_rejected = in.patches_rejected;
   return m;
 }
 

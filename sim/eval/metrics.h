@@ -102,6 +102,8 @@ struct MissionInputs {
   double reachable_m3 = 0.0;      // GroundTruthGrid::reachable_m3()
   double reachable_covered = 0.0;  // ObservedVolume::reachable_fraction(), 0..1
   std::vector<double> replan_ms;  // planner replanning times
+  // CLIP patch grids the planner fused / refused (its last MissionStatus_; 0 for falcon).
+  int64_t patches_fused = 0, patches_rejected = 0;
 };
 
 struct MissionMetrics {
@@ -117,6 +119,7 @@ struct MissionMetrics {
   int32_t total = 0;                         // relevant instances
   std::vector<ThresholdMetrics> thresholds;  // config order
   SampleStats replan_ms;
+  int64_t patches_fused = 0, patches_rejected = 0;
 };
 
 // Errors: invalid config, empty trajectory, trajectory not time-ordered, non-finite positions.

@@ -136,6 +136,8 @@ RunResult make_run_result(std::string scene, std::string query, std::string plan
   }
   r.total = m.total;
   r.replan_ms = m.replan_ms;
+  r.patches_fused = m.patches_fused;
+  r.patches_rejected = m.patches_rejected;
   return r;
 }
 
@@ -184,6 +186,8 @@ std::vector<SummaryRow> summarize(const std::vector<RunResult>& runs,
       }
       row.wall_s += r->wall_s / n;
       row.total += r->total / n;
+      row.patches_fused += r->patches_fused;
+      row.patches_rejected += r->patches_rejected;
     }
     for (double thr : threshold_union(g)) {
       ThresholdSummary ts;
@@ -253,6 +257,8 @@ Json to_json(const RunResult& r) {
   j["replan_ms"] = Json{{"mean", real(r.replan_ms.mean)},
                         {"p95", real(r.replan_ms.p95)},
                         {"max", real(r.replan_ms.max)}};
+  j["patches_fused"] = r.patches_fused;
+  j["patches_rejected"] = r.patches_rejected;
   return j;
 }
 
@@ -381,6 +387,8 @@ common::Result<std::vector<RunResult>> parse_runs_json(std::string_view text) {
     rd.read_opt((*replan)["mean"], where + ".replan_ms.mean", r.replan_ms.mean);
     rd.read_opt((*replan)["p95"], where + ".replan_ms.p95", r.replan_ms.p95);
     rd.read_opt((*replan)["max"], where + ".replan_ms.max", r.replan_ms.max);
+    if (j.contains("patches_fused")) rd.read("patches_fused", r.patches_fused);
+    if (j.contains("patches_rejected")) rd.read("patches_rejected", r.patches_rejected);
     if (!rd.error.empty()) return common::Error{"results JSON: " + rd.error};
     out.push_back(std::move(r));
   }
@@ -471,13 +479,19 @@ std::string markdown_table(const std::vector<SummaryRow>& rows) {
 std::string coverage_table(const std::vector<SummaryRow>& rows) {
   std::ostringstream os;
   os << "| Map | Query | Method | Runs | Done | Coll. | Cov. (%) | Cov. min (%) | Replan p95 (ms) "
-        "| Replan max (ms) |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
+        "| Replan max (ms) | Patches fused (%) |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   const auto opt = [](const std::optional<double>& v) { return v ? fixed(*v, 1) : "--"; };
   for (const SummaryRow& r : rows) {
     os << "| " << scene_label(r.scene) << " | " << r.query << " | " << r.planner << " | " << r.runs << " | "
        << r.completed << " | " << fixed(r.collisions, 1) << " | "
        << fixed(100.0 * r.reachable_covered, 1) << " | " << fixed(100.0 * r.min_reachable_covered, 1)
-       << " | " << opt(r.replan_p95_ms) << " | " << opt(r.replan_max_ms) << " |\n";
+       << " | " << opt(r.replan_p95_ms) << " | " << opt(r.replan_max_ms) << " | "
+       << (r.patches_fused + r.patches_rejected > 0
+               ? fixed(100.0 * static_cast<double>(r.patches_fused) /
+                           static_cast<double>(r.patches_fused + r.patches_rejected),
+                       1)
+               : "--")
+       << " |\n";
   }
   return os.str();
 }

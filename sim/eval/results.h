@@ -8,7 +8,8 @@
 //              "reachable_covered" (observed fraction of the reachable volume, 0..1),
 //              "wall_s", "t_first_s": {"1.0": x|null, ...}, "t_first_at_start": {"1.0": b},
 //              "reached": {"1.0": n, ...}, "total": T,
-//              "replan_ms": {"mean": x|null, "p95": x|null, "max": x|null}}],
+//              "replan_ms": {"mean": x|null, "p95": x|null, "max": x|null},
+//              "patches_fused": n, "patches_rejected": n (optional when parsing: 0)}],
 //    "summary": [{"scene", "query", "planner", "runs", "completed", "collisions",
 //                 "duration_s", "path_m", "explored_m3", "explored_gt_m3", "reachable_m3",
 //                 "reachable_covered", "min_reachable_covered", "wall_s", "t_first_s": {..: mean|null}, "t_first_n": {..: runs with a
@@ -61,6 +62,7 @@ struct RunResult {
   std::vector<ThresholdOutcome> thresholds;  // increasing threshold_m
   int32_t total = 0;                         // relevant instances
   SampleStats replan_ms;
+  int64_t patches_fused = 0, patches_rejected = 0;  // the planner's CLIP patch grids
 };
 
 RunResult make_run_result(std::string scene, std::string query, std::string planner, int32_t trial,
@@ -89,6 +91,7 @@ struct SummaryRow {
   double duration_s = 0.0, path_m = 0.0, explored_m3 = 0.0, explored_gt_m3 = 0.0;
   double reachable_m3 = 0.0, reachable_covered = 0.0, wall_s = 0.0;  // means
   double min_reachable_covered = 0.0;  // worst run
+  int64_t patches_fused = 0, patches_rejected = 0;  // sums over the runs
   std::optional<double> replan_p95_ms, replan_max_ms;  // worst run
   std::vector<ThresholdSummary> thresholds;
   double total = 0.0;  // mean
@@ -136,7 +139,8 @@ std::string scene_label(const std::string& spec);
 // reached (1 decimal) / total. Two decimals elsewhere.
 std::string markdown_table(const std::vector<SummaryRow>& rows);
 // Mission quality per group: Map | Query | Method | Runs | Done | Coll. | Cov. (mean observed
-// fraction of the reachable volume, %) | Cov. min | Replan p95 (ms, worst run) | Replan max.
+// fraction of the reachable volume, %) | Cov. min | Replan p95 (ms, worst run) | Replan max |
+// Patches fused (% of the patch grids the planner received; -- without any).
 std::string coverage_table(const std::vector<SummaryRow>& rows);
 
 // The paper's Table "sage_reach_ratios": `planner` (e.g. "sage") against every other planner

@@ -82,7 +82,8 @@ TEST(EvalResultsJson, ShapeAndKeyOrder) {
   EXPECT_EQ(keys, (std::vector<std::string>{
                       "scene", "query", "planner", "trial", "seed", "completed", "collisions",
                       "duration_s", "path_m", "explored_m3", "explored_gt_m3", "reachable_m3",
-                      "reachable_covered", "wall_s", "t_first_s", "t_first_at_start", "reached", "total", "replan_ms"}));
+                      "reachable_covered", "wall_s", "t_first_s", "t_first_at_start", "reached", "total", "replan_ms",
+                      "patches_fused", "patches_rejected"}));
   EXPECT_EQ(r["t_first_s"]["1.0"], 5.0);
   EXPECT_EQ(r["t_first_s"]["1.5"], 3.0);
   EXPECT_EQ(r["reached"]["1.0"], 11);
@@ -164,7 +165,7 @@ TEST(EvalCoverageTable, MeanMinAndWorstReplanPerGroup) {
   EXPECT_DOUBLE_EQ(rows[0].min_reachable_covered, 0.95);
   EXPECT_EQ(rows[0].replan_p95_ms, 20.0);
   const std::string t = coverage_table(rows);
-  EXPECT_NE(t.find("| s | chair | falcon | 2 | 1 | 0.0 | 97.0 | 95.0 | 20.0 | 31.0 |"),
+  EXPECT_NE(t.find("| s | chair | falcon | 2 | 1 | 0.0 | 97.0 | 95.0 | 20.0 | 31.0 | -- |"),
             std::string::npos)
       << t;
 }

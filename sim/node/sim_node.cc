@@ -231,6 +231,7 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
   // the end, whatever DDS delivered by the time the loop stopped (deterministic).
   std::map<int64_t, double> explored_by_stamp;
   uint32_t replan_count = 0;
+  int64_t patches_fused = 0, patches_rejected = 0;  // the planner's, from its status
   std::vector<double> replan_ms;
   uint64_t hb_seq = 0;
 
@@ -272,6 +273,8 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
     });
     status_r.take([&](const sage_msgs_msg_dds__MissionStatus_& m, const dds_sample_info_t&) {
       explored_by_stamp[transport::from_msg(m.header.stamp).nanoseconds()] = m.explored_m3;
+      patches_fused = std::max<int64_t>(patches_fused, m.patches_fused);
+      patches_rejected = std::max<int64_t>(patches_rejected, m.patches_rejected);
       if (m.replan_count > replan_count) {
         replan_count = m.replan_count;
         replan_ms.push_back(m.last_replan_ms);
@@ -467,6 +470,8 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
   in.reachable_m3 = sim.reachable_m3();
   in.reachable_covered = sim.reachable_covered();
   in.replan_ms = replan_ms;
+  in.patches_fused = patches_fused;
+  in.patches_rejected = patches_rejected;
   auto metrics = eval::compute_mission_metrics(in);
   if (!metrics.ok()) {
     log->error("metrics: {}", metrics.error().message);
