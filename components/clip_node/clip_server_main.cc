@@ -27,6 +27,8 @@ rt/sage/clip/query_embedding); reports health on rt/sage/clip/health.
   --rate-hz R          target encode rate from frame stamps (default 2, the paper's flights;
                        0 = every candidate frame)
   --every-n N          only every Nth frame is a candidate (default 1)
+  --oracle-profile P   oracle levels: default | pessimistic (docs/clip.md, "Oracle profiles");
+                       replaces the config's oracle section
   --lockstep           take part in the simulator's lockstep protocol
   --domain/--tag/--dds-config   DDS settings (else SAGE_DDS_* environment)
 A missing or corrupt model or vocabulary is an error at start-up (exit code 2).
@@ -43,7 +45,7 @@ int main(int argc, char** argv) {
     clip::ClipNodeOptions o;
     std::string config_file, section;
     bool print_config = false;
-    std::optional<std::string> backend, model, vocab, device, input;
+    std::optional<std::string> backend, model, vocab, device, input, oracle_profile;
     std::optional<double> rate_hz;
     std::optional<uint32_t> every_n;
     for (common::ArgCursor a(args); a.next();) {
@@ -70,6 +72,8 @@ int main(int argc, char** argv) {
         rate_hz = std::stod(a.value());
       } else if (a.is("--every-n")) {
         every_n = static_cast<uint32_t>(std::stoul(a.value()));
+      } else if (a.is("--oracle-profile")) {
+        oracle_profile = a.value();
       } else if (a.is("--lockstep")) {
         o.lockstep = true;
       } else {
@@ -92,6 +96,11 @@ int main(int argc, char** argv) {
     if (input) o.config.input = *input;
     if (rate_hz) o.config.frames.rate_hz = *rate_hz;
     if (every_n) o.config.frames.every_n_frames = *every_n;
+    if (oracle_profile) {
+      auto prof = sim::oracle::oracle_profile(*oracle_profile);
+      if (!prof.ok()) throw std::invalid_argument(prof.error().message);
+      o.config.oracle = *prof;
+    }
     if (auto s = common::validate(o.config); !s.ok()) {
       throw std::invalid_argument(s.error().message);
     }

@@ -55,6 +55,8 @@ headings, through the real processes over DDS, and scores them as the paper does
                    (default: its built-in values), e.g. for ablations
   --out FILE.json  results (runs + summary); the table goes to FILE.md, pictures to FILE_pictures/,
                    each mission's result to FILE_runs/<mission>.json as it finishes
+  --oracle-profile P  the CLIP oracle's profile for sage / semantics: default | pessimistic
+                   (docs/clip.md, "Oracle profiles"); FALCON's runs do not depend on it
   --compare P      the planner the pairwise and paired tables compare with every other one
                    (sage)
   --resume         reuse the results in FILE_runs/ from an earlier (interrupted) run with the
@@ -150,6 +152,7 @@ int main(int argc, char** argv) {
   std::string targets, out = "eval/run.json", max_mission_s = "600", explorer_config;
   std::string color_every_n = "3";
   std::string compare = "sage";
+  std::string oracle_profile = "default";
   int trials = 1;
   int jobs_n = 1;
   bool resume = false;
@@ -179,6 +182,12 @@ int main(int argc, char** argv) {
       } else if (a.is("--color-every-n")) {
         color_every_n = a.value();
         if (std::stoi(color_every_n) < 1) throw std::invalid_argument("--color-every-n must be >= 1");
+      } else if (a.is("--oracle-profile")) {
+        oracle_profile = a.value();
+        if (oracle_profile != "default" && oracle_profile != "pessimistic") {
+          throw std::invalid_argument("--oracle-profile: default or pessimistic, not '" +
+                                      oracle_profile + "'");
+        }
       } else if (a.is("--compare")) {
         compare = a.value();
       } else if (a.is("--resume")) {
@@ -224,6 +233,18 @@ int main(int argc, char** argv) {
     const std::filesystem::path run_dir =
         out_path.parent_path() / (out_path.stem().string() + "_runs");
     std::filesystem::create_directories(run_dir);
+    {
+      // The oracle profile the stored runs were flown with: --resume never mixes two.
+      const auto marker = run_dir / "oracle_profile";
+      std::string stored;
+      if (std::ifstream in(marker); in) std::getline(in, stored);
+      if (!stored.empty() && stored != oracle_profile) {
+        throw std::invalid_argument(run_dir.string() + " holds runs of the '" + stored +
+                                    "' oracle profile, not '" + oracle_profile +
+                                    "': use another --out");
+      }
+      std::ofstream(marker) << oracle_profile << "\n";
+    }
 
     // One job per mission. Query-agnostic planners (falcon, scripted) fly once per scene and
     // trial; their trajectory is scored for every query (as the paper reuses FALCON's runs).
@@ -308,7 +329,8 @@ int main(int argc, char** argv) {
         // SIMULATED perception: the oracle encoder (docs/clip.md), in lockstep.
         sim_args.push_back("--require");
         sim_args.push_back("sage-clip-server");
-        group.start(bin + "/sage-clip-server", {"--backend", "oracle", "--lockstep"});
+        group.start(bin + "/sage-clip-server",
+                    {"--backend", "oracle", "--lockstep", "--oracle-profile", oracle_profile});
       }
       auto& simp = group.start(bin + "/sage-sim", sim_args);
       auto pargs = planner_args(spec.name, j.scene, j.query, j.name, s);

@@ -122,6 +122,8 @@ void declare_config(OracleConfig& c, common::ConfigDeclarer& d) {
   d.field("falloff_near_m", c.falloff_near_m, "m").in_range(0.0, 1000.0);
   d.field("falloff_far_m", c.falloff_far_m, "m").in_range(0.0, 10000.0);
   d.field("noise_sigma", c.noise_sigma).in_range(0.0, 0.2);
+  d.field("confusion_probability", c.confusion_probability).in_range(0.0, 1.0);
+  d.field("confusion_weight", c.confusion_weight).in_range(0.0, 1.0);
   d.field("seed", c.seed);
   d.field("model_id", c.model_id).non_empty();
   d.check(c.same_category_similarity > c.related_similarity &&
@@ -294,13 +296,38 @@ Status OracleEncoder::set_ground_truth(std::vector<OracleObject> objects) {
 
   boxes_.clear();
   boxes_.reserve(objects.size());
+  // Confusions: with confusion_probability, another category of the scene (sorted names, so
+  // the choice depends only on the seed, the instance id and the scene's categories).
+  std::vector<std::string> scene_categories;
+  for (const OracleObject& o : objects) scene_categories.push_back(o.category);
+  std::sort(scene_categories.begin(), scene_categories.end());
+  scene_categories.erase(std::unique(scene_categories.begin(), scene_categories.end()),
+                         scene_categories.end());
+  confused_.assign(objects.size(), "");
+  const uint64_t confusion_salt =
+      hash_u64(hash_bytes(hash_bytes(0, config_.model_id), "confusion"), config_.seed);
+  for (size_t j = 0; j < objects.size() && config_.confusion_probability > 0.0; ++j) {
+    const uint64_t h = hash_u64(confusion_salt, static_cast<uint64_t>(objects[j].instance_id));
+    const double u = static_cast<double>(h >> 11) * 0x1.0p-53;
+    if (u >= config_.confusion_probability || scene_categories.size() < 2) continue;
+    std::vector<const std::string*> others;
+    for (const auto& cat : scene_categories) {
+      if (cat != objects[j].category) others.push_back(&cat);
+    }
+    confused_[j] = *others[static_cast<size_t>(mix64(h) % others.size())];
+  }
   std::vector<double> n(dim);
   const uint64_t salt = hash_bytes(hash_bytes(0, config_.model_id), "instance");
   for (size_t j = 0; j < objects.size(); ++j) {
     const OracleObject& o = objects[j];
     offset_mean(c.a);
-    add(group_dir_.at(group_of_.at(o.category)), c.b);
-    add(category_dir_.at(o.category), c.c);
+    const double w = confused_[j].empty() ? 0.0 : config_.confusion_weight;
+    add(group_dir_.at(group_of_.at(o.category)), c.b * (1.0 - w));
+    add(category_dir_.at(o.category), c.c * (1.0 - w));
+    if (w > 0.0) {
+      add(group_dir_.at(group_of_.at(confused_[j])), c.b * w);
+      add(category_dir_.at(confused_[j]), c.c * w);
+    }
     if (c.nu > 0.0) {
       Rng rng(hash_bytes(hash_u64(salt, static_cast<uint64_t>(o.instance_id)), o.category));
       rng.gaussians(std::span<double>(n));
@@ -334,6 +361,37 @@ Status OracleEncoder::set_ground_truth(std::vector<OracleObject> objects) {
   strength_.assign(slots, 1.0f);
   mix_.assign(dim, 0.0);
   return common::ok_status();
+}
+
+std::string OracleEncoder::confused_category(int32_t instance_id) const {
+  for (size_t j = 0; j < objects_.size(); ++j) {
+    if (objects_[j].instance_id == instance_id) return confused_[j];
+  }
+  return "";
+}
+
+Result<OracleConfig> oracle_profile(std::string_view name) {
+  OracleConfig c;
+  if (name == "default") return c;
+  if (name == "pessimistic") {
+    // Closer to what dense CLIP patch features give (docs/clip.md, "Oracle profiles"): a
+    // target only a few hundredths above related furniture, everything else close behind,
+    // instance-level confusions, twice the noise, small and far objects fading sooner.
+    c.same_category_similarity = 0.26;
+    c.related_similarity = 0.22;
+    c.unrelated_object_similarity = 0.16;
+    c.structure_similarity = 0.12;
+    c.no_return_similarity = 0.09;
+    c.unknown_query_similarity = 0.10;
+    c.noise_sigma = 0.02;
+    c.falloff_near_m = 2.0;
+    c.falloff_far_m = 7.0;
+    c.confusion_probability = 0.2;
+    c.confusion_weight = 0.8;
+    c.model_id = "oracle-pessimistic-v1";
+    return c;
+  }
+  return Error{"unknown oracle profile '" + std::string(name) + "' (default, pessimistic)"};
 }
 
 uint32_t OracleEncoder::slot_of(int32_t id) const {

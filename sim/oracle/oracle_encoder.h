@@ -84,9 +84,23 @@ struct OracleConfig {
   double falloff_near_m = 3.0;         // full strength up to here (camera to object box)
   double falloff_far_m = 10.0;         // structure level from here on; linear in between
   double noise_sigma = 0.01;           // per component; ~ std of each cosine similarity
-  uint64_t seed = 0;                   // noise seed
+  // Confusions (instance-level false positives and misses, as a real CLIP makes them): each
+  // ground-truth object is, with this probability, confused with another category present in
+  // the scene (chosen by a hash of the seed and its instance id, so every planner and trial
+  // sees the same confusions): its image prototype mixes the other category's group and
+  // category directions with weight confusion_weight into its own (levels for it become
+  // approximately unrelated + w (same - unrelated) for the other category's query and
+  // related + (1 - w) (same - related) for its own). 0 = none (the default profile).
+  double confusion_probability = 0.0;
+  double confusion_weight = 0.8;
+  uint64_t seed = 0;                   // noise and confusion seed
   std::string model_id = "oracle-v1";  // also salts the prototype directions
 };
+
+// The oracle profiles (docs/clip.md, "Oracle profiles"): "default" (the levels above) and
+// "pessimistic" (lower contrast between the target and related categories, confusions,
+// more noise and a shorter falloff; its own model_id). Error for another name.
+common::Result<OracleConfig> oracle_profile(std::string_view name);
 void declare_config(OracleConfig& c, common::ConfigDeclarer& d);
 
 // One ground-truth object. The box is axis-aligned in world ENU (an oriented box: use
@@ -135,6 +149,9 @@ class OracleEncoder final : public clip::Encoder {
   const OracleConfig& config() const { return config_; }
   const OracleStats& stats() const { return stats_; }
 
+  // The category an object's prototype is confused with ("" = none), for tests / reports.
+  std::string confused_category(int32_t instance_id) const;
+
   // Noise-free, full-strength unit image prototype of what a pixel with `instance_id`
   // shows (ground-truth object, unknown object, 0 structure, < 0 no return); the "far"
   // prototype; the mixture direction. For tests and diagnostics.
@@ -181,6 +198,7 @@ class OracleEncoder final : public clip::Encoder {
 
   // Ground truth.
   std::vector<OracleObject> objects_;
+  std::vector<std::string> confused_;  // per object: the confused category or ""
   std::vector<Box> boxes_;           // per object slot - kFirstObjectSlot
   std::vector<float> image_protos_;  // slot-major, dim floats each
   std::vector<int32_t> dense_slot_;  // id -> slot for ids < dense_slot_.size() (0 = none)

@@ -832,5 +832,73 @@ TEST(OracleEncoder, ObjectsFromScene) {
   EXPECT_TRUE(enc->set_ground_truth(objs).ok());
 }
 
+// Confusions (the pessimistic profile's instance-level false positives and misses): a
+// confused chair scores close to the target level for "tv" and well below it for "chair".
+TEST(OracleEncoder, ConfusedObjectsScoreLikeTheOtherCategory) {
+  OracleConfig cfg = noise_free();
+  cfg.confusion_probability = 1.0;  // every object is confused (two categories: with the other)
+  cfg.confusion_weight = 0.8;
+  auto enc = make(cfg);
+  const std::vector<OracleObject> gt = {{1, "Chair", {1, 0, 0}, {0.5, 0.5, 0.9}},
+                                        {2, "TV", {2, 0, 1}, {1, 0.1, 0.6}}};
+  ASSERT_TRUE(enc->set_ground_truth(gt).ok());
+  EXPECT_EQ(enc->confused_category(1), "TV");
+  EXPECT_EQ(enc->confused_category(2), "Chair");
+  const auto tv = text(*enc, "tv"), chair = text(*enc, "chair");
+  // Before normalisation: U + w (S - U) = 0.264 and U + (1 - w)(S - U) = 0.156; the
+  // prototype's norm shrinks a little (the category / group parts mix), so a few percent up.
+  const double as_tv = sim(tv, enc->image_prototype(1));
+  const double as_chair = sim(chair, enc->image_prototype(1));
+  EXPECT_GT(as_tv, 0.264);
+  EXPECT_LT(as_tv, 0.264 * 1.1);
+  EXPECT_GT(as_chair, 0.156);
+  EXPECT_LT(as_chair, 0.156 * 1.1);
+  EXPECT_GT(as_tv, as_chair);
+  // Off by default; the same seed confuses the same objects, another seed others.
+  auto plain = make(noise_free());
+  ASSERT_TRUE(plain->set_ground_truth(gt).ok());
+  EXPECT_EQ(plain->confused_category(1), "");
+  EXPECT_NEAR(sim(chair, plain->image_prototype(1)), 0.30, 1e-5);
+  std::vector<OracleObject> many;
+  const char* cats[] = {"Chair", "Sofa", "TV", "Bed", "Toilet"};
+  for (int i = 1; i <= 400; ++i) many.push_back({i, cats[i % 5], {1.0 * i, 0, 0}, {0.5, 0.5, 0.5}});
+  OracleConfig p20 = noise_free();
+  p20.confusion_probability = 0.2;
+  auto a = make(p20), b = make(p20);
+  p20.seed = 7;
+  auto c = make(p20);
+  ASSERT_TRUE(a->set_ground_truth(many).ok());
+  ASSERT_TRUE(b->set_ground_truth(many).ok());
+  ASSERT_TRUE(c->set_ground_truth(many).ok());
+  int confused = 0, same = 0, differ = 0;
+  for (int i = 1; i <= 400; ++i) {
+    const std::string ca = a->confused_category(i);
+    confused += !ca.empty();
+    same += ca == b->confused_category(i);
+    differ += ca != c->confused_category(i);
+    EXPECT_NE(ca, cats[i % 5]);
+  }
+  EXPECT_EQ(same, 400);
+  EXPECT_GT(confused, 50);  // 20 % of 400 = 80, binomial sd 8
+  EXPECT_LT(confused, 110);
+  EXPECT_GT(differ, 20);
+}
+
+TEST(OracleEncoder, ProfilesAreValidAndThePessimisticOneHasLessContrast) {
+  auto d = oracle_profile("default");
+  auto p = oracle_profile("pessimistic");
+  ASSERT_TRUE(d.ok());
+  ASSERT_TRUE(p.ok());
+  EXPECT_FALSE(oracle_profile("optimistic").ok());
+  EXPECT_TRUE(OracleEncoder::create(*p, table()).ok());  // the levels can be realised
+  EXPECT_LT(p->same_category_similarity - p->related_similarity,
+            d->same_category_similarity - d->related_similarity);
+  EXPECT_LT(p->same_category_similarity - p->structure_similarity,
+            d->same_category_similarity - d->structure_similarity);
+  EXPECT_GT(p->noise_sigma, d->noise_sigma);
+  EXPECT_GT(p->confusion_probability, 0.0);
+  EXPECT_NE(p->model_id, d->model_id);
+}
+
 }  // namespace
 }  // namespace sage::sim::oracle
