@@ -495,10 +495,16 @@ mission::GoalDecision Explorer::decision(Time now, const std::string& trigger, m
     if (n.kind == planning::LocalNode::Kind::kExtra) ++d.sop_objects;
   }
   const semantics::SemanticPipeline* sem = semantics_.get();
-  for (const planning::ExtraViewpoint& e : cycle->extras) {
+  for (size_t k = 0; k < cycle->extras.size(); ++k) {
+    const planning::ExtraViewpoint& e = cycle->extras[k];
     mission::ObjectCandidate c;
     c.instance_id = e.tag;
     c.position_m = e.position_m;
+    if (k < cycle->extra_cost.size()) {
+      auto finite = [](double x) { return std::isfinite(x) ? std::max(0.0, x) : 0.0; };
+      c.geometric_cost_s = finite(cycle->extra_geometric_s[k]);
+      c.cost = finite(cycle->extra_cost[k]);
+    }
     if (sem != nullptr) {
       if (const semantics::ObjectInstance* inst = sem->memory().find(e.tag)) {
         c.similarity = inst->similarity;

@@ -68,6 +68,7 @@ common::Status validate(const GoalDecision& d) {
   }
   for (const ObjectCandidate& c : d.candidates) {
     if (!c.position_m.allFinite() || !std::isfinite(c.similarity) ||
+        !std::isfinite(c.geometric_cost_s) || !std::isfinite(c.cost) ||
         !std::isfinite(c.similarity_normalized) || !box_ok(c.box_min_m, c.box_max_m)) {
       return Error{"object candidate " + std::to_string(c.instance_id) +
                    ": non-finite values or an invalid box"};

@@ -38,6 +38,8 @@ struct ObjectCandidate {
   float similarity_normalized = 0.0f;  // / running max
   Eigen::Vector3d box_min_m = Eigen::Vector3d::Zero();  // the instance's box, world ENU
   Eigen::Vector3d box_max_m = Eigen::Vector3d::Zero();
+  double geometric_cost_s = 0.0;  // robot -> viewpoint arc of the local path, geometric
+  double cost = 0.0;              // ... and as the policy costed it
 };
 
 struct GoalDecision {

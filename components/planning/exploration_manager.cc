@@ -583,6 +583,11 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
     out.local_arc_cost.push_back(k == 0 ? 0.0 : sp.cost(order[k - 1], order[k]));
   }
   out.extras = extras;
+  for (int j = 1; j < first_cov; ++j) {
+    if (ln[static_cast<size_t>(j)].kind != LocalNode::Kind::kExtra) continue;
+    out.extra_geometric_s.push_back(sop_geo(0, j));
+    out.extra_cost.push_back(sp.cost(0, j));
+  }
   std::vector<int> sel;  // local node indices before the first coverage node
   for (size_t k = 1; k < order.size(); ++k) {
     const auto kind = ln[static_cast<size_t>(order[k])].kind;

@@ -168,6 +168,9 @@ struct CycleResult {
   // The policy's extra viewpoints of this cycle (e.g. SAGE's object frontiers), in the order
   // the local path's kExtra nodes index them.
   std::vector<ExtraViewpoint> extras;
+  // The robot -> extra viewpoint arc of the local path, geometric and as the policy costed it
+  // (same order as extras).
+  std::vector<double> extra_geometric_s, extra_cost;
   // The goal's node (kGoal): its index in local_path (-1 when the goal was not on the SOP
   // order, i.e. a fallback), whether it was the SOP's first choice, and the robot -> goal arc
   // of the SOP matrix (geometric and policy cost).

@@ -299,6 +299,8 @@ GoalDecisionMsg::GoalDecisionMsg(const mission::GoalDecision& d, const std::stri
     m.similarity_normalized = c.similarity_normalized;
     m.box_min = point(c.box_min_m);
     m.box_max = point(c.box_max_m);
+    m.geometric_cost_s = c.geometric_cost_s;
+    m.cost = c.cost;
   }
   borrow(msg_.candidates, candidates_.data(), candidates_.size());
 }
@@ -345,6 +347,8 @@ Checked<mission::GoalDecision> from_msg(const sage_msgs_msg_dds__GoalDecision_& 
     oc.similarity_normalized = c.similarity_normalized;
     oc.box_min_m = vec(c.box_min);
     oc.box_max_m = vec(c.box_max);
+    oc.geometric_cost_s = c.geometric_cost_s;
+    oc.cost = c.cost;
     d.candidates.push_back(oc);
   }
   if (auto s = mission::validate(d); !s.ok()) return R::reject("invalid decision", s.error().message);

@@ -309,7 +309,9 @@ Json to_json(const GoalTrace& t) {
               {"similarity", real(c.similarity)},
               {"similarity_normalized", real(c.similarity_normalized)},
               {"box_min_m", vec(c.box_min_m)},
-              {"box_max_m", vec(c.box_max_m)}};
+              {"box_max_m", vec(c.box_max_m)},
+              {"geometric_cost_s", real(c.geometric_cost_s)},
+              {"cost", real(c.cost)}};
       if (k < td.candidate_matches.size()) cj["match"] = match_json(td.candidate_matches[k]);
       cs.push_back(cj);
     }
@@ -424,6 +426,8 @@ common::Result<GoalTrace> parse_goal_trace(std::string_view text) {
         oc.similarity_normalized = c.at("similarity_normalized").get<float>();
         oc.box_min_m = get_vec(c, "box_min_m");
         oc.box_max_m = get_vec(c, "box_max_m");
+        oc.geometric_cost_s = c.value("geometric_cost_s", 0.0);
+        oc.cost = c.value("cost", 0.0);
         d.candidates.push_back(oc);
         td.candidate_matches.push_back(c.contains("match") ? get_match(c["match"]) : GtMatch{});
       }
@@ -529,7 +533,8 @@ std::string explain(const GoalTrace& t) {
      << " such goals), idle / retries " << fixed(b.idle_s, 1) << " s; a target's viewpoint was "
      << "offered but not chosen in " << b.target_offered_not_chosen << " cycles.\n\n";
   os << "| t (s) | End | Goal | Ground truth | Path (m) | Arc geo -> policy | s_F / c_F or sim. | "
-        "s_R | Offered (on target) |\n|---:|---|---|---|---:|---|---|---:|---|\n";
+        "s_R | Offered (on target) | Cheapest target offer: geo -> policy (sim.) |\n"
+        "|---:|---|---|---|---:|---|---|---:|---|---|\n";
   for (const TraceDecision& td : t.decisions) {
     if (td.t_s > b.horizon_s) break;
     const mission::GoalDecision& d = td.decision;
@@ -543,14 +548,25 @@ std::string explain(const GoalTrace& t) {
       terms = fixed(d.instance_similarity_normalized, 2);
     }
     int on_target = 0;
-    for (const GtMatch& m : td.candidate_matches) on_target += m.target;
+    const mission::ObjectCandidate* best = nullptr;
+    for (size_t k = 0; k < td.candidate_matches.size(); ++k) {
+      if (!td.candidate_matches[k].target) continue;
+      ++on_target;
+      if (k < d.candidates.size() && (best == nullptr || d.candidates[k].cost < best->cost)) {
+        best = &d.candidates[k];
+      }
+    }
     os << "| " << fixed(td.t_s, 1) << " | " << mission::to_string(d.end) << " | " << goal
        << (d.first_choice || d.kind == mission::GoalKind::kNone ? "" : " (fallback)") << " | "
        << (d.kind == mission::GoalKind::kObject ? gt_name(td.goal_match) : "") << " | "
        << fixed(d.path_length_m, 1) << " | " << fixed(d.geometric_cost_s, 1) << " -> "
        << fixed(d.cost, 1) << " | " << terms << " | "
        << (d.has_zone ? fixed(d.zone_similarity, 2) : "--") << " | " << d.candidates.size()
-       << " (" << on_target << ") |\n";
+       << " (" << on_target << ") | "
+       << (best ? fixed(best->geometric_cost_s, 1) + " -> " + fixed(best->cost, 1) + " (" +
+                      fixed(best->similarity_normalized, 2) + ")"
+                : "")
+       << " |\n";
   }
   os << "\n";
   return os.str();

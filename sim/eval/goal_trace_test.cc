@@ -142,6 +142,7 @@ TEST(GoalTrace, RecordsMatchesTimelineAndBreaksDownTheTimeBeforeTheFirstReach) {
   EXPECT_NE(md.find("Chair #3"), std::string::npos) << md;
   EXPECT_NE(md.find("on other objects 4.0 s"), std::string::npos) << md;
   EXPECT_NE(md.find("| 4.0 | goal | object 2 | Sofa #4 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 2 (1) | 0.0 -> 0.0 (0.80) |"), std::string::npos) << md;
   const std::vector<GoalTrace> all = {t};
   const std::string table = breakdown_table(all, 1.0);
   EXPECT_NE(table.find("| hand | chair | sage | 0 | 12.0 | 2.0 | 3.0 | 4.0 | 9.0 | 3.5 | 3.0 | "
