@@ -16,6 +16,41 @@ namespace {
 double ms_since(Time t0) { return (common::WallClock::steady_now() - t0).milliseconds(); }
 }  // namespace
 
+std::optional<std::string> unknown_near_end(const trajectory::PolyTrajectory& t,
+                                            const mapping::VoxelMap& map, double length_m,
+                                            double radius_m) {
+  const double dt = 0.01;
+  const double T = t.duration_s();
+  const int n = static_cast<int>(std::ceil(radius_m / map.resolution_m()));
+  double along = 0.0;
+  Eigen::Vector3d prev = t.sample(t.t0 + common::Duration::from_seconds(T)).position;
+  for (double s = T; s >= 0.0 && along <= length_m; s -= dt) {
+    const Eigen::Vector3d p = t.sample(t.t0 + common::Duration::from_seconds(s)).position;
+    along += (p - prev).norm();
+    prev = p;
+    const Eigen::Vector3i c = map.voxel_of(p);
+    for (int dz = -n; dz <= n; ++dz) {
+      for (int dy = -n; dy <= n; ++dy) {
+        for (int dx = -n; dx <= n; ++dx) {
+          const Eigen::Vector3i v = c + Eigen::Vector3i(dx, dy, dz);
+          if (!map.is_in_box(v)) continue;
+          // Voxels whose box comes within the radius (centre within r + half a diagonal).
+          if ((map.center_of(v) - p).norm() > radius_m + 0.87 * map.resolution_m()) continue;
+          if (map.state(v) == mapping::VoxelState::kUnknown) {
+            char buf[160];
+            std::snprintf(buf, sizeof(buf),
+                          "approach through unknown space near (%.2f, %.2f, %.2f), %.2f m before "
+                          "the end",
+                          p.x(), p.y(), p.z(), along);
+            return std::string(buf);
+          }
+        }
+      }
+    }
+  }
+  return std::nullopt;
+}
+
 ExplorerConfig without_wall_clock_caps(ExplorerConfig c) {
   c.trajectory.optimizer.max_solve_time_s.reset();
   c.trajectory.yaw.max_solve_time_s.reset();
@@ -70,7 +105,9 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
   d.field("max_tracking_error_m", c.max_tracking_error_m, "m").greater_than(0.0);
   d.field("mission_time_limit_s", c.mission_time_limit_s, "s").at_least(0.0);
   d.nested("semantics", c.semantics);
+  d.nested("sage_policy", c.sage_policy);
   d.nested("semantics_policy", c.semantics_policy);
+  d.field("object_approach_known_free_m", c.object_approach_known_free_m, "m").in_range(0.0, 10.0);
   d.field("patch_window_s", c.patch_window_s, "s").in_range(0.0, 10.0);
   d.field("patch_max_motion_m", c.patch_max_motion_m, "m").at_least(0.0);
   d.field("patch_max_rotation_deg", c.patch_max_rotation_deg, "deg").in_range(0.0, 180.0);
@@ -123,7 +160,8 @@ Status Explorer::start(const Mission& mission, std::unique_ptr<planning::CostPol
     pipeline = std::move(*p);
   }
   if (!policy) {
-    auto made = semantics::make_cost_policy(mission.planner, pipeline, config_.semantics_policy);
+    auto made = semantics::make_cost_policy(mission.planner, pipeline, config_.semantics_policy,
+                                            config_.sage_policy);
     if (!made.ok()) return Error{"policy: " + made.error().message};
     policy = std::move(*made);
   }
@@ -151,6 +189,7 @@ Status Explorer::start(const Mission& mission, std::unique_ptr<planning::CostPol
   last_failed_tag_.reset();
   policy_ = std::move(policy);
   semantics_ = std::move(pipeline);
+  paper_ = paper;
   depth_history_.clear();
   reach_.clear();
   map_dirty_ = false;
@@ -399,7 +438,10 @@ ExplorerStep Explorer::step(Time now) {
     time_started_ = true;
   }
   status_.elapsed_s = (now - mission_start_).seconds();
-  if (semantics_ && odom_) update_reach(odom_->T_world_body.position);
+  if (semantics_ && odom_) {
+    update_reach(odom_->T_world_body.position);
+    semantics_->on_vehicle_position(odom_->T_world_body.position);
+  }
   if (config_.mission_time_limit_s > 0.0 && status_.elapsed_s > config_.mission_time_limit_s) {
     if (trajectory_ || odom_) out.trajectory = stop_trajectory(now);
     set_state(State::kFailed, "mission time limit reached", out);
@@ -662,6 +704,14 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
   const bool escape =
       start_clearance && *start_clearance < config_.trajectory.collision.safety_radius_m;
   auto plan = (escape ? escape_planner_ : planner_)->plan(rq, *map_);
+  if (plan.ok() && plan->status != trajectory::PlanStatus::kStop && cycle->goal_tag && !paper_ &&
+      config_.object_approach_known_free_m > 0.0) {
+    if (auto why = unknown_near_end(plan->trajectory, *map_, config_.object_approach_known_free_m,
+                                    config_.escape_safety_radius_m)) {
+      plan->status = trajectory::PlanStatus::kStop;
+      plan->reason = *why;
+    }
+  }
   stages.push_back({"trajectory", ms_since(t_traj)});
   finish_timing(stages);
   last_cycle_ = *cycle;

@@ -96,7 +96,13 @@ struct ExplorerConfig {
   double max_tracking_error_m = 0.6;
   // SAGE (planners sage / semantics; docs/sage.md).
   semantics::SemanticPipelineConfig semantics;
+  semantics::SagePolicyConfig sage_policy;
   semantics::SemanticsPolicyConfig semantics_policy;
+  // Beyond the paper (planner sage-paper: 0): a trajectory to an object viewpoint must stay in
+  // KNOWN free space (with the escape safety radius around it) over its last this many
+  // metres; the collision check treats unknown space as free (FALCON's optimistic rule), and
+  // objects stand next to walls the map may not have seen yet. 0: not checked.
+  double object_approach_known_free_m = 0.0;
   // Patch fusion (docs/sage.md, "Patches in real time"). A PatchEmbeddings_ (stamped with its
   // colour frame) is fused with the integrated depth frame nearest its stamp within
   // patch_window_s whose body pose differs from the body pose at the colour stamp by at most
@@ -122,6 +128,13 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d);
 // lockstep runs use: with the caps, a loaded machine stops the optimiser at a different
 // iteration and the mission does not repeat.
 ExplorerConfig without_wall_clock_caps(ExplorerConfig c);
+
+// Where the last `length_m` of path of `t` comes within `radius_m` of an UNKNOWN voxel of
+// `map` (positions every 10 ms from the end backwards), as a message; nullopt when that end
+// stays in known space. The object-approach check (object_approach_known_free_m).
+std::optional<std::string> unknown_near_end(const trajectory::PolyTrajectory& t,
+                                            const mapping::VoxelMap& map, double length_m,
+                                            double radius_m);
 
 // Same values as the IDL MissionStatus_Constants.
 enum class State : uint8_t {
@@ -288,6 +301,7 @@ class Explorer {
   std::deque<std::pair<common::Time, common::Image>> depth_history_;  // integrated frames
   Eigen::Isometry3d T_body_color_ = Eigen::Isometry3d::Identity();  // colour camera mount
   std::map<uint64_t, InstanceReach> reach_;
+  bool paper_ = false;  // planner sage-paper: only the paper's rules
   void update_reach(const Eigen::Vector3d& position_m);
 };
 

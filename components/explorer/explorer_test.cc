@@ -146,9 +146,10 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
                    const Vector3d& box_max, const Vector3d& start, double max_s,
                    const std::string& planner = "falcon",
                    const mapping::testing::Box& target = {Vector3d::Zero(), Vector3d::Zero()},
-                   double hover_from_s = -1.0, double hover_s = 0.0) {
+                   double hover_from_s = -1.0, double hover_s = 0.0,
+                   std::optional<ExplorerConfig> config = std::nullopt) {
   common::ManualClock clock(Time::from_seconds(100));
-  auto cfg = test_config();
+  auto cfg = config.value_or(test_config());
   auto e = std::move(Explorer::create(cfg, clock)).value();
   const auto K = small_camera();
   const Eigen::Isometry3d T_body_camera =
@@ -453,6 +454,79 @@ TEST(ExplorerPatches, RejectionsAreCountedByReason) {
   EXPECT_TRUE(rig.patches_at(10.1).ok());
   EXPECT_EQ(rig.e.status().patches_fused, 1u);
   EXPECT_EQ(rig.e.status().patches_rejected, 3u);
+}
+
+// The object-approach check: the last metre of a trajectory must stay in known space.
+TEST(ExplorerApproach, UnknownSpaceNearTheEndIsFound) {
+  mapping::VoxelMapConfig mc;
+  mc.box_min_m = Vector3d(0, 0, 0);
+  mc.box_max_m = Vector3d(6, 3, 2);
+  auto map = mapping::VoxelMap::create(mc).value();
+  mapping::VoxelBox all;
+  all.min = Eigen::Vector3i::Zero();
+  all.max = map.dims() - Eigen::Vector3i::Ones();
+  map.set_state(all, mapping::VoxelState::kFree);
+  // A straight 4 m trajectory along x at y = 1.5, z = 1, from x = 1 to x = 5 in 4 s.
+  trajectory::PolyTrajectory t;
+  t.t0 = Time::from_seconds(1);
+  trajectory::PolySegment seg;
+  seg.duration_s = 4.0;
+  seg.cx = {1.0, 1.0};
+  seg.cy = {1.5};
+  seg.cz = {1.0};
+  seg.cyaw = {0.0};
+  t.segments.push_back(seg);
+  EXPECT_FALSE(unknown_near_end(t, map, 1.0, 0.15).has_value());
+  // Unknown wall just past the end (x 5.2 .. 5.4): within 0.15 m + a voxel of the last point.
+  mapping::VoxelBox wall;
+  wall.min = map.voxel_of(Vector3d(5.15, 0.0, 0.0));
+  wall.max = map.voxel_of(Vector3d(5.35, 2.95, 1.95));
+  map.set_state(wall, mapping::VoxelState::kUnknown);
+  const auto why = unknown_near_end(t, map, 1.0, 0.15);
+  ASSERT_TRUE(why.has_value());
+  EXPECT_NE(why->find("unknown"), std::string::npos);
+  // Unknown only 2 m before the end (x 2.9 .. 3.1, beside the path): not in the last metre.
+  map.set_state(wall, mapping::VoxelState::kFree);
+  mapping::VoxelBox side;
+  side.min = map.voxel_of(Vector3d(2.9, 1.65, 0.9));
+  side.max = map.voxel_of(Vector3d(3.1, 1.75, 1.1));
+  map.set_state(side, mapping::VoxelState::kUnknown);
+  EXPECT_FALSE(unknown_near_end(t, map, 1.0, 0.15).has_value());
+  EXPECT_TRUE(unknown_near_end(t, map, 2.5, 0.15).has_value());
+}
+
+// Every rule beyond the paper switched on in the config changes nothing for sage-paper: it
+// flies exactly the mission of sage with every such rule off.
+TEST(ExplorerMission, SagePaperIgnoresTheRulesBeyondThePaper) {
+  ExplorerConfig beyond = test_config();
+  beyond.semantics.memory.largest_component_only = true;
+  beyond.semantics.memory.region_gate_fraction = 0.5;
+  beyond.semantics.object_frontiers.max_box_distance_m = 1.0;
+  beyond.semantics.object_frontiers.require_line_of_sight = true;
+  beyond.semantics.object_frontiers.min_instance_voxels = 20;
+  beyond.semantics.object_frontiers.min_instance_observations = 2;
+  beyond.semantics.object_frontiers.similarity_fraction = 0.8;
+  beyond.semantics.object_reach_m = 1.0;
+  beyond.sage_policy.scale_object_viewpoints = true;
+  beyond.object_approach_known_free_m = 1.0;
+  ExplorerConfig off = test_config();
+  off.semantics = semantics::paper_faithful(off.semantics);
+  const mapping::testing::Box table{Vector3d(7.5, 1.0, 0), Vector3d(8.3, 1.8, 0.8)};
+  const auto a = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
+                     Vector3d(2, 2, 1.2), 40.0, "sage-paper", table, -1.0, 0.0, beyond);
+  const auto b = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
+                     Vector3d(2, 2, 1.2), 40.0, "sage", table, -1.0, 0.0, off);
+  EXPECT_GT(a.replans, 3u);
+  EXPECT_EQ(a.replans, b.replans);
+  EXPECT_EQ(a.sim_s, b.sim_s);
+  EXPECT_EQ(a.explored_m3, b.explored_m3);
+  EXPECT_EQ(a.final_position, b.final_position);
+  EXPECT_EQ(a.patches_fused, b.patches_fused);
+  // ... while sage with them on flies another mission (the rules do something here).
+  const auto c = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
+                     Vector3d(2, 2, 1.2), 40.0, "sage", table, -1.0, 0.0, beyond);
+  EXPECT_TRUE(c.replans != a.replans || c.final_position != a.final_position ||
+              c.explored_m3 != a.explored_m3);
 }
 
 }  // namespace

@@ -28,6 +28,10 @@ void declare_config(ObjectFrontierConfig& c, common::ConfigDeclarer& d) {
   d.field("min_object_distance_m", c.min_object_distance_m, "m").at_least(0.0);
   d.field("min_clearance_m", c.min_clearance_m, "m").at_least(0.0);
   d.field("use_active_centre", c.use_active_centre);
+  d.field("max_box_distance_m", c.max_box_distance_m, "m").at_least(0.0);
+  d.field("require_line_of_sight", c.require_line_of_sight);
+  d.field("min_instance_voxels", c.min_instance_voxels, "voxels").at_least(0);
+  d.field("min_instance_observations", c.min_instance_observations, "components").at_least(0);
 }
 
 Result<ObjectFrontiers> ObjectFrontiers::create(const ObjectFrontierConfig& config) {
@@ -82,6 +86,8 @@ std::vector<size_t> ObjectFrontiers::select(std::span<const ObjectInstance> inst
     const ObjectInstance& inst = instances[i];
     if (!((inst.centroid_m - centre_m).norm() <= config_.r_obj_m)) continue;
     if (!(static_cast<double>(inst.similarity) >= threshold)) continue;
+    if (inst.voxel_count() < static_cast<size_t>(config_.min_instance_voxels)) continue;
+    if (inst.observations < static_cast<uint32_t>(config_.min_instance_observations)) continue;
     cand.push_back(i);
   }
   std::sort(cand.begin(), cand.end(), [&](size_t a, size_t b) {
@@ -220,6 +226,11 @@ std::vector<ObjectViewpoint> ObjectFrontiers::compute(std::span<const ObjectInst
         }
       }
       if (!best) continue;
+      if (config_.max_box_distance_m > 0.0 && !inst.box_m.is_empty()) {
+        const Vector3d q = best->position_m.cwiseMax(inst.box_m.min).cwiseMin(inst.box_m.max);
+        if ((best->position_m - q).norm() > config_.max_box_distance_m) continue;
+      }
+      if (config_.require_line_of_sight && !sees(map, best->position_m, inst)) continue;
       ObjectViewpoint ov;
       ov.viewpoint.position_m = best->position_m;
       ov.viewpoint.yaw_rad = std::atan2(inst.centroid_m.y() - best->position_m.y(),
@@ -234,6 +245,27 @@ std::vector<ObjectViewpoint> ObjectFrontiers::compute(std::span<const ObjectInst
     }
   }
   return out;
+}
+
+bool ObjectFrontiers::sees(const VoxelMap& map, const Vector3d& from_m, const ObjectInstance& inst) {
+  if (inst.box_m.is_empty() || !from_m.allFinite()) return false;
+  const Vector3d to = from_m.cwiseMax(inst.box_m.min).cwiseMin(inst.box_m.max);
+  const double len = (to - from_m).norm();
+  if (len <= 0.0) return true;
+  // Samples every half voxel; a voxel inside the instance's box (its own surfaces) ends it.
+  const double step = 0.5 * map.resolution_m();
+  const int n = static_cast<int>(std::ceil(len / step));
+  for (int i = 1; i <= n; ++i) {
+    const Vector3d p = from_m + (to - from_m) * (static_cast<double>(i) / n);
+    const Vector3i v = map.voxel_of(p);
+    if (!map.is_in_box(v)) return false;
+    if ((v.array() >= inst.box_voxels.min.array()).all() &&
+        (v.array() <= inst.box_voxels.max.array()).all()) {
+      return true;
+    }
+    if (map.state(v) == VoxelState::kOccupied) return false;
+  }
+  return true;
 }
 
 std::vector<planning::ExtraViewpoint> ObjectFrontiers::viewpoints(

@@ -34,6 +34,10 @@
 // nothing. Output order: current zone, then next zone; within a zone, the selection order. An
 // instance selected for both zones yields one viewpoint per zone.
 //
+// Filters beyond the paper (config): instances below min_instance_voxels /
+// min_instance_observations are not selected; a winning endpoint farther than
+// max_box_distance_m from the instance's box, or without a line of sight to it
+// (require_line_of_sight), yields nothing for that instance.
 // Needs an up-to-date decomposition (and ESDF when min_clearance_m > 0) of the same map layout.
 #pragma once
 
@@ -64,6 +68,17 @@ struct ObjectFrontierConfig {
   // safety radius (0.3 m): a viewpoint closer to an obstacle has no flyable trajectory.
   double min_clearance_m = 0.35;
   bool use_active_centre = true;       // rays from the zone's active centre when active
+  // Beyond the paper (docs/sage.md, "Changes"; paper_faithful() turns them off):
+  // A viewpoint is kept only when its endpoint is within this of the instance's box (so that
+  // flying to it reaches the object); 0: any endpoint (the paper).
+  double max_box_distance_m = 0.0;
+  // ... and sees the instance: the segment from the viewpoint to the box point nearest it
+  // crosses no OCCUPIED voxel outside the instance's box. false: not checked (the paper).
+  bool require_line_of_sight = false;
+  // Instances smaller than this or seen in fewer patch components get no viewpoint (tiny or
+  // once-seen fragments). 0 / 1: every instance (the paper).
+  int min_instance_voxels = 0;
+  int min_instance_observations = 0;
 };
 
 void declare_config(ObjectFrontierConfig& c, common::ConfigDeclarer& d);
@@ -126,6 +141,13 @@ class ObjectFrontiers {
   explicit ObjectFrontiers(const ObjectFrontierConfig& config) : config_(config) {}
   bool passable(const mapping::VoxelMap& map, const planning::SpaceDecomposition& dec,
                 planning::ZoneId zone, const Eigen::Vector3i& v) const;
+ public:
+  // Whether the segment from `from_m` to the point of the instance's box nearest it crosses
+  // no OCCUPIED voxel outside that box (voxel traversal at map resolution).
+  static bool sees(const mapping::VoxelMap& map, const Eigen::Vector3d& from_m,
+                   const ObjectInstance& instance);
+
+ private:
 
   ObjectFrontierConfig config_;
 };

@@ -371,5 +371,64 @@ TEST(ObjectFrontiers, FromTheSemanticMemory) {
       of.viewpoints(*mem, w.map, *w.dec, std::vector<ZoneId>{10}, Vector3d(1, 1, 1)).empty());
 }
 
+// Beyond the paper: viewpoints that do not reach or see their object, and tiny or once-seen
+// instances, get no viewpoint.
+TEST(ObjectFrontiers, FiltersKeepOnlyViewpointsThatReachAndSeeTheirObject) {
+  // The object at x 3.8-4.2, y 2-3 in zone 0 (x < 5).
+  const VoxelBox box = vbox({38, 20, 0}, {41, 29, 9});
+  ObjectInstance inst = instance(1, {4.0, 2.5, 0.5}, 0.0, 1.0, 0.3f);
+  inst.box_voxels = box;
+  inst.box_m.min = Vector3d(3.8, 2.0, 0.0);
+  inst.box_m.max = Vector3d(4.2, 3.0, 1.0);
+  inst.observations = 3;
+  inst.voxels.assign(40, 0);  // only the count matters for selection
+  const std::vector<ObjectInstance> insts = {inst};
+  {
+    World w({box});
+    // Unfiltered: the endpoint stops 0.5 m short (in xy) of the centroid, x ~3.5 -> within
+    // 0.3 m of the box, in sight.
+    const auto all = make().compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
+                                    Vector3d(1, 1, 1));
+    ASSERT_EQ(all.size(), 1u);
+    ObjectFrontierConfig c = geometric();
+    c.max_box_distance_m = 1.0;
+    c.require_line_of_sight = true;
+    EXPECT_EQ(make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0}, Vector3d(1, 1, 1))
+                  .size(),
+              1u);
+    // Tiny / once-seen: filtered.
+    c.min_instance_voxels = 41;
+    EXPECT_TRUE(make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
+                                Vector3d(1, 1, 1))
+                    .empty());
+    c.min_instance_voxels = 0;
+    c.min_instance_observations = 4;
+    EXPECT_TRUE(make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
+                                Vector3d(1, 1, 1))
+                    .empty());
+  }
+  {
+    // A pillar between the viewpoint and the object (x 3.6, y 2.0 .. 3.0, z 0 .. 3): the
+    // endpoint still comes within 1 m, but it does not see the object.
+    World w({box, vbox({36, 15, 0}, {36, 34, 29})});
+    ObjectFrontierConfig c = geometric();
+    const auto unfiltered =
+        make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0}, Vector3d(1, 1, 1));
+    ASSERT_EQ(unfiltered.size(), 1u);
+    EXPECT_FALSE(ObjectFrontiers::sees(w.map, unfiltered[0].viewpoint.position_m, inst));
+    c.require_line_of_sight = true;
+    EXPECT_TRUE(make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
+                                Vector3d(1, 1, 1))
+                    .empty());
+    // The endpoint is 0.2+ m from the box (the pillar stops the ray at x ~3.5): a 0.1 m
+    // distance limit drops it too.
+    ObjectFrontierConfig d = geometric();
+    d.max_box_distance_m = 0.1;
+    EXPECT_TRUE(make(d).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
+                                Vector3d(1, 1, 1))
+                    .empty());
+  }
+}
+
 }  // namespace
 }  // namespace sage::semantics

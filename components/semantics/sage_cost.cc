@@ -31,13 +31,20 @@ double m_tsp(double s_r) {
 
 // ---- SagePolicy -----------------------------------------------------------------------------
 
+void declare_config(SagePolicyConfig& c, common::ConfigDeclarer& d) {
+  d.name("SagePolicyConfig");
+  d.field("scale_object_viewpoints", c.scale_object_viewpoints);
+}
+
 common::Result<std::unique_ptr<SagePolicy>> SagePolicy::create(
-    std::shared_ptr<SemanticField> field) {
+    std::shared_ptr<SemanticField> field, const SagePolicyConfig& config) {
   if (!field) return common::Error{"SagePolicy: no semantic field"};
-  return std::unique_ptr<SagePolicy>(new SagePolicy(std::move(field)));
+  if (common::Status s = common::validate(config); !s.ok()) return s.error();
+  return std::unique_ptr<SagePolicy>(new SagePolicy(std::move(field), config));
 }
 
 void SagePolicy::begin_cycle(const planning::PolicyContext& context) {
+  extras_.clear();
   field_->on_cycle_begin(context);
   // No hook after the SOP: the cache is only read in on_cycle_begin (see the header).
   field_->on_sop_done();
@@ -56,6 +63,11 @@ double SagePolicy::coverage_factor(const CoverageNode& to) const {
 }
 
 double SagePolicy::local_factor(const LocalNode& to) const {
+  if (to.kind == LocalNode::Kind::kExtra && config_.scale_object_viewpoints) {
+    if (to.extra_index < 0 || static_cast<size_t>(to.extra_index) >= extras_.size()) return 1.0;
+    const uint64_t tag = extras_[static_cast<size_t>(to.extra_index)].tag;
+    return m_sop(field_->object_similarity(tag).value_or(0.0), 1.0);
+  }
   if (to.kind != LocalNode::Kind::kFrontier) return 1.0;  // extras, coverage, end: unscaled
   const FrontierSemantics f = field_->frontier_semantics(to.frontier);
   return m_sop(f.similarity, f.confidence);
@@ -72,7 +84,8 @@ double SagePolicy::local_cost(const LocalNode&, const LocalNode& to, double geom
 
 std::vector<planning::ExtraViewpoint> SagePolicy::extra_viewpoints(
     const planning::PolicyContext& context) {
-  return field_->object_viewpoints(context);
+  extras_ = field_->object_viewpoints(context);
+  return extras_;
 }
 
 // ---- SemanticsPolicy ------------------------------------------------------------------------
@@ -168,12 +181,14 @@ std::vector<planning::ExtraViewpoint> SemanticsPolicy::extra_viewpoints(
 
 common::Result<std::unique_ptr<planning::CostPolicy>> make_cost_policy(
     std::string_view planner, std::shared_ptr<SemanticField> field,
-    const SemanticsPolicyConfig& semantics_config) {
+    const SemanticsPolicyConfig& semantics_config, const SagePolicyConfig& sage_config) {
   if (planner == "falcon") {
     return std::unique_ptr<planning::CostPolicy>(new planning::GeometricCostPolicy());
   }
   if (planner == "sage" || planner == "sage-paper") {
-    auto p = SagePolicy::create(std::move(field));
+    // sage-paper: the paper's cost exactly (object viewpoints unscaled).
+    auto p = SagePolicy::create(std::move(field), planner == "sage-paper" ? SagePolicyConfig{}
+                                                                          : sage_config);
     if (!p.ok()) return p.error();
     return std::unique_ptr<planning::CostPolicy>(std::move(*p));
   }

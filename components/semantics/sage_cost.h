@@ -120,10 +120,21 @@ class SemanticField {
 
 // ---- SAGE ---------------------------------------------------------------------------------
 
+struct SagePolicyConfig {
+  // Beyond the paper (docs/sage.md, "Changes"; planner sage-paper: false): object-frontier
+  // viewpoints are scaled like a frontier of the instance's similarity seen in full,
+  // m_sop(s_instance, 1), instead of not at all. The paper leaves them unscaled ("already
+  // similarity-gated"), so that a frontier beside a similar object costs up to 5x less than
+  // the object itself.
+  bool scale_object_viewpoints = false;
+};
+void declare_config(SagePolicyConfig& c, common::ConfigDeclarer& d);
+
 class SagePolicy final : public planning::CostPolicy {
  public:
   // Error if `field` is null.
-  static common::Result<std::unique_ptr<SagePolicy>> create(std::shared_ptr<SemanticField> field);
+  static common::Result<std::unique_ptr<SagePolicy>> create(std::shared_ptr<SemanticField> field,
+                                                            const SagePolicyConfig& config = {});
 
   std::string_view name() const override { return "sage"; }
   void begin_cycle(const planning::PolicyContext& context) override;
@@ -139,8 +150,11 @@ class SagePolicy final : public planning::CostPolicy {
   double local_factor(const planning::LocalNode& to) const;
 
  private:
-  explicit SagePolicy(std::shared_ptr<SemanticField> field) : field_(std::move(field)) {}
+  SagePolicy(std::shared_ptr<SemanticField> field, const SagePolicyConfig& config)
+      : field_(std::move(field)), config_(config) {}
   std::shared_ptr<SemanticField> field_;
+  SagePolicyConfig config_;
+  std::vector<planning::ExtraViewpoint> extras_;  // of the current cycle
 };
 
 // ---- the semantic-only ablation -----------------------------------------------------------
@@ -190,6 +204,6 @@ class SemanticsPolicy final : public planning::CostPolicy {
 // required); anything else is an error naming the accepted names.
 common::Result<std::unique_ptr<planning::CostPolicy>> make_cost_policy(
     std::string_view planner, std::shared_ptr<SemanticField> field,
-    const SemanticsPolicyConfig& semantics_config = {});
+    const SemanticsPolicyConfig& semantics_config = {}, const SagePolicyConfig& sage_config = {});
 
 }  // namespace sage::semantics

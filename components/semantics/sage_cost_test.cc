@@ -471,6 +471,34 @@ TEST(SagePolicy, SopVisitsTheSimilarFrontierFirstButLeavesObjectViewpointsUnscal
   EXPECT_EQ(solve(with_object), (std::vector<int>{0, 1, 2, 3, 4}));
 }
 
+// Beyond the paper: object viewpoints scaled like a fully seen frontier of the instance's
+// similarity; the paper-faithful planner keeps them unscaled.
+TEST(SagePolicy, ObjectViewpointScalingIsMsopOfTheInstanceSimilarity) {
+  auto field = std::make_shared<FakeField>();
+  field->objects = {{Vector3d(12, 0, 1), 0.0, 9}, {Vector3d(5, 0, 1), 0.0, 4}};
+  field->object_s = {{9, 1.0}, {4, 0.5}};
+  SagePolicyConfig cfg;
+  cfg.scale_object_viewpoints = true;
+  auto scaled = SagePolicy::create(field, cfg).value();
+  scaled->begin_cycle(PolicyContext{});
+  ASSERT_EQ(scaled->extra_viewpoints(PolicyContext{}).size(), 2u);
+  const auto obj9 = local_node(LocalNode::Kind::kExtra, 12, -1, 0);
+  const auto obj4 = local_node(LocalNode::Kind::kExtra, 5, -1, 1);
+  EXPECT_DOUBLE_EQ(scaled->local_factor(obj9), m_sop(1.0, 1.0));  // 0.2
+  EXPECT_DOUBLE_EQ(scaled->local_factor(obj4), m_sop(0.5, 1.0));
+  EXPECT_DOUBLE_EQ(scaled->local_cost(local_node(LocalNode::Kind::kRobot), obj9, 10.0), 2.0);
+  // An index outside this cycle's extras: unscaled.
+  EXPECT_DOUBLE_EQ(scaled->local_factor(local_node(LocalNode::Kind::kExtra, 1, -1, 7)), 1.0);
+  auto paper = make_cost_policy("sage-paper", field, {}, cfg).value();
+  paper->begin_cycle(PolicyContext{});
+  (void)paper->extra_viewpoints(PolicyContext{});
+  EXPECT_DOUBLE_EQ(paper->local_cost(local_node(LocalNode::Kind::kRobot), obj9, 10.0), 10.0);
+  auto sage = make_cost_policy("sage", field, {}, cfg).value();
+  sage->begin_cycle(PolicyContext{});
+  (void)sage->extra_viewpoints(PolicyContext{});
+  EXPECT_DOUBLE_EQ(sage->local_cost(local_node(LocalNode::Kind::kRobot), obj9, 10.0), 2.0);
+}
+
 // ---- SemanticsPolicy ------------------------------------------------------------------------
 
 TEST(SemanticsPolicy, CreateAndFactory) {

@@ -34,6 +34,8 @@ void declare_config(SemanticMemoryConfig& c, common::ConfigDeclarer& d) {
   d.field("alpha_ref_voxels", c.alpha_ref_voxels, "voxels").greater_than(0.0);
   d.field("max_voxels_per_instance", c.max_voxels_per_instance, "voxels").at_least(1);
   d.field("region_epsilon_m", c.region_epsilon_m, "m").greater_than(0.0);
+  d.field("largest_component_only", c.largest_component_only);
+  d.field("region_gate_fraction", c.region_gate_fraction, "1").in_range(0.0, 1.0);
   d.check(c.min_depth_m < c.max_depth_m, "min_depth_m must be < max_depth_m");
   d.check(c.alpha_min <= c.alpha_max, "alpha_min must be <= alpha_max");
 }
@@ -285,9 +287,19 @@ void SemanticMemory::commit(const clip::PatchEmbeddings& patches, std::span<cons
     size_t j = i;
     voxels.clear();
     while (j < pairs.size() && pairs[j].patch == pairs[i].patch) voxels.push_back(pairs[j++].voxel);
-    for (const std::vector<uint32_t>& comp : connected_components(voxels, map.dims())) {
+    const std::vector<std::vector<uint32_t>> comps = connected_components(voxels, map.dims());
+    size_t largest = 0;  // index of the component with the most voxels (ties: the first)
+    for (size_t c = 1; c < comps.size(); ++c) {
+      if (comps[c].size() > comps[largest].size()) largest = c;
+    }
+    for (size_t c = 0; c < comps.size(); ++c) {
+      const std::vector<uint32_t>& comp = comps[c];
       if (comp.size() < static_cast<size_t>(config_.min_component_voxels)) {
         ++stats.small_components;
+        continue;
+      }
+      if (config_.largest_component_only && c != largest) {
+        ++stats.minor_components;
         continue;
       }
       ++stats.components;
@@ -437,11 +449,19 @@ std::vector<std::span<const float>> SemanticMemory::embeddings_near_segment(cons
   const Vector3d ab = b_m - a_m;
   const double len2 = ab.squaredNorm();
   for (const ObjectInstance& inst : instances_) {
+    if (!passes_use_gate(inst)) continue;
     const double t =
         len2 > 0.0 ? std::clamp((inst.centroid_m - a_m).dot(ab) / len2, 0.0, 1.0) : 0.0;
     if ((inst.centroid_m - (a_m + t * ab)).norm() <= radius_m) out.emplace_back(inst.embedding);
   }
   return out;
+}
+
+bool SemanticMemory::passes_use_gate(const ObjectInstance& inst) const {
+  if (!(config_.region_gate_fraction > 0.0)) return true;
+  if (!running_max_ || !(*running_max_ > 0.0f)) return false;
+  return static_cast<double>(inst.similarity) >=
+         config_.region_gate_fraction * static_cast<double>(*running_max_);
 }
 
 float SemanticMemory::similarity_to_query(std::span<const float> embedding) const {
@@ -456,7 +476,7 @@ std::vector<float> SemanticMemory::region_embedding(const Vector3d& center_m, do
   double sum_w = 0.0;
   for (const ObjectInstance& inst : instances_) {
     const double d = (inst.centroid_m - center_m).norm();
-    if (!(d <= r_m)) continue;
+    if (!(d <= r_m) || !passes_use_gate(inst)) continue;
     const double w = 1.0 / (d + config_.region_epsilon_m);
     sum_w += w;
     for (size_t k = 0; k < dim_; ++k) acc[k] += w * static_cast<double>(inst.embedding[k]);

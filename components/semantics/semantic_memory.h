@@ -87,6 +87,15 @@ struct SemanticMemoryConfig {
   double alpha_ref_voxels = 100.0;     // voxel count at which alpha = alpha_max / 2
   int max_voxels_per_instance = 8192;  // stored voxel-set cap per instance
   double region_epsilon_m = 0.1;       // epsilon of w_i = 1 / (d_i + epsilon)
+  // Beyond the paper (docs/sage.md, "Changes"; paper_faithful() turns them off):
+  // Only the largest component of a gated patch (most voxels; ties: the first) takes the
+  // patch's embedding; the others (the floor, a wall, furniture beside the object the patch
+  // is about) are left out. false: every component >= min_component_voxels (the paper).
+  bool largest_component_only = false;
+  // The gate where instances are used: e_R pooling (region_embedding) and the temporal
+  // cache's object fallback (embeddings_near_segment) take only instances whose similarity is
+  // >= this x the current running max. 0: every instance (the paper gates at creation only).
+  double region_gate_fraction = 0.0;
 };
 
 void declare_config(SemanticMemoryConfig& c, common::ConfigDeclarer& d);
@@ -124,6 +133,7 @@ struct IntegrationStats {
   size_t patch_voxels = 0;        // (patch, voxel) pairs of gated patches
   uint32_t components = 0;        // components considered (>= min_component_voxels)
   uint32_t small_components = 0;  // dropped (< min_component_voxels)
+  uint32_t minor_components = 0;  // left out by largest_component_only
   uint32_t created = 0;
   uint32_t fused = 0;
   float frame_max_similarity = 0.0f;
@@ -176,7 +186,8 @@ class SemanticMemory {
   // e_R (paper eq. 2): w_i = 1 / (d_i + epsilon) over the instances whose centroid is within
   // r_m of center_m (d_i = distance to the centroid), v = sum w e / sum w, e_R = v / |v|.
   // The zero vector (dim values; empty before any query / instance) when none is in range or
-  // |v| = 0.
+  // |v| = 0. With region_gate_fraction > 0 only the instances passing that gate count (here
+  // and in embeddings_near_segment).
   std::vector<float> region_embedding(const Eigen::Vector3d& center_m, double r_m) const;
   // The embeddings of the instances whose centroid is within radius_m of the segment
   // a_m -> b_m (a point when a = b), by id; the spans stay valid until the memory changes.
@@ -215,6 +226,8 @@ class SemanticMemory {
 
   common::Status check_patches(const clip::PatchEmbeddings& patches) const;
   common::Status check_layout(const mapping::VoxelMap& map) const;
+  // region_gate_fraction: whether an instance may be pooled (e_R, object fallback).
+  bool passes_use_gate(const ObjectInstance& inst) const;
   // Patch similarities -> mask of gated patches; returns the would-be running max.
   float gate(const clip::PatchEmbeddings& patches, std::vector<uint8_t>& mask,
              IntegrationStats& stats) const;

@@ -961,5 +961,66 @@ TEST(SemanticMemory, DeterministicAcrossRuns) {
   EXPECT_EQ(a.find(999), nullptr);
 }
 
+// Beyond the paper: only the largest component of a patch takes its embedding.
+TEST(SemanticMemory, LargestComponentOnlyLeavesTheMinorSurfacesOut) {
+  VoxelFixture fx;
+  SemanticMemoryConfig cfg;
+  cfg.largest_component_only = true;
+  SemanticMemory mem = make_memory(cfg);
+  ASSERT_TRUE(mem.set_query(unit(kDim, 0), "test-model").ok());
+  const auto p = make_patches(1, 1, kDim, 30, 10, {unit(kDim, 0)});
+  // One patch over a 3x3x3 block (27 voxels) and a separate 2x2x2 one (8 voxels).
+  const auto pairs = concat(pairs_for(0, fx.map, vbox({2, 2, 2}, {4, 4, 4})),
+                            pairs_for(0, fx.map, vbox({20, 20, 2}, {21, 21, 3})));
+  auto r = mem.integrate_patch_voxels(p, pairs, fx.map, kT0);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->components, 1u);
+  EXPECT_EQ(r->minor_components, 1u);
+  ASSERT_EQ(mem.instances().size(), 1u);
+  EXPECT_EQ(mem.instances()[0].voxel_count(), 27u);
+  // The paper's rule: both.
+  SemanticMemory paper = make_memory();
+  ASSERT_TRUE(paper.set_query(unit(kDim, 0), "test-model").ok());
+  ASSERT_TRUE(paper.integrate_patch_voxels(p, pairs, fx.map, kT0).ok());
+  EXPECT_EQ(paper.instances().size(), 2u);
+}
+
+// Beyond the paper: instances below the current gate no longer pool into e_R (early junk
+// created while the running max was low stops steering).
+TEST(SemanticMemory, RegionGateLeavesInstancesBelowTheCurrentGateOut) {
+  VoxelFixture fx;
+  SemanticMemoryConfig cfg;
+  cfg.region_gate_fraction = 0.5;
+  SemanticMemory mem = make_memory(cfg);
+  ASSERT_TRUE(mem.set_query(unit(kDim, 0), "test-model").ok());
+  // Frame 1: a weak patch (cos 0.4 is the max: passes); frame 2: a strong one (cos 1.0) on
+  // another box. The first instance (0.4) is now below half the running max (0.5).
+  const auto weak = make_patches(1, 1, kDim, 30, 10, {mix(kDim, 0, 1, std::acos(0.4))});
+  ASSERT_TRUE(mem.integrate_patch_voxels(weak, pairs_for(0, fx.map, vbox({2, 2, 2}, {3, 3, 3})),
+                                         fx.map, kT0)
+                  .ok());
+  const auto strong = make_patches(1, 1, kDim, 30, 10, {unit(kDim, 0)});
+  ASSERT_TRUE(mem.integrate_patch_voxels(strong,
+                                         pairs_for(0, fx.map, vbox({10, 2, 2}, {11, 3, 3})),
+                                         fx.map, kT0)
+                  .ok());
+  ASSERT_EQ(mem.instances().size(), 2u);
+  const Vector3d c(0.3, 0.3, 0.3);  // at the weak instance
+  const std::vector<float> e = mem.region_embedding(c, 5.0);
+  EXPECT_NEAR(e[0], 1.0, 1e-6);  // only the strong one
+  EXPECT_EQ(mem.embeddings_near_segment(c, c, 0.5).size(), 0u);
+  SemanticMemory paper = make_memory();  // region_gate_fraction 0: both pool
+  ASSERT_TRUE(paper.set_query(unit(kDim, 0), "test-model").ok());
+  ASSERT_TRUE(paper.integrate_patch_voxels(weak, pairs_for(0, fx.map, vbox({2, 2, 2}, {3, 3, 3})),
+                                           fx.map, kT0)
+                  .ok());
+  ASSERT_TRUE(paper.integrate_patch_voxels(strong,
+                                           pairs_for(0, fx.map, vbox({10, 2, 2}, {11, 3, 3})),
+                                           fx.map, kT0)
+                  .ok());
+  EXPECT_LT(paper.region_embedding(c, 5.0)[0], 0.99f);
+  EXPECT_EQ(paper.embeddings_near_segment(c, c, 0.5).size(), 1u);
+}
+
 }  // namespace
 }  // namespace sage::semantics

@@ -16,9 +16,20 @@ void declare_config(SemanticPipelineConfig& c, common::ConfigDeclarer& d) {
   d.nested("object_frontiers", c.object_frontiers);
   d.field("region_radius_m", c.region_radius_m, "m").in_range(0.1, 50.0);
   d.field("object_visit_radius_m", c.object_visit_radius_m, "m").in_range(0.0, 10.0);
+  d.field("object_reach_m", c.object_reach_m, "m").in_range(0.0, 10.0);
 }
 
-SemanticPipelineConfig paper_faithful(SemanticPipelineConfig c) { return c; }
+SemanticPipelineConfig paper_faithful(SemanticPipelineConfig c) {
+  c.memory.largest_component_only = false;
+  c.memory.region_gate_fraction = 0.0;
+  c.object_frontiers.max_box_distance_m = 0.0;
+  c.object_frontiers.require_line_of_sight = false;
+  c.object_frontiers.min_instance_voxels = 0;
+  c.object_frontiers.min_instance_observations = 0;
+  c.object_frontiers.similarity_fraction = 0.5;  // the paper: half the running max
+  c.object_reach_m = 0.0;
+  return c;
+}
 
 namespace {
 bool all_zero(std::span<const float> v) {
@@ -151,6 +162,15 @@ std::vector<planning::ExtraViewpoint> SemanticPipeline::object_viewpoints(
     out.push_back(v);
   }
   return out;
+}
+
+void SemanticPipeline::on_vehicle_position(const Eigen::Vector3d& p) {
+  if (!(config_.object_reach_m > 0.0) || !p.allFinite()) return;
+  for (const ObjectInstance& inst : memory_.instances()) {
+    if (inst.box_m.is_empty()) continue;
+    const Eigen::Vector3d q = p.cwiseMax(inst.box_m.min).cwiseMin(inst.box_m.max);
+    if ((p - q).norm() <= config_.object_reach_m) visited_instances_.insert(inst.id);
+  }
 }
 
 std::optional<double> SemanticPipeline::object_similarity(uint64_t tag) const {

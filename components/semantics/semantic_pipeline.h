@@ -41,6 +41,10 @@ struct SemanticPipelineConfig {
   // instance gets no object viewpoint again (the paper is silent; without it the SOP keeps
   // choosing the viewpoint the vehicle is already at and the vehicle stalls).
   double object_visit_radius_m = 0.5;
+  // Beyond the paper (docs/sage.md, "Changes"): an instance also counts as visited (no object
+  // viewpoint again) once the vehicle came within this of its box, tracked at every vehicle
+  // position (on_vehicle_position); 0: only by reaching its viewpoint.
+  double object_reach_m = 0.0;
 };
 void declare_config(SemanticPipelineConfig& c, common::ConfigDeclarer& d);
 
@@ -89,6 +93,9 @@ class SemanticPipeline final : public SemanticField {
   // An instance whose object viewpoint cannot be flown to (the explorer's trajectory planner
   // failed on it twice in a row): treated as visited, no object viewpoint again this query.
   void drop_object(uint64_t instance_id) { visited_instances_.insert(instance_id); }
+  // The vehicle's position (every odometry): with object_reach_m > 0, instances whose box is
+  // within that distance count as visited.
+  void on_vehicle_position(const Eigen::Vector3d& position_m);
   // Memory + cache + frontier store.
   size_t footprint_bytes() const;
 

@@ -184,5 +184,45 @@ TEST(SemanticPipeline, WithoutQueryOrContextNothingIsScored) {
   EXPECT_TRUE(p->object_viewpoints(ctx).empty());
 }
 
+// Beyond the paper: an instance counts as visited once the vehicle came within
+// object_reach_m of its box (not only of its viewpoint).
+TEST(SemanticPipeline, InstancesWithinReachOfTheVehicleAreVisited) {
+  SemanticPipelineConfig cfg;
+  cfg.object_reach_m = 1.0;
+  auto p = SemanticPipeline::create(cfg).value();
+  ASSERT_TRUE(p->set_query({"m", "q", testing::unit(8, 0)}).ok());
+  mapping::VoxelMapConfig mc;
+  mc.box_min_m = Eigen::Vector3d(0, 0, 0);
+  mc.box_max_m = Eigen::Vector3d(4, 4, 2);
+  auto map = mapping::VoxelMap::create(mc).value();
+  mapping::VoxelBox all;
+  all.min = Eigen::Vector3i::Zero();
+  all.max = map.dims() - Eigen::Vector3i::Ones();
+  map.set_state(all, mapping::VoxelState::kOccupied);
+  // One instance over voxels x 20..21 (2.0 - 2.2 m).
+  std::vector<PatchVoxel> pairs;
+  for (int i = 20; i <= 21; ++i) {
+    for (int j = 10; j <= 11; ++j) {
+      for (int k = 5; k <= 6; ++k) {
+        pairs.push_back({0, static_cast<uint32_t>(map.linear_index(Eigen::Vector3i(i, j, k)))});
+      }
+    }
+  }
+  auto& mem = const_cast<SemanticMemory&>(p->memory());
+  ASSERT_TRUE(mem.integrate_patch_voxels(testing::make_patches(1, 1, 8, 4, 4, {testing::unit(8, 0)}, "m"),
+                                         pairs, map, common::Time::from_seconds(1))
+                  .ok());
+  ASSERT_EQ(p->memory().instances().size(), 1u);
+  const uint64_t id = p->memory().instances()[0].id;
+  p->on_vehicle_position(Eigen::Vector3d(0.5, 1.05, 0.55));  // 1.5 m from the box (x 2.0)
+  EXPECT_EQ(p->visited_instances().count(id), 0u);
+  p->on_vehicle_position(Eigen::Vector3d(1.2, 1.05, 0.55));  // 0.8 m
+  EXPECT_EQ(p->visited_instances().count(id), 1u);
+  // Off (the paper): never by distance.
+  auto q = SemanticPipeline::create(paper_faithful(cfg)).value();
+  q->on_vehicle_position(Eigen::Vector3d(2.1, 1.05, 0.55));
+  EXPECT_TRUE(q->visited_instances().empty());
+}
+
 }  // namespace
 }  // namespace sage::semantics
