@@ -516,7 +516,7 @@ TEST(SemanticsPolicy, CreateAndFactory) {
   EXPECT_FALSE(make_cost_policy("sage", nullptr).ok());
   auto bad = make_cost_policy("FALCON", field);
   ASSERT_FALSE(bad.ok());
-  EXPECT_NE(bad.error().message.find("expected sage, falcon or semantics"), std::string::npos);
+  EXPECT_NE(bad.error().message.find("expected sage, sage-paper, falcon or semantics"), std::string::npos);
 }
 
 TEST(SemanticsPolicy, CostsAreOneMinusSimilarityAndIgnoreDistance) {
