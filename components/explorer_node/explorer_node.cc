@@ -33,9 +33,9 @@ const std::string kNode = "sage-explorer";
 const std::string kClipNode = "sage-clip-server";
 const std::string kWorld = "world";
 const std::string kEmpty;
-// Lockstep: how long a frame waits for the CLIP server's Ack / patches before it goes on
-// without them (only if the server stopped acking: the simulator waits for it too when it
-// is required, so this never fires in a healthy run).
+// Lockstep: how long the CLIP server may be silent (no heartbeat) while a frame waits for its
+// Ack / patches before the frame goes on without them (a dead server; a slow one is waited
+// for, so that load never changes a mission).
 constexpr std::chrono::seconds kClipLockstepTimeout{5};
 
 std::atomic<bool> g_stop{false};
@@ -189,6 +189,7 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
   bool clip_lockstep = false;             // the CLIP server takes part in lockstep
   // Lockstep: when the current tick started waiting for the CLIP server (epoch = not waiting).
   std::chrono::steady_clock::time_point clip_wait_since{};
+  std::chrono::steady_clock::time_point clip_heard{};  // the CLIP server's last heartbeat
   uint32_t query_id = 0;  // TextQuery_.query_id of the query the explorer waits for / uses
   bool start_failed = false;
   auto last_status_wall = std::chrono::steady_clock::now() - std::chrono::hours(1);
@@ -373,6 +374,7 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
       if (o.lockstep && view_string(m.node) == "sage-sim") {
         announced[transport::from_msg(m.header.stamp).nanoseconds()] = {m.sequence, m.has_camera};
       }
+      if (view_string(m.node) == kClipNode) clip_heard = std::chrono::steady_clock::now();
       if (o.lockstep && view_string(m.node) == kClipNode && m.lockstep && !clip_lockstep) {
         clip_lockstep = true;
         log->info("lockstep: {} takes part; sage / semantics ticks wait for its patches",
@@ -652,13 +654,17 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
             auto pq = patch_q.find(ns);
             const bool complete = have_ack && (ack->second == 0 || pq != patch_q.end());
             if (!complete) {
+              // Wait as long as the server is alive (it heartbeats): a loaded machine slows
+              // the mission down but must not change it. Go on without it only once it has
+              // been silent for kClipLockstepTimeout.
               const auto tnow = std::chrono::steady_clock::now();
               if (clip_wait_since == std::chrono::steady_clock::time_point{}) clip_wait_since = tnow;
-              if (tnow - clip_wait_since < kClipLockstepTimeout) break;
+              const auto heard = std::max(clip_wait_since, clip_heard);
+              if (tnow - heard < kClipLockstepTimeout) break;
               clip_waits.reject("timeout", "no Ack / patches from " + kClipNode + " for frame " +
-                                               std::to_string(info.frame) + " within " +
+                                               std::to_string(info.frame) + " and no heartbeat for " +
                                                std::to_string(kClipLockstepTimeout.count()) +
-                                               " s; going on");
+                                               " s; going on without it");
             }
             clip_wait_since = {};
             if (pq != patch_q.end()) patches = pq->second;

@@ -19,6 +19,8 @@ void LockstepCoordinator::on_heartbeat(const std::string& node, common::Time wal
     started_registration_ = true;
     first_seen_ = wall_now;
   }
+  last_heard_[node] = wall_now;
+  last_heard_[node] = wall_now;
   if (consumers_.count(node) ||
       std::find(dropped_.begin(), dropped_.end(), node) != dropped_.end()) {
     return;
@@ -75,14 +77,20 @@ bool LockstepCoordinator::may_advance(common::Time wall_now) {
   if (!frame_) return true;
   auto waiting = waiting_for();
   if (waiting.empty()) return true;
-  if ((wall_now - frame_started_).seconds() > config_.ack_timeout_s) {
-    for (const auto& w : waiting) {
+  bool all_silent = true;
+  for (const auto& w : waiting) {
+    common::Time heard = frame_started_;
+    if (auto it = last_heard_.find(w); it != last_heard_.end() && it->second > heard) {
+      heard = it->second;
+    }
+    if ((wall_now - heard).seconds() > config_.ack_timeout_s) {
       consumers_.erase(w);
       dropped_.push_back(w);
+    } else {
+      all_silent = false;
     }
-    return true;
   }
-  return false;
+  return all_silent;
 }
 
 void LockstepClient::on_frame(uint64_t frame, common::Time stamp) { announced_[frame] = stamp; }

@@ -9,8 +9,10 @@
 //                                            messages (odometry, and images iff has_camera)
 //   consumers -> rt/sage/lockstep/ack        Ack{node, frame=N}  once frame N's inputs are
 //                                            consumed and their outputs published
-// A consumer that stays silent longer than the ack timeout is dropped (reported once)
-// and the mission goes on; the run then records that it was not fully lockstep.
+// A consumer that stays silent (neither heartbeat nor ack) longer than the ack timeout is
+// dropped (reported once) and the mission goes on; the run then records that it was not
+// fully lockstep. A consumer that heartbeats is alive and waited for however long a frame
+// takes it (a loaded machine slows a mission down, it never changes it).
 #pragma once
 
 #include <cstdint>
@@ -30,7 +32,8 @@ struct LockstepConfig {
   std::vector<std::string> required_consumers;
   // Wall time to wait for the required consumers before giving up.
   double registration_timeout_s = 30.0;
-  // Wall time a registered consumer may take to acknowledge one frame.
+  // Wall time a registered consumer may stay silent (no heartbeat, no ack for the current
+  // frame) before it is dropped.
   double ack_timeout_s = 30.0;
 };
 void declare_config(LockstepConfig& c, common::ConfigDeclarer& d);
@@ -65,6 +68,7 @@ class LockstepCoordinator {
   std::set<std::string> consumers_;
   std::set<std::string> pending_registrations_;
   std::map<std::string, uint64_t> last_ack_;
+  std::map<std::string, common::Time> last_heard_;  // wall time of its last heartbeat
   std::vector<std::string> dropped_;
   std::optional<uint64_t> frame_;
   common::Time first_seen_{};

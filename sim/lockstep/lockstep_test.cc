@@ -77,6 +77,24 @@ TEST(LockstepCoordinator, SilentConsumerIsDroppedAfterTheTimeout) {
   EXPECT_TRUE(l.may_advance(wall(3)));
 }
 
+TEST(LockstepCoordinator, AConsumerThatHeartbeatsIsWaitedForHoweverLong) {
+  LockstepConfig c;
+  c.ack_timeout_s = 2;
+  LockstepCoordinator l(c);
+  l.on_heartbeat("slow", wall(0));
+  l.on_heartbeat("dead", wall(0));
+  l.begin_frame(1, wall(0));
+  // "slow" keeps heartbeating (a loaded machine) for 10 s before it acks; "dead" is silent.
+  for (double t = 0.5; t <= 10.0; t += 0.5) {
+    l.on_heartbeat("slow", wall(t));
+    EXPECT_FALSE(l.may_advance(wall(t))) << t;
+  }
+  EXPECT_EQ(l.dropped(), std::vector<std::string>{"dead"});
+  l.on_ack("slow", 1);
+  EXPECT_TRUE(l.may_advance(wall(10.1)));
+  EXPECT_EQ(l.consumers().count("slow"), 1u);
+}
+
 TEST(LockstepClient, AcksTheNewestFrameWhoseInputsWereProcessed) {
   LockstepClient c;
   EXPECT_FALSE(c.frame_to_ack());

@@ -323,14 +323,15 @@ int main(int argc, char** argv) {
         sim_args.push_back("--targets");
         sim_args.push_back(targets);
       }
+      testing::Process* clip_proc = nullptr;
       if (pp.semantic) {
         sim_args.push_back("--objects-out");
         sim_args.push_back((pictures / (j.name + "_objects.md")).string());
         // SIMULATED perception: the oracle encoder (docs/clip.md), in lockstep.
         sim_args.push_back("--require");
         sim_args.push_back("sage-clip-server");
-        group.start(bin + "/sage-clip-server",
-                    {"--backend", "oracle", "--lockstep", "--oracle-profile", oracle_profile});
+        clip_proc = &group.start(bin + "/sage-clip-server", {"--backend", "oracle", "--lockstep",
+                                                              "--oracle-profile", oracle_profile});
       }
       auto& simp = group.start(bin + "/sage-sim", sim_args);
       auto pargs = planner_args(spec.name, j.scene, j.query, j.name, s);
@@ -343,6 +344,13 @@ int main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       auto r = simp.wait(std::chrono::seconds(static_cast<int>(std::stod(max_mission_s)) * 3 + 120));
       plan.terminate();
+      {
+        // Every process's log beside the mission's pictures (what went wrong, afterwards).
+        std::ofstream lf(pictures / (j.name + ".log"));
+        lf << "== sage-sim\n" << simp.stderr_text() << "\n== " << pp.binary << "\n"
+           << plan.stderr_text() << "\n";
+        if (clip_proc != nullptr) lf << "== sage-clip-server\n" << clip_proc->stderr_text() << "\n";
+      }
       if (!r || r->exit_code != 0) {
         job_errors[ji] = j.name + ": sage-sim failed (exit " + std::to_string(r ? r->exit_code : -1) +
                          "):\n" + simp.stderr_text() + "\n" + pp.binary + ":\n" + plan.stderr_text();
