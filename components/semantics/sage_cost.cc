@@ -94,6 +94,7 @@ void declare_config(SemanticsPolicyConfig& c, common::ConfigDeclarer& d) {
   d.name("SemanticsPolicyConfig");
   d.field("order_by_similarity", c.order_by_similarity);
   d.field("object_viewpoints", c.object_viewpoints);
+  d.field("distance_tie_break_per_s", c.distance_tie_break_per_s, "1/s").in_range(0.0, 0.01);
 }
 
 common::Result<std::unique_ptr<SemanticsPolicy>> SemanticsPolicy::create(
@@ -160,14 +161,20 @@ double SemanticsPolicy::arc_cost(double s_from, double s_to) const {
   return 1.0 - (config_.order_by_similarity ? std::min(s_from, s_to) : s_to);
 }
 
-double SemanticsPolicy::coverage_cost(const CoverageNode& from, const CoverageNode& to,
-                                      double) const {
-  return arc_cost(coverage_similarity(from), coverage_similarity(to));
+double SemanticsPolicy::tie_break(double geometric_s) const {
+  if (!(config_.distance_tie_break_per_s > 0.0) || !std::isfinite(geometric_s)) return 0.0;
+  return config_.distance_tie_break_per_s * std::max(0.0, geometric_s);
 }
 
-double SemanticsPolicy::local_cost(const LocalNode& from, const LocalNode& to, double) const {
+double SemanticsPolicy::coverage_cost(const CoverageNode& from, const CoverageNode& to,
+                                      double geometric_s) const {
+  return arc_cost(coverage_similarity(from), coverage_similarity(to)) + tie_break(geometric_s);
+}
+
+double SemanticsPolicy::local_cost(const LocalNode& from, const LocalNode& to,
+                                   double geometric_s) const {
   if (to.kind == LocalNode::Kind::kEnd) return 0.0;  // the free end of the local path
-  return arc_cost(local_similarity(from), local_similarity(to));
+  return arc_cost(local_similarity(from), local_similarity(to)) + tie_break(geometric_s);
 }
 
 std::vector<planning::ExtraViewpoint> SemanticsPolicy::extra_viewpoints(

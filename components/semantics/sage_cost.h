@@ -162,6 +162,11 @@ class SagePolicy final : public planning::CostPolicy {
 struct SemanticsPolicyConfig {
   // 1 - min(s(from), s(to)) instead of the degenerate 1 - s(to) (see the header comment).
   bool order_by_similarity = true;
+  // Ties broken by travel: + this x the geometric cost (s) of the arc. Small enough that
+  // similarity decides the order wherever it differs (1e-4 / s: 100 s of travel weigh as much
+  // as 0.01 of similarity), it only orders nodes of equal similarity (e.g. the unknown zones,
+  // all s = 0) by distance instead of by solver tie-breaking. 0: distance fully omitted.
+  double distance_tie_break_per_s = 0.0;
   // Keep SAGE's object-frontier viewpoints in the SOP (the ablation replaces the costs only).
   bool object_viewpoints = true;
 };
@@ -175,7 +180,8 @@ class SemanticsPolicy final : public planning::CostPolicy {
 
   std::string_view name() const override { return "semantics"; }
   void begin_cycle(const planning::PolicyContext& context) override;
-  // geometric_s is ignored (the baseline omits travel distance).
+  // geometric_s is ignored (the baseline omits travel distance), but for the optional
+  // distance_tie_break_per_s term.
   double coverage_cost(const planning::CoverageNode& from, const planning::CoverageNode& to,
                        double geometric_s) const override;
   double local_cost(const planning::LocalNode& from, const planning::LocalNode& to,
@@ -193,6 +199,7 @@ class SemanticsPolicy final : public planning::CostPolicy {
       : config_(config), field_(std::move(field)) {}
   double zone_similarity(planning::ZoneId zone) const;
   double arc_cost(double s_from, double s_to) const;
+  double tie_break(double geometric_s) const;
 
   SemanticsPolicyConfig config_;
   std::shared_ptr<SemanticField> field_;

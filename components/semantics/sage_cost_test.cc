@@ -590,6 +590,31 @@ TEST(SemanticsPolicy, CostsStayInZeroToTwo) {
   }
 }
 
+// The distance tie-break orders equally similar nodes by travel and nothing else: a
+// difference in similarity still outweighs any travel it is allowed to.
+TEST(SemanticsPolicy, DistanceTieBreakOnlyOrdersEqualSimilarities) {
+  auto field = std::make_shared<FakeField>();
+  field->zones = {{1, 0.0}, {2, 0.0}, {3, 0.3}};
+  SemanticsPolicyConfig cfg;
+  cfg.distance_tie_break_per_s = 1e-4;
+  auto p = SemanticsPolicy::create(cfg, field).value();
+  p->begin_cycle(PolicyContext{});
+  // Equal similarity: the nearer one is cheaper.
+  EXPECT_LT(p->coverage_cost(robot_node(), free_zone(1), 5.0),
+            p->coverage_cost(robot_node(), free_zone(2), 50.0));
+  EXPECT_DOUBLE_EQ(p->coverage_cost(robot_node(), free_zone(1), 5.0), 1.0 + 5e-4);
+  // More similar but 90 s farther: still first (0.3 of similarity > 0.009 of travel).
+  EXPECT_LT(p->coverage_cost(robot_node(), free_zone(3), 100.0),
+            p->coverage_cost(robot_node(), free_zone(1), 10.0));
+  // A non-finite geometric cost adds nothing (the similarity cost stays finite).
+  EXPECT_DOUBLE_EQ(p->coverage_cost(robot_node(), free_zone(1), kInf), 1.0);
+  // Off by default: travel is omitted.
+  auto off = SemanticsPolicy::create({}, field).value();
+  off->begin_cycle(PolicyContext{});
+  EXPECT_DOUBLE_EQ(off->coverage_cost(robot_node(), free_zone(1), 5.0),
+                   off->coverage_cost(robot_node(), free_zone(2), 50.0));
+}
+
 // Why order_by_similarity: with 1 - s(to) every open path costs the same (each node is entered
 // once), so the "order" would be the solver's tie-breaking. With 1 - min(s(from), s(to)) the
 // brute-force optima are exactly the descending-similarity orders, at cost sum (1 - s), and
