@@ -108,6 +108,7 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
   d.nested("sage_policy", c.sage_policy);
   d.nested("semantics_policy", c.semantics_policy);
   d.field("object_approach_known_free_m", c.object_approach_known_free_m, "m").in_range(0.0, 10.0);
+  d.field("commit_to_object_goals", c.commit_to_object_goals);
   d.field("patch_window_s", c.patch_window_s, "s").in_range(0.0, 10.0);
   d.field("patch_max_motion_m", c.patch_max_motion_m, "m").at_least(0.0);
   d.field("patch_max_rotation_deg", c.patch_max_rotation_deg, "deg").in_range(0.0, 180.0);
@@ -199,6 +200,7 @@ Status Explorer::start(const Mission& mission, std::unique_ptr<planning::CostPol
   trajectory_.reset();
   last_cycle_.reset();
   goal_frontiers_.clear();
+  goal_tag_.reset();
   // The mission clock starts at the first step(): a START may arrive (stamped on another time
   // line, e.g. the operator's wall clock) before the first sensor input of a simulation.
   time_started_ = false;
@@ -332,6 +334,7 @@ trajectory::PolyTrajectory Explorer::stop_trajectory(Time now) {
     s.position = odom_->T_world_body.position;
     yaw = common::yaw_from_quaternion(odom_->T_world_body.orientation);
   }
+  goal_tag_.reset();
   auto t = trajectory::make_stop_trajectory(s, yaw, config_.trajectory.limits.max_acceleration_m_s2,
                                             config_.trajectory.stop_hold_s, now,
                                             next_trajectory_id_++);
@@ -405,8 +408,9 @@ std::optional<std::string> Explorer::replan_trigger(Time now) const {
   if (!trajectory_ || !have_plan_) return "first plan";
   const double since = (now - last_plan_).seconds();
   if ((trajectory_->end_time() - now).seconds() < config_.end_margin_s) return "trajectory end";
-  if (since >= config_.replan_period_s) return "period";
-  if (since >= config_.min_replan_interval_s) {
+  const bool committed = goal_tag_ && config_.commit_to_object_goals && !paper_;
+  if (since >= config_.replan_period_s && !committed) return "period";
+  if (since >= config_.min_replan_interval_s && !committed) {
     for (const auto& [id, count] : goal_frontiers_) {
       const planning::Frontier* f = manager_->frontiers().find(id);
       if (f == nullptr || f->tiny) return "goal frontier gone";
@@ -498,6 +502,7 @@ void Explorer::look_around(Time now, Time t0, const trajectory::BoundaryState& s
     s.cyaw = {yaw, 0.0, 0.0, 10.0 * d / std::pow(T, 3), -15.0 * d / std::pow(T, 4),
               6.0 * d / std::pow(T, 5)};
     tr.segments.push_back(s);
+    goal_tag_.reset();
     trajectory_ = tr;
     out.trajectory = tr;
     set_state(State::kExecTraj,
@@ -746,7 +751,10 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
       goal_frontiers_.push_back({id, static_cast<int64_t>(f->voxel_count())});
     }
   }
-  set_state(State::kExecTraj, "flying to a viewpoint of frontier " +
+  goal_tag_ = cycle->goal_tag;
+  set_state(State::kExecTraj,
+            cycle->goal_tag ? "flying to the viewpoint of object " + std::to_string(*cycle->goal_tag)
+                            : "flying to a viewpoint of frontier " +
                                   std::to_string(cycle->goal_frontier),
             out);
 }

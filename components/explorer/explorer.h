@@ -103,6 +103,11 @@ struct ExplorerConfig {
   // metres; the collision check treats unknown space as free (FALCON's optimistic rule), and
   // objects stand next to walls the map may not have seen yet. 0: not checked.
   double object_approach_known_free_m = 0.0;
+  // Beyond the paper (sage-paper: false): while the vehicle flies to an object viewpoint, only
+  // the end of that trajectory or a predicted collision triggers a replan, not the period or
+  // a change of the frontiers the SOP selected (FALCON's triggers, which abandoned half of the
+  // object approaches on targets before they arrived, docs/sage.md).
+  bool commit_to_object_goals = false;
   // Patch fusion (docs/sage.md, "Patches in real time"). A PatchEmbeddings_ (stamped with its
   // colour frame) is fused with the integrated depth frame nearest its stamp within
   // patch_window_s whose body pose differs from the body pose at the colour stamp by at most
@@ -302,6 +307,7 @@ class Explorer {
   Eigen::Isometry3d T_body_color_ = Eigen::Isometry3d::Identity();  // colour camera mount
   std::map<uint64_t, InstanceReach> reach_;
   bool paper_ = false;  // planner sage-paper: only the paper's rules
+  std::optional<uint64_t> goal_tag_;  // the running trajectory's object goal, if any
   void update_reach(const Eigen::Vector3d& position_m);
 };
 

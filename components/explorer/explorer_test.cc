@@ -92,6 +92,7 @@ struct MissionOutcome {
   Vector3d best_instance_m = Vector3d::Zero();
   uint64_t replans_from_odometry = 0;
   double max_start_jump_m = 0.0;  // |trajectory position at receipt - vehicle position|
+  std::vector<mission::GoalDecision> decisions;  // the goal trace
 };
 
 // Simulated patches for the semantic planners: a 7x7 grid over the centre crop whose patch
@@ -197,6 +198,7 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
       }
     }
     auto st = e.step(t);
+    if (st.decision) out.decisions.push_back(*st.decision);
     if (st.trajectory) {
       traj = st.trajectory;
       out.max_start_jump_m = std::max(out.max_start_jump_m, (traj->sample(t).position - p).norm());
@@ -509,6 +511,7 @@ TEST(ExplorerMission, SagePaperIgnoresTheRulesBeyondThePaper) {
   beyond.semantics.object_reach_m = 1.0;
   beyond.sage_policy.scale_object_viewpoints = true;
   beyond.object_approach_known_free_m = 1.0;
+  beyond.commit_to_object_goals = true;
   ExplorerConfig off = test_config();
   off.semantics = semantics::paper_faithful(off.semantics);
   const mapping::testing::Box table{Vector3d(7.5, 1.0, 0), Vector3d(8.3, 1.8, 0.8)};
@@ -527,6 +530,26 @@ TEST(ExplorerMission, SagePaperIgnoresTheRulesBeyondThePaper) {
                      Vector3d(2, 2, 1.2), 40.0, "sage", table, -1.0, 0.0, beyond);
   EXPECT_TRUE(c.replans != a.replans || c.final_position != a.final_position ||
               c.explored_m3 != a.explored_m3);
+}
+
+// Committing to object goals: after an object goal, the next replan comes from the end of
+// that trajectory (or a predicted collision), never from the period or a frontier change.
+TEST(ExplorerMission, CommittedObjectApproachesAreFlownToTheEnd) {
+  const mapping::testing::Box table{Vector3d(7.5, 1.0, 0), Vector3d(8.3, 1.8, 0.8)};
+  ExplorerConfig cfg = test_config();
+  cfg.commit_to_object_goals = true;
+  const auto r = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
+                     Vector3d(2, 2, 1.2), 300.0, "sage", table, -1.0, 0.0, cfg);
+  EXPECT_EQ(r.state, State::kFinished) << r.message;
+  int object_goals = 0;
+  for (size_t i = 0; i + 1 < r.decisions.size(); ++i) {
+    const auto& d = r.decisions[i];
+    if (d.end != mission::CycleEnd::kGoal || d.kind != mission::GoalKind::kObject) continue;
+    ++object_goals;
+    const std::string& next = r.decisions[i + 1].trigger;
+    EXPECT_TRUE(next == "trajectory end" || next.rfind("predicted collision", 0) == 0) << next;
+  }
+  EXPECT_GT(object_goals, 0);
 }
 
 }  // namespace
