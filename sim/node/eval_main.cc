@@ -57,13 +57,17 @@ headings, through the real processes over DDS, and scores them as the paper does
                    each mission's result to FILE_runs/<mission>.json as it finishes
   --oracle-profile P  the CLIP oracle's profile for sage / semantics: default | pessimistic
                    (docs/clip.md, "Oracle profiles"); FALCON's runs do not depend on it
+  --realtime       fly in real time (simulator paced 1:1 to the wall clock, no lockstep) instead:
+                   what a vehicle sees (patches late, dropped frames); not repeatable; run
+                   one at a time (--jobs 1) or the machine's load is in the figures
   --compare P      the planner the pairwise and paired tables compare with every other one
                    (sage)
   --resume         reuse the results in FILE_runs/ from an earlier (interrupted) run with the
                    same arguments; only the missing missions fly
   --report-only    with --resume: fly nothing, tabulate the results there are (and say how
                    many missions are missing)
-Determinism: the same arguments give the same JSON except wall-clock fields (wall_s, replan_ms).
+Determinism: the same arguments give the same JSON except wall-clock fields (wall_s, replan_ms),
+unless --realtime.
 )";
 
 struct PlannerProcess {
@@ -105,16 +109,22 @@ std::optional<PlannerProcess> planner_process(const std::string& p) {
 // it (the task box, planner, query), never the scene.
 std::vector<std::string> planner_args(const std::string& planner, const std::string& scene,
                                       const std::string& query, const std::string& name,
-                                      uint64_t seed) {
-  if (planner == "scripted") return {"--scene", scene, "--seed", std::to_string(seed), "--lockstep"};
+                                      uint64_t seed, bool lockstep) {
+  if (planner == "scripted") {
+    std::vector<std::string> a{"--scene", scene, "--seed", std::to_string(seed)};
+    if (lockstep) a.push_back("--lockstep");
+    return a;
+  }
   auto loaded = sage::sim::load_scene(scene);
   if (!loaded.ok()) throw std::invalid_argument(loaded.error().message);
   const auto& b = loaded->task_box;
   char box[256];
   std::snprintf(box, sizeof(box), "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f", b.min.x(), b.min.y(), b.min.z(),
                 b.max.x(), b.max.y(), b.max.z());
-  return {"--start",  "--box", box,   "--planner",   planner,         "--query",
-          query,      "--id",  name,  "--lockstep",  "--exit-when-done"};
+  std::vector<std::string> a{"--start", "--box", box,  "--planner", planner,
+                             "--query", query,   "--id", name, "--exit-when-done"};
+  if (lockstep) a.push_back("--lockstep");
+  return a;
 }
 
 std::string sanitize(std::string s) {
@@ -153,6 +163,7 @@ int main(int argc, char** argv) {
   std::string color_every_n = "3";
   std::string compare = "sage";
   std::string oracle_profile = "default";
+  bool realtime = false;
   int trials = 1;
   int jobs_n = 1;
   bool resume = false;
@@ -188,6 +199,8 @@ int main(int argc, char** argv) {
           throw std::invalid_argument("--oracle-profile: default or pessimistic, not '" +
                                       oracle_profile + "'");
         }
+      } else if (a.is("--realtime")) {
+        realtime = true;
       } else if (a.is("--compare")) {
         compare = a.value();
       } else if (a.is("--resume")) {
@@ -234,16 +247,17 @@ int main(int argc, char** argv) {
         out_path.parent_path() / (out_path.stem().string() + "_runs");
     std::filesystem::create_directories(run_dir);
     {
-      // The oracle profile the stored runs were flown with: --resume never mixes two.
+      // The oracle profile and timing the stored runs were flown with: --resume never mixes
+      // two.
       const auto marker = run_dir / "oracle_profile";
+      const std::string mode = oracle_profile + (realtime ? " realtime" : "");
       std::string stored;
       if (std::ifstream in(marker); in) std::getline(in, stored);
-      if (!stored.empty() && stored != oracle_profile) {
-        throw std::invalid_argument(run_dir.string() + " holds runs of the '" + stored +
-                                    "' oracle profile, not '" + oracle_profile +
-                                    "': use another --out");
+      if (!stored.empty() && stored != mode) {
+        throw std::invalid_argument(run_dir.string() + " holds runs flown with '" + stored +
+                                    "', not '" + mode + "' (oracle profile, real time): use another --out");
       }
-      std::ofstream(marker) << oracle_profile << "\n";
+      std::ofstream(marker) << mode << "\n";
     }
 
     // One job per mission. Query-agnostic planners (falcon, scripted) fly once per scene and
@@ -311,10 +325,14 @@ int main(int argc, char** argv) {
       std::vector<std::string> sim_args{
           "--scene", j.scene, "--query", j.query, "--planner", j.planner,
           "--trial", std::to_string(j.trial), "--seed", std::to_string(s),
-          "--lockstep", "--require", pp.node, "--max-mission-s", max_mission_s,
-          "--color-every-n", color_every_n,
+          "--max-mission-s", max_mission_s, "--color-every-n", color_every_n,
           "--result-out", result_file.string(), "--picture", picture.string(),
           "--trace-out", (pictures / (j.name + "_trace.json")).string()};
+      if (realtime) {
+        sim_args.insert(sim_args.end(), {"--realtime-factor", "1"});
+      } else {
+        sim_args.insert(sim_args.end(), {"--lockstep", "--require", pp.node});
+      }
       for (const auto& q : j.score_queries) {
         sim_args.push_back("--score-query");
         sim_args.push_back(q);
@@ -328,19 +346,31 @@ int main(int argc, char** argv) {
         sim_args.push_back("--objects-out");
         sim_args.push_back((pictures / (j.name + "_objects.md")).string());
         // SIMULATED perception: the oracle encoder (docs/clip.md), in lockstep.
-        sim_args.push_back("--require");
-        sim_args.push_back("sage-clip-server");
-        clip_proc = &group.start(bin + "/sage-clip-server", {"--backend", "oracle", "--lockstep",
-                                                              "--oracle-profile", oracle_profile});
+        std::vector<std::string> clip_args{"--backend", "oracle", "--oracle-profile",
+                                           oracle_profile};
+        if (!realtime) {
+          sim_args.push_back("--require");
+          sim_args.push_back("sage-clip-server");
+          clip_args.push_back("--lockstep");
+        }
+        clip_proc = &group.start(bin + "/sage-clip-server", clip_args);
       }
-      auto& simp = group.start(bin + "/sage-sim", sim_args);
-      auto pargs = planner_args(spec.name, j.scene, j.query, j.name, s);
+      auto pargs = planner_args(spec.name, j.scene, j.query, j.name, s, !realtime);
       const std::string& config = spec.config.empty() ? explorer_config : spec.config;
       if (!config.empty() && pp.binary == "sage-explorer") {
         pargs.push_back("--config");
         pargs.push_back(config);
       }
-      auto& plan = group.start(bin + "/" + pp.binary, pargs);
+      // Real time: the planner (and the CLIP server) first, so that the simulator's clock
+      // does not run while they start; lockstep waits for them anyway.
+      testing::Process* planp = nullptr;
+      if (realtime) {
+        planp = &group.start(bin + "/" + pp.binary, pargs);
+        std::this_thread::sleep_for(std::chrono::seconds(3));
+      }
+      auto& simp = group.start(bin + "/sage-sim", sim_args);
+      if (!realtime) planp = &group.start(bin + "/" + pp.binary, pargs);
+      auto& plan = *planp;
       const auto t0 = std::chrono::steady_clock::now();
       auto r = simp.wait(std::chrono::seconds(static_cast<int>(std::stod(max_mission_s)) * 3 + 120));
       plan.terminate();
