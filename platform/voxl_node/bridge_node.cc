@@ -98,6 +98,34 @@ int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& 
       c.depth_width_px, c.depth_height_px, c.depth_hfov_deg, mount.x(), mount.y(), mount.z(),
       projector->mount_pitch_down_deg(), mount.x(), mount.y(), mount.z(),
       projector->mount_pitch_down_deg());
+  // The colour camera's mount for the explorer's patch projection (its model: position and
+  // pitch of a forward-looking camera, as for depth).
+  if (auto T_frd_color = ext->lookup(c.body_frame, c.color_frame); !T_frd_color.ok()) {
+    log->warn("extrinsics: no colour camera '{}' ({}): the explorer takes colour and depth as "
+              "one camera",
+              c.color_frame, T_frd_color.error().message);
+  } else {
+    const Eigen::Isometry3d T = T_flu_optical_from_T_frd_camera(T_frd_color.value());
+    const Eigen::Vector3d z = T.linear().col(2);  // optical axis in body FLU
+    const double side_deg = std::atan2(z.y(), z.x()) * 180.0 / M_PI;
+    const double pitch_deg = std::atan2(-z.z(), std::hypot(z.x(), z.y())) * 180.0 / M_PI;
+    const Eigen::Isometry3d model =
+        common::T_body_optical(T.translation(), pitch_deg * M_PI / 180.0);
+    const double off_deg =
+        Eigen::AngleAxisd(model.linear().transpose() * T.linear()).angle() * 180.0 / M_PI;
+    const Eigen::Vector3d p = T.translation();
+    log->info("colour: camera '{}' at body FLU ({:.3f}, {:.3f}, {:.3f}) m, pitched down {:.2f} deg; "
+              "the explorer must use color_camera_same_as_depth: false, "
+              "color_camera_position_body_m: [{:.3f}, {:.3f}, {:.3f}] and "
+              "color_camera_pitch_down_deg: {:.2f}",
+              c.color_frame, p.x(), p.y(), p.z(), pitch_deg, p.x(), p.y(), p.z(), pitch_deg);
+    if (off_deg > 2.0) {
+      log->warn("colour: the camera is {:.1f} deg (yaw {:.1f} deg) off the explorer's mount model "
+                "(a forward-looking camera with pitch only): patches will be projected that far "
+                "off",
+                off_deg, side_deg);
+    }
+  }
   VioConversion vio_conv;
   if (c.odometry_pipe_format == "vio") {
     auto T_body_imu = ext->lookup(c.body_frame, c.imu_frame);
