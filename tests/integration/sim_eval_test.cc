@@ -140,6 +140,27 @@ TEST(SimEval, SageMissionIsDeterministicAndReportsItsObjects) {
   std::stringstream sb;
   sb << fb.rdbuf();
   EXPECT_EQ(objects, sb.str());
+  // The goal trace: the explorer's decisions, matched to the ground truth, the same twice;
+  // its explanation and the T_1st breakdown.
+  auto read = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  };
+  const std::string trace = read(dir / "a_pictures" / "builtin_apartment_chair_sage_0_trace.json");
+  const auto tj = nlohmann::json::parse(trace);
+  ASSERT_EQ(tj["traces"].size(), 1u);
+  const auto& t0 = tj["traces"][0];
+  EXPECT_EQ(t0["query"], "chair");
+  EXPECT_EQ(t0["targets"].size(), 4u);  // the apartment's four chairs
+  ASSERT_GT(t0["decisions"].size(), 5u);
+  EXPECT_EQ(t0["decisions"][0]["trigger"], "first plan");
+  EXPECT_EQ(trace, read(dir / "b_pictures" / "builtin_apartment_chair_sage_0_trace.json"));
+  EXPECT_NE(read(dir / "a_pictures" / "builtin_apartment_chair_sage_0_trace.md").find("T_1st:"),
+            std::string::npos);
+  EXPECT_NE(read(dir / "a_t1st.md").find("| builtin:apartment | chair | sage | 0 |"),
+            std::string::npos);
   std::filesystem::remove_all(dir);
 }
 
