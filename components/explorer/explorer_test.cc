@@ -508,6 +508,7 @@ TEST(ExplorerMission, SagePaperIgnoresTheRulesBeyondThePaper) {
   beyond.semantics.object_frontiers.min_instance_voxels = 20;
   beyond.semantics.object_frontiers.min_instance_observations = 2;
   beyond.semantics.object_frontiers.similarity_fraction = 0.8;
+  beyond.semantics.object_frontiers.ring_viewpoints = true;
   beyond.semantics.object_reach_m = 1.0;
   beyond.sage_policy.scale_object_viewpoints = true;
   beyond.object_approach_known_free_m = 1.0;

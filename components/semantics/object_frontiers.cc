@@ -32,6 +32,12 @@ void declare_config(ObjectFrontierConfig& c, common::ConfigDeclarer& d) {
   d.field("require_line_of_sight", c.require_line_of_sight);
   d.field("min_instance_voxels", c.min_instance_voxels, "voxels").at_least(0);
   d.field("min_instance_observations", c.min_instance_observations, "components").at_least(0);
+  d.field("ring_viewpoints", c.ring_viewpoints);
+  d.field("ring_min_distance_m", c.ring_min_distance_m, "m").at_least(0.0);
+  d.field("ring_max_distance_m", c.ring_max_distance_m, "m").greater_than(0.0);
+  d.field("ring_min_height_m", c.ring_min_height_m, "m").at_least(0.0);
+  d.check(c.ring_min_distance_m < c.ring_max_distance_m,
+          "ring_min_distance_m must be < ring_max_distance_m");
 }
 
 Result<ObjectFrontiers> ObjectFrontiers::create(const ObjectFrontierConfig& config) {
@@ -225,10 +231,24 @@ std::vector<ObjectViewpoint> ObjectFrontiers::compute(std::span<const ObjectInst
           best_ray = static_cast<int>(k);
         }
       }
+      auto box_distance = [&](const Vector3d& p) {
+        const Vector3d q = p.cwiseMax(inst.box_m.min).cwiseMin(inst.box_m.max);
+        return (p - q).norm();
+      };
+      if (config_.ring_viewpoints && !inst.box_m.is_empty() &&
+          (!best || box_distance(best->position_m) > config_.ring_max_distance_m)) {
+        if (auto ring = ring_viewpoint(map, dec, zid, inst)) {
+          RayEnd r;
+          r.voxel = map.voxel_of(*ring);
+          r.position_m = *ring;
+          best = r;
+          best_d = (r.position_m - inst.centroid_m).norm();
+          best_ray = -1;  // the ring, not a ray
+        }
+      }
       if (!best) continue;
       if (config_.max_box_distance_m > 0.0 && !inst.box_m.is_empty()) {
-        const Vector3d q = best->position_m.cwiseMax(inst.box_m.min).cwiseMin(inst.box_m.max);
-        if ((best->position_m - q).norm() > config_.max_box_distance_m) continue;
+        if (box_distance(best->position_m) > config_.max_box_distance_m) continue;
       }
       if (config_.require_line_of_sight && !sees(map, best->position_m, inst)) continue;
       ObjectViewpoint ov;
@@ -245,6 +265,49 @@ std::vector<ObjectViewpoint> ObjectFrontiers::compute(std::span<const ObjectInst
     }
   }
   return out;
+}
+
+std::optional<Vector3d> ObjectFrontiers::ring_viewpoint(const VoxelMap& map,
+                                                        const SpaceDecomposition& dec, ZoneId zone,
+                                                        const ObjectInstance& inst) const {
+  const double res = map.resolution_m();
+  const Zone* z = dec.zone(zone);
+  const Vector3d centre = z != nullptr ? zone_centre(*z) : inst.centroid_m;
+  // Height: the box's middle, clamped into [floor + ring_min_height_m, the cell's top voxel].
+  double top = map.origin_m().z() + map.dims().z() * res - 0.5 * res;
+  if (z != nullptr) {
+    top = map.origin_m().z() + (dec.cell(planning::cell_of_zone(zone)).box.max.z() + 0.5) * res;
+  }
+  const double lo = map.origin_m().z() + config_.ring_min_height_m;
+  const double height = std::clamp(0.5 * (inst.box_m.min.z() + inst.box_m.max.z()), lo,
+                                   std::max(lo, top));
+  const double R = config_.ring_max_distance_m, r0 = config_.ring_min_distance_m;
+  const Vector3i vmin = map.voxel_of(Vector3d(inst.box_m.min.x() - R, inst.box_m.min.y() - R, height));
+  const Vector3i vmax = map.voxel_of(Vector3d(inst.box_m.max.x() + R, inst.box_m.max.y() + R, height));
+  std::optional<Vector3d> best;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (int j = vmin.y(); j <= vmax.y(); ++j) {
+    for (int i = vmin.x(); i <= vmax.x(); ++i) {
+      const Vector3i v(i, j, vmin.z());
+      if (!map.is_in_box(v) || map.state(v) != VoxelState::kFree) continue;
+      const Vector3d c = map.center_of(v);
+      // Horizontal distance to the box's footprint.
+      const double dx = std::max({inst.box_m.min.x() - c.x(), 0.0, c.x() - inst.box_m.max.x()});
+      const double dy = std::max({inst.box_m.min.y() - c.y(), 0.0, c.y() - inst.box_m.max.y()});
+      const double d = std::hypot(dx, dy);
+      if (d < r0 || d > R) continue;
+      if (config_.min_clearance_m > 0.0 &&
+          !(static_cast<double>(map.esdf_at(v)) >= config_.min_clearance_m)) {
+        continue;
+      }
+      const double d2 = (c - centre).head<2>().squaredNorm();
+      if (d2 >= best_d2) continue;  // scan by y, then x: ties keep the lower y, then x
+      if (!sees(map, c, inst)) continue;
+      best_d2 = d2;
+      best = c;
+    }
+  }
+  return best;
 }
 
 bool ObjectFrontiers::sees(const VoxelMap& map, const Vector3d& from_m, const ObjectInstance& inst) {

@@ -79,6 +79,18 @@ struct ObjectFrontierConfig {
   // once-seen fragments). 0 / 1: every instance (the paper).
   int min_instance_voxels = 0;
   int min_instance_observations = 0;
+  // When the rays' best endpoint is farther than ring_max_distance_m from the instance's box
+  // (or there is none), a viewpoint on the ring around the box instead: voxel columns whose
+  // centre is ring_min_distance_m .. ring_max_distance_m from the box's footprint, at the box's
+  // mid height clamped into [ring_min_height_m, the zone cell's top], FREE with min_clearance_m
+  // and in sight of the box; the one nearest the zone centre (ties: lower y, then x). The
+  // paper's rays stop at the zone's edge, at the clearance or at the first obstacle, and in
+  // the dev-set baseline 62 % of the viewpoints on targets ended more than 1 m from them, so
+  // flying there did not reach the object. false: rays only (the paper).
+  bool ring_viewpoints = false;
+  double ring_min_distance_m = 0.4;
+  double ring_max_distance_m = 0.9;
+  double ring_min_height_m = 0.6;  // above the map's floor (the flight band starts at 0.5)
 };
 
 void declare_config(ObjectFrontierConfig& c, common::ConfigDeclarer& d);
@@ -146,6 +158,11 @@ class ObjectFrontiers {
   // no OCCUPIED voxel outside that box (voxel traversal at map resolution).
   static bool sees(const mapping::VoxelMap& map, const Eigen::Vector3d& from_m,
                    const ObjectInstance& instance);
+  // The ring viewpoint of ring_viewpoints for `instance` (nullopt when none qualifies).
+  std::optional<Eigen::Vector3d> ring_viewpoint(const mapping::VoxelMap& map,
+                                                const planning::SpaceDecomposition& dec,
+                                                planning::ZoneId zone,
+                                                const ObjectInstance& instance) const;
 
  private:
 

@@ -430,5 +430,44 @@ TEST(ObjectFrontiers, FiltersKeepOnlyViewpointsThatReachAndSeeTheirObject) {
   }
 }
 
+// Beyond the paper: when the rays end far from the object (here a pillar between the zone
+// centre and the object stops them), a viewpoint on the ring around the object's box, in
+// sight of it.
+TEST(ObjectFrontiers, RingViewpointWhenTheRaysEndFarFromTheObject) {
+  const VoxelBox box = vbox({40, 22, 0}, {43, 27, 7});  // x 4.0-4.4, y 2.2-2.8, z 0-0.8
+  // The pillar: x 3.0 - 3.2, y 1.5 - 3.6, full height, between the zone centre (2.45, 2.45)
+  // and the object.
+  const VoxelBox pillar = vbox({30, 15, 0}, {31, 35, 29});
+  World w({box, pillar});
+  ObjectInstance inst = instance(1, {4.2, 2.5, 0.4}, 0.0, 0.8, 0.3f);
+  inst.box_voxels = box;
+  inst.box_m.min = Vector3d(4.0, 2.2, 0.0);
+  inst.box_m.max = Vector3d(4.4, 2.8, 0.8);
+  const std::vector<ObjectInstance> insts = {inst};
+  ObjectFrontierConfig c = geometric();
+  const auto rays = make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
+                                    Vector3d(1, 1, 1));
+  double ray_d = 1e9;
+  for (const auto& v : rays) {
+    const Vector3d q = v.viewpoint.position_m.cwiseMax(inst.box_m.min).cwiseMin(inst.box_m.max);
+    ray_d = std::min(ray_d, (v.viewpoint.position_m - q).norm());
+  }
+  EXPECT_GT(ray_d, 1.0);  // the paper's rays stay far from it (or give nothing)
+  c.ring_viewpoints = true;
+  c.max_box_distance_m = 1.0;
+  const auto ring = make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
+                                    Vector3d(1, 1, 1));
+  ASSERT_EQ(ring.size(), 1u);
+  const Vector3d p = ring[0].viewpoint.position_m;
+  const Vector3d q = p.cwiseMax(inst.box_m.min).cwiseMin(inst.box_m.max);
+  EXPECT_LE((p - q).norm(), 1.0 + 1e-9);
+  EXPECT_EQ(ring[0].ray, -1);
+  EXPECT_EQ(w.map.state_at(p), VoxelState::kFree);
+  EXPECT_TRUE(ObjectFrontiers::sees(w.map, p, inst));
+  EXPECT_NEAR(ring[0].viewpoint.yaw_rad, std::atan2(inst.centroid_m.y() - p.y(), inst.centroid_m.x() - p.x()),
+              1e-12);
+  EXPECT_GE(p.z(), 0.6 - 0.05);  // the ring's minimum height (voxel centre)
+}
+
 }  // namespace
 }  // namespace sage::semantics

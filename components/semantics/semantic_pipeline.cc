@@ -27,6 +27,7 @@ SemanticPipelineConfig paper_faithful(SemanticPipelineConfig c) {
   c.object_frontiers.min_instance_voxels = 0;
   c.object_frontiers.min_instance_observations = 0;
   c.object_frontiers.similarity_fraction = 0.5;  // the paper: half the running max
+  c.object_frontiers.ring_viewpoints = false;
   c.object_reach_m = 0.0;
   return c;
 }
