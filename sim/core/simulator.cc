@@ -14,6 +14,9 @@ void declare_config(SimConfig& c, common::ConfigDeclarer& d) {
   d.field("odometry_rate_hz", c.odometry_rate_hz, "Hz").in_range(1.0, 1000.0);
   d.field("camera_every_n_ticks", c.camera_every_n_ticks, "ticks").in_range(1, 100);
   d.field("color_every_n_frames", c.color_every_n_frames, "frames").in_range(1, 100);
+  d.field("color_offset_ticks", c.color_offset_ticks, "ticks").in_range(0, 99);
+  d.check(c.color_offset_ticks < c.camera_every_n_ticks,
+          "color_offset_ticks must be < camera_every_n_ticks");
   d.field("max_mission_s", c.max_mission_s, "s").greater_than(0.0);
   d.field("depth_noise_sigma_m_at_1m", c.depth_noise_sigma_m_at_1m, "m").at_least(0.0);
   d.field("depth_dropout_probability", c.depth_dropout_probability).in_range(0.0, 1.0);
@@ -152,19 +155,25 @@ void Simulator::sense() {
   trajectory_.push_back({frame_.stamp, s.position});
 
   const auto every = static_cast<uint64_t>(config_.camera_every_n_ticks);
+  const auto offset = static_cast<uint64_t>(config_.color_offset_ticks);
   frame_.has_camera = frame_.tick % every == 0;
-  frame_.has_color = frame_.has_camera &&
-                     (frame_.tick / every) % static_cast<uint64_t>(config_.color_every_n_frames) == 0;
-  if (!frame_.has_camera) return;
+  frame_.has_color = frame_.tick >= offset && (frame_.tick - offset) % every == 0 &&
+                     ((frame_.tick - offset) / every) %
+                             static_cast<uint64_t>(config_.color_every_n_frames) ==
+                         0;
+  if (!frame_.has_camera && !frame_.has_color) return;
   Eigen::Isometry3d T_world_body = Eigen::Isometry3d::Identity();
   T_world_body.linear() = s.orientation.toRotationMatrix();
   T_world_body.translation() = s.position;
   // A per-frame noise seed derived from the run seed and the tick: deterministic.
   const uint64_t seed = noise_seed_ * 1000003u + frame_.tick;
-  if (frame_.has_color) {
+  if (frame_.has_color && frame_.has_camera) {
     frame_.images = renderer_->render_rig(rig_, T_world_body, seed);
-  } else {
+  } else if (frame_.has_camera) {
     renderer_->render_depth(rig_.depth, T_world_body, seed, &frame_.images.depth);
+  } else {  // an independent colour camera's own frame
+    renderer_->render_color(rig_.color, T_world_body, &frame_.images.color);
+    return;
   }
   const auto& depth = frame_.images.depth.depth_m;
   const auto* px = reinterpret_cast<const float*>(depth.data.data());

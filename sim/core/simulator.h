@@ -30,6 +30,11 @@ struct SimConfig {
   // that ships every Nth colour frame gives the CLIP server (the VOXL bridge's option).
   // 1 = every camera frame; each skipped colour frame is a render and ~2 MB not sent.
   int color_every_n_frames = 1;
+  // Colour (+ instance) frames this many ticks after the camera frame they belong to: 0 = the
+  // same instant as depth (one RGB-D camera); > 0 = an independent colour camera (the VOXL's
+  // hi-res camera beside its ToF), its frames rendered at their own tick and pose and stamped
+  // with them. Must be < camera_every_n_ticks.
+  int color_offset_ticks = 0;
   double max_mission_s = 600.0;         // the mission is cut (not completed) past this
   double depth_noise_sigma_m_at_1m = 0.0;  // sigma = this * z^2, 0 = noiseless
   double depth_dropout_probability = 0.0;
@@ -47,7 +52,8 @@ struct SimFrame {
   common::Time stamp;
   common::Odometry odometry;
   bool has_camera = false;
-  bool has_color = false;    // colour + instance images too (has_camera, every Nth)
+  bool has_color = false;    // colour + instance images too (every Nth camera frame; with
+                             // color_offset_ticks, on a tick of its own without depth)
   render::RigImages images;  // depth valid when has_camera, colour when has_color
 };
 

@@ -72,6 +72,40 @@ TEST(Simulator, ColourOnEveryNthCameraFrameDepthOnAll) {
   EXPECT_FALSE(Simulator::create(std::move(scene).value(), start.value(), config, 3).ok());
 }
 
+TEST(Simulator, AnIndependentColourCameraHasItsOwnTicks) {
+  SimConfig config;
+  config.camera_every_n_ticks = 3;
+  config.color_every_n_frames = 2;
+  config.color_offset_ticks = 1;
+  auto sim = make(3, config);
+  SimConfig same = config;
+  same.color_offset_ticks = 0;
+  auto reference = make(3, same);
+  int colour = 0;
+  for (int tick = 0; tick < 14; ++tick) {
+    const SimFrame f = sim->step();
+    const SimFrame& r = reference->step();
+    EXPECT_EQ(f.has_camera, tick % 3 == 0) << tick;
+    // Colour one tick after every second camera frame: ticks 1, 7, 13; never with depth.
+    EXPECT_EQ(f.has_color, tick % 6 == 1) << tick;
+    if (f.has_camera) {
+      EXPECT_EQ(f.images.depth.depth_mm.data, r.images.depth.depth_mm.data) << tick;
+    }
+    if (f.has_color) {
+      ++colour;
+      EXPECT_EQ(f.images.color.rgb.width, sim->rig().color.width);
+      EXPECT_FALSE(f.images.color.instance.data.empty());
+    }
+  }
+  EXPECT_EQ(colour, 3);
+  config.color_offset_ticks = 3;  // not below camera_every_n_ticks
+  auto scene = load_scene("builtin:apartment");
+  ASSERT_TRUE(scene.ok());
+  auto start = seeded_start(scene.value(), 3, config.start_height_m);
+  ASSERT_TRUE(start.ok());
+  EXPECT_FALSE(Simulator::create(std::move(scene).value(), start.value(), config, 3).ok());
+}
+
 TEST(Simulator, SameSeedSameFramesAndTrajectory) {
   SimConfig c;
   c.depth_noise_sigma_m_at_1m = 0.01;

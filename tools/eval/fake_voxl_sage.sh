@@ -8,7 +8,9 @@
 # of patch grids the explorer fused, by rejection reason.
 #
 # usage: tools/eval/fake_voxl_sage.sh [--duration-s S] [--scene SPEC] [--model FILE.pt]
-#                                     [--out DIR]
+#                                     [--out DIR] [--no-color-mount]
+# (--no-color-mount: the explorer is not told the colour camera's mount, as before the
+# explorer had one; SAGE_BUILD_DIR=<dir> runs the binaries of another build.)
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 BIN="${SAGE_BUILD_DIR:-$ROOT/build}/bin"
@@ -16,8 +18,10 @@ DURATION=60
 SCENE=builtin:apartment
 MODEL=""
 OUT=/tmp/sage-fake-voxl-sage
+MOUNT=1
 while [ $# -gt 0 ]; do
   case "$1" in
+    --no-color-mount) MOUNT=0; shift;;
     --duration-s) DURATION="$2"; shift 2;;
     --scene) SCENE="$2"; shift 2;;
     --model) MODEL="$2"; shift 2;;
@@ -49,16 +53,20 @@ for _ in $(seq 100); do grep -q "serving tof_pc" "$OUT/fake.log" && break; sleep
 "$BIN/sage-voxl-bridge" --mpa-root "$OUT/mpa" --config "$ROOT/platform/voxl/config/fake_voxl_bridge.yaml" \
   --extrinsics "$OUT/mpa/extrinsics.conf" --run-for-s "$((DURATION + 30))" > "$OUT/bridge.log" 2>&1 &
 pids+=($!)
-for _ in $(seq 150); do grep -q "color_camera_position_body_m" "$OUT/bridge.log" && break; sleep 0.2; done
+for _ in $(seq 150); do grep -q "connected to 'vvhub_body_wrt_local'" "$OUT/bridge.log" && break; sleep 0.2; done
 # The colour mount the bridge derived from the extrinsics, for the explorer.
-mount="$(grep -o 'color_camera_position_body_m: \[[^]]*\] and color_camera_pitch_down_deg: [-0-9.]*' "$OUT/bridge.log" | head -1)"
-[ -n "$mount" ] || { echo "the bridge logged no colour mount" >&2; cat "$OUT/bridge.log" >&2; exit 1; }
+mount="$(grep -o 'color_camera_position_body_m: \[[^]]*\] and color_camera_pitch_down_deg: [-0-9.]*' "$OUT/bridge.log" | head -1 || true)"
+if [ -z "$mount" ] && [ "$MOUNT" = 1 ]; then
+  echo "the bridge logged no colour mount" >&2; cat "$OUT/bridge.log" >&2; exit 1
+fi
 pos="$(echo "$mount" | sed 's/.*\(\[[^]]*\]\).*/\1/')"
 pitch="$(echo "$mount" | sed 's/.*pitch_down_deg: //')"
 { cat "$ROOT/platform/voxl/config/fake_voxl_explorer.yaml"
-  echo "color_camera_same_as_depth: false"
-  echo "color_camera_position_body_m: $pos"
-  echo "color_camera_pitch_down_deg: $pitch"; } > "$OUT/explorer.yaml"
+  if [ "$MOUNT" = 1 ]; then
+    echo "color_camera_same_as_depth: false"
+    echo "color_camera_position_body_m: $pos"
+    echo "color_camera_pitch_down_deg: $pitch"
+  fi; } > "$OUT/explorer.yaml"
 "$BIN/sage-clip-server" --backend libtorch --model "$MODEL" --vocab "$VOCAB" --input compressed \
   > "$OUT/clip.log" 2>&1 &
 pids+=($!)

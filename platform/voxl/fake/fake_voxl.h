@@ -36,6 +36,9 @@ struct FakeVoxlOptions {
     sim::SimConfig c;
     c.camera_rig = "starling2";
     c.color_every_n_frames = 3;   // 5 Hz colour: the bridge sends 2 Hz of it at most
+    // The hi-res camera is its own sensor: its frames come one tick (33 ms) after the ToF's,
+    // from the pose of that instant (as on a Starling 2, where the two are not synchronised).
+    c.color_offset_ticks = 1;
     c.coverage_pixel_stride = 8;  // ground-truth coverage is not scored here
     return c;
   }();
