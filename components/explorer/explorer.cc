@@ -562,6 +562,21 @@ mission::GoalDecision Explorer::decision(Time now, const std::string& trigger, m
     }
     d.candidates.push_back(c);
   }
+  if (sem != nullptr) {
+    for (const semantics::WithheldInstance& w : sem->withheld()) {
+      const semantics::ObjectInstance* inst = sem->memory().find(w.instance_id);
+      if (inst == nullptr) continue;
+      mission::ObjectCandidate c;
+      c.instance_id = w.instance_id;
+      c.position_m = inst->centroid_m;
+      c.similarity = inst->similarity;
+      c.similarity_normalized = inst->normalized_similarity;
+      c.box_min_m = inst->box_m.min;
+      c.box_max_m = inst->box_m.max;
+      c.withheld = static_cast<uint8_t>(w.reason);
+      d.withheld.push_back(c);
+    }
+  }
   if (cycle->coverage_path.size() >= 2 &&
       cycle->coverage_path[1].kind != planning::CoverageNode::Kind::kRobot) {
     d.has_zone = true;

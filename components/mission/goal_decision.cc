@@ -34,6 +34,13 @@ std::string_view to_string(CycleEnd e) {
   return "?";
 }
 
+std::string_view withheld_name(uint8_t code) {
+  static constexpr std::string_view kNames[] = {
+      "offered",       "out of range",      "below the gate",   "too small", "crowded out",
+      "no viewpoint",  "viewpoint too far", "no line of sight", "visited"};
+  return code < 9 ? kNames[code] : "?";
+}
+
 common::Status validate(const GoalDecision& d) {
   using common::Error;
   if (static_cast<uint8_t>(d.end) > static_cast<uint8_t>(CycleEnd::kError)) {
@@ -66,7 +73,13 @@ common::Status validate(const GoalDecision& d) {
   if (d.kind == GoalKind::kObject && !box_ok(d.instance_box_min_m, d.instance_box_max_m)) {
     return Error{"object goal with an invalid instance box"};
   }
-  for (const ObjectCandidate& c : d.candidates) {
+  for (const ObjectCandidate& c : d.withheld) {
+    if (c.withheld == 0 || c.withheld > 8) {
+      return Error{"withheld instance " + std::to_string(c.instance_id) + ": reason code " +
+                   std::to_string(c.withheld)};
+    }
+  }
+  for (const auto* list : {&d.candidates, &d.withheld}) for (const ObjectCandidate& c : *list) {
     if (!c.position_m.allFinite() || !std::isfinite(c.similarity) ||
         !std::isfinite(c.geometric_cost_s) || !std::isfinite(c.cost) ||
         !std::isfinite(c.similarity_normalized) || !box_ok(c.box_min_m, c.box_max_m)) {

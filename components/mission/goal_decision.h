@@ -40,7 +40,13 @@ struct ObjectCandidate {
   Eigen::Vector3d box_max_m = Eigen::Vector3d::Zero();
   double geometric_cost_s = 0.0;  // robot -> viewpoint arc of the local path, geometric
   double cost = 0.0;              // ... and as the policy costed it
+  // 0 for an offered viewpoint; for a withheld instance why it got none
+  // (semantics::Withheld: 1 out of range, 2 below the gate, 3 too small, 4 crowded out, 5 no
+  // viewpoint, 6 viewpoint too far, 7 no line of sight, 8 visited).
+  uint8_t withheld = 0;
 };
+// semantics::to_string(Withheld) for the codes above ("offered" for 0, "?" beyond 8).
+std::string_view withheld_name(uint8_t code);
 
 struct GoalDecision {
   common::Time stamp;  // the replan's time
@@ -70,6 +76,9 @@ struct GoalDecision {
   uint32_t sop_frontiers = 0;    // frontier viewpoints in the local path
   uint32_t sop_objects = 0;      // object viewpoints in the local path
   std::vector<ObjectCandidate> candidates;  // the object viewpoints offered this cycle
+  // The strong instances (>= half the running max) that got no viewpoint, with the reason
+  // (position = the instance's centroid; no costs).
+  std::vector<ObjectCandidate> withheld;
 };
 
 // Finite numbers, a known end / kind, a goal kind only with a goal, boxes with min <= max.

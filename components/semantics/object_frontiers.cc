@@ -205,16 +205,63 @@ std::optional<RayEnd> ObjectFrontiers::cast_ray(const VoxelMap& map, const Space
   return end;
 }
 
+std::string_view to_string(Withheld w) {
+  switch (w) {
+    case Withheld::kOffered:
+      return "offered";
+    case Withheld::kOutOfRange:
+      return "out of range";
+    case Withheld::kBelowGate:
+      return "below the gate";
+    case Withheld::kTooSmall:
+      return "too small";
+    case Withheld::kCrowded:
+      return "crowded out";
+    case Withheld::kNoViewpoint:
+      return "no viewpoint";
+    case Withheld::kTooFar:
+      return "viewpoint too far";
+    case Withheld::kNoLineOfSight:
+      return "no line of sight";
+    case Withheld::kVisited:
+      return "visited";
+  }
+  return "?";
+}
+
 std::vector<ObjectViewpoint> ObjectFrontiers::compute(std::span<const ObjectInstance> instances,
                                                       float running_max, const VoxelMap& map,
                                                       const SpaceDecomposition& dec,
                                                       std::span<const ZoneId> coverage_path,
-                                                      const Vector3d& robot_m) const {
+                                                      const Vector3d& robot_m,
+                                                      std::vector<Withheld>* withheld) const {
   std::vector<ObjectViewpoint> out;
+  // Progress of each instance (the furthest stage over the zones), kOffered last.
+  auto rank = [](Withheld w) { return w == Withheld::kOffered ? 100 : static_cast<int>(w); };
+  if (withheld != nullptr) withheld->assign(instances.size(), Withheld::kOutOfRange);
+  auto note = [&](size_t idx, Withheld w) {
+    if (withheld != nullptr && rank(w) > rank((*withheld)[idx])) (*withheld)[idx] = w;
+  };
+  const double threshold = config_.similarity_fraction * static_cast<double>(running_max);
   for (ZoneId zid : zones(dec, coverage_path, robot_m)) {
     const Zone* zone = dec.zone(zid);
     const Vector3d centre = zone_centre(*zone);
-    for (size_t idx : select(instances, running_max, centre)) {
+    const std::vector<size_t> chosen = select(instances, running_max, centre);
+    if (withheld != nullptr) {
+      for (size_t i = 0; i < instances.size(); ++i) {
+        const ObjectInstance& inst = instances[i];
+        if (!((inst.centroid_m - centre).norm() <= config_.r_obj_m)) continue;
+        if (!(running_max > 0.0f) || !(static_cast<double>(inst.similarity) >= threshold)) {
+          note(i, Withheld::kBelowGate);
+        } else if (inst.voxel_count() < static_cast<size_t>(config_.min_instance_voxels) ||
+                   inst.observations < static_cast<uint32_t>(config_.min_instance_observations)) {
+          note(i, Withheld::kTooSmall);
+        } else if (std::find(chosen.begin(), chosen.end(), i) == chosen.end()) {
+          note(i, Withheld::kCrowded);
+        }
+      }
+    }
+    for (size_t idx : chosen) {
       const ObjectInstance& inst = instances[idx];
       const std::vector<double> heights = ray_heights(map, dec, zid, inst);
       std::optional<RayEnd> best;
@@ -246,11 +293,21 @@ std::vector<ObjectViewpoint> ObjectFrontiers::compute(std::span<const ObjectInst
           best_ray = -1;  // the ring, not a ray
         }
       }
-      if (!best) continue;
-      if (config_.max_box_distance_m > 0.0 && !inst.box_m.is_empty()) {
-        if (box_distance(best->position_m) > config_.max_box_distance_m) continue;
+      if (!best) {
+        note(idx, Withheld::kNoViewpoint);
+        continue;
       }
-      if (config_.require_line_of_sight && !sees(map, best->position_m, inst)) continue;
+      if (config_.max_box_distance_m > 0.0 && !inst.box_m.is_empty()) {
+        if (box_distance(best->position_m) > config_.max_box_distance_m) {
+          note(idx, Withheld::kTooFar);
+          continue;
+        }
+      }
+      if (config_.require_line_of_sight && !sees(map, best->position_m, inst)) {
+        note(idx, Withheld::kNoLineOfSight);
+        continue;
+      }
+      note(idx, Withheld::kOffered);
       ObjectViewpoint ov;
       ov.viewpoint.position_m = best->position_m;
       ov.viewpoint.yaw_rad = std::atan2(inst.centroid_m.y() - best->position_m.y(),

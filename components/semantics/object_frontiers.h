@@ -95,6 +95,22 @@ struct ObjectFrontierConfig {
 
 void declare_config(ObjectFrontierConfig& c, common::ConfigDeclarer& d);
 
+// Why an instance got no object viewpoint in a cycle (the goal trace reports the strong ones;
+// docs/sage.md). The values order how far it got; an instance considered for two zones keeps
+// the furthest. kOffered: it got one.
+enum class Withheld : uint8_t {
+  kOffered = 0,
+  kOutOfRange = 1,     // centroid farther than r_obj_m from the current and the next zone
+  kBelowGate = 2,      // similarity below similarity_fraction x the running max
+  kTooSmall = 3,       // min_instance_voxels / min_instance_observations
+  kCrowded = 4,        // within min_separation_m of a better one, or not among the best 3
+  kNoViewpoint = 5,    // no ray endpoint (and no ring viewpoint)
+  kTooFar = 6,         // the viewpoint is farther than max_box_distance_m from the box
+  kNoLineOfSight = 7,  // the viewpoint does not see the box
+  kVisited = 8,        // visited or dropped (the pipeline's rule, after compute())
+};
+std::string_view to_string(Withheld w);
+
 struct ObjectViewpoint {
   planning::ExtraViewpoint viewpoint;  // tag = instance id
   planning::ZoneId zone = 0;
@@ -121,12 +137,14 @@ class ObjectFrontiers {
                                                    const planning::SpaceDecomposition& dec,
                                                    std::span<const planning::ZoneId> coverage_path,
                                                    const Eigen::Vector3d& robot_m) const;
-  // The same with details, from any instances (sorted or not) and running max.
+  // The same with details, from any instances (sorted or not) and running max. With
+  // `withheld`, also why each instance got nothing (one entry per instance, same order).
   std::vector<ObjectViewpoint> compute(std::span<const ObjectInstance> instances, float running_max,
                                        const mapping::VoxelMap& map,
                                        const planning::SpaceDecomposition& dec,
                                        std::span<const planning::ZoneId> coverage_path,
-                                       const Eigen::Vector3d& robot_m) const;
+                                       const Eigen::Vector3d& robot_m,
+                                       std::vector<Withheld>* withheld = nullptr) const;
 
   // ---- the steps (for tests)
   // [current, next] as available (0, 1 or 2 distinct FREE zones).

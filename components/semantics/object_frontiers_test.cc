@@ -469,5 +469,38 @@ TEST(ObjectFrontiers, RingViewpointWhenTheRaysEndFarFromTheObject) {
   EXPECT_GE(p.z(), 0.6 - 0.05);  // the ring's minimum height (voxel centre)
 }
 
+// Why instances got no viewpoint: the furthest stage each reached.
+TEST(ObjectFrontiers, WithheldReasonsNameTheStageEachInstanceStoppedAt) {
+  const VoxelBox box = vbox({38, 20, 0}, {41, 29, 9});
+  World w({box, vbox({36, 15, 0}, {36, 34, 29})});  // a pillar hides instance 1
+  ObjectInstance hidden = instance(1, {4.0, 2.5, 0.5}, 0.0, 1.0, 0.3f);
+  hidden.box_voxels = box;
+  hidden.box_m.min = Vector3d(3.8, 2.0, 0.0);
+  hidden.box_m.max = Vector3d(4.2, 3.0, 1.0);
+  hidden.voxels.assign(40, 0);
+  ObjectInstance weak = instance(2, {1.0, 1.0, 1.0}, 0.5, 1.5, 0.1f);   // below 0.5 x 0.3
+  ObjectInstance tiny = instance(3, {1.0, 4.0, 1.0}, 0.5, 1.5, 0.3f);   // no voxels
+  ObjectInstance far = instance(4, {9.9, 4.9, 1.0}, 0.5, 1.5, 0.3f);    // 7.8 m away
+  const std::vector<ObjectInstance> insts = {hidden, weak, tiny, far};
+  ObjectFrontierConfig c = geometric();
+  c.require_line_of_sight = true;
+  c.min_instance_voxels = 10;
+  std::vector<Withheld> why;
+  const auto out = make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
+                                   Vector3d(1, 1, 1), &why);
+  EXPECT_TRUE(out.empty());
+  ASSERT_EQ(why.size(), 4u);
+  EXPECT_EQ(why[0], Withheld::kNoLineOfSight);
+  EXPECT_EQ(why[1], Withheld::kBelowGate);
+  EXPECT_EQ(why[2], Withheld::kTooSmall);
+  EXPECT_EQ(why[3], Withheld::kOutOfRange);
+  c.require_line_of_sight = false;
+  const auto offered = make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
+                                       Vector3d(1, 1, 1), &why);
+  ASSERT_EQ(offered.size(), 1u);
+  EXPECT_EQ(why[0], Withheld::kOffered);
+  EXPECT_EQ(to_string(Withheld::kCrowded), "crowded out");
+}
+
 }  // namespace
 }  // namespace sage::semantics

@@ -153,14 +153,28 @@ std::vector<planning::ExtraViewpoint> SemanticPipeline::object_viewpoints(
     return {};
   }
   std::vector<planning::ExtraViewpoint> out;
-  for (auto& v : objects_.viewpoints(memory_, *context.map, *context.decomposition,
-                                     context.coverage_path, context.robot_m)) {
+  const auto& instances = memory_.instances();
+  const float running_max = memory_.has_running_max() ? memory_.running_max() : 0.0f;
+  std::vector<Withheld> why;
+  for (const ObjectViewpoint& ov : objects_.compute(instances, running_max, *context.map,
+                                                    *context.decomposition, context.coverage_path,
+                                                    context.robot_m, &why)) {
+    const planning::ExtraViewpoint& v = ov.viewpoint;
     if (visited_instances_.count(v.tag) != 0) continue;
     if ((v.position_m - context.robot_m).norm() < config_.object_visit_radius_m) {
       visited_instances_.insert(v.tag);
       continue;
     }
     out.push_back(v);
+  }
+  withheld_.clear();
+  for (size_t i = 0; i < instances.size(); ++i) {
+    if (instances[i].normalized_similarity < static_cast<float>(config_.memory.gate_fraction)) {
+      continue;
+    }
+    Withheld w = why[i];
+    if (visited_instances_.count(instances[i].id) != 0) w = Withheld::kVisited;
+    if (w != Withheld::kOffered) withheld_.push_back({instances[i].id, w});
   }
   return out;
 }

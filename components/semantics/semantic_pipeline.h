@@ -53,6 +53,13 @@ void declare_config(SemanticPipelineConfig& c, common::ConfigDeclarer& d);
 // constants the paper fixes and the geometric ones are left as configured.
 SemanticPipelineConfig paper_faithful(SemanticPipelineConfig c);
 
+// A strong instance (normalised similarity >= the memory's gate fraction) that got no object
+// viewpoint in the last cycle, and why.
+struct WithheldInstance {
+  uint64_t instance_id = 0;
+  Withheld reason = Withheld::kOutOfRange;
+};
+
 struct PipelineCycleStats {
   size_t free_zones = 0;
   size_t zones_with_objects = 0;  // e_R != 0
@@ -90,6 +97,8 @@ class SemanticPipeline final : public SemanticField {
   uint64_t frames_observed() const { return frames_; }
   // Instances whose object viewpoint the vehicle has reached (no object viewpoint again).
   const std::set<uint64_t>& visited_instances() const { return visited_instances_; }
+  // The strong instances the last object_viewpoints() call gave no viewpoint, by id.
+  const std::vector<WithheldInstance>& withheld() const { return withheld_; }
   // An instance whose object viewpoint cannot be flown to (the explorer's trajectory planner
   // failed on it twice in a row): treated as visited, no object viewpoint again this query.
   void drop_object(uint64_t instance_id) { visited_instances_.insert(instance_id); }
@@ -116,6 +125,7 @@ class SemanticPipeline final : public SemanticField {
   std::map<planning::ZoneId, double> region_s_;           // free zones with e_R != 0
   std::map<planning::FrontierId, FrontierSemantics> frontier_s_;
   std::set<uint64_t> visited_instances_;
+  std::vector<WithheldInstance> withheld_;
   PipelineCycleStats stats_;
   uint64_t frames_ = 0;
 };

@@ -260,8 +260,37 @@ geometry_msgs_msg_dds__Point_ point(const Eigen::Vector3d& p) { return {p.x(), p
 Eigen::Vector3d vec(const geometry_msgs_msg_dds__Point_& p) { return {p.x, p.y, p.z}; }
 }  // namespace
 
-GoalDecisionMsg::GoalDecisionMsg(const mission::GoalDecision& d, const std::string& frame_id)
-    : candidates_(d.candidates.size()) {
+namespace {
+sage_msgs_msg_dds__ObjectCandidate_ candidate_msg(const mission::ObjectCandidate& c) {
+  sage_msgs_msg_dds__ObjectCandidate_ m;
+  std::memset(&m, 0, sizeof(m));
+  m.instance_id = static_cast<uint32_t>(c.instance_id);
+  m.position = point(c.position_m);
+  m.similarity = c.similarity;
+  m.similarity_normalized = c.similarity_normalized;
+  m.box_min = point(c.box_min_m);
+  m.box_max = point(c.box_max_m);
+  m.geometric_cost_s = c.geometric_cost_s;
+  m.cost = c.cost;
+  m.withheld = c.withheld;
+  return m;
+}
+mission::ObjectCandidate candidate_of(const sage_msgs_msg_dds__ObjectCandidate_& c) {
+  mission::ObjectCandidate oc;
+  oc.instance_id = c.instance_id;
+  oc.position_m = vec(c.position);
+  oc.similarity = c.similarity;
+  oc.similarity_normalized = c.similarity_normalized;
+  oc.box_min_m = vec(c.box_min);
+  oc.box_max_m = vec(c.box_max);
+  oc.geometric_cost_s = c.geometric_cost_s;
+  oc.cost = c.cost;
+  oc.withheld = c.withheld;
+  return oc;
+}
+}  // namespace
+
+GoalDecisionMsg::GoalDecisionMsg(const mission::GoalDecision& d, const std::string& frame_id) {
   std::memset(&msg_, 0, sizeof(msg_));
   msg_.header.stamp = to_msg(d.stamp);
   msg_.header.frame_id = borrow(frame_id);
@@ -289,20 +318,10 @@ GoalDecisionMsg::GoalDecisionMsg(const mission::GoalDecision& d, const std::stri
   msg_.zone_similarity = d.zone_similarity;
   msg_.sop_frontiers = d.sop_frontiers;
   msg_.sop_objects = d.sop_objects;
-  for (size_t i = 0; i < candidates_.size(); ++i) {
-    const mission::ObjectCandidate& c = d.candidates[i];
-    auto& m = candidates_[i];
-    std::memset(&m, 0, sizeof(m));
-    m.instance_id = static_cast<uint32_t>(c.instance_id);
-    m.position = point(c.position_m);
-    m.similarity = c.similarity;
-    m.similarity_normalized = c.similarity_normalized;
-    m.box_min = point(c.box_min_m);
-    m.box_max = point(c.box_max_m);
-    m.geometric_cost_s = c.geometric_cost_s;
-    m.cost = c.cost;
-  }
+  for (const mission::ObjectCandidate& c : d.candidates) candidates_.push_back(candidate_msg(c));
+  for (const mission::ObjectCandidate& c : d.withheld) withheld_.push_back(candidate_msg(c));
   borrow(msg_.candidates, candidates_.data(), candidates_.size());
+  borrow(msg_.withheld, withheld_.data(), withheld_.size());
 }
 
 Checked<mission::GoalDecision> from_msg(const sage_msgs_msg_dds__GoalDecision_& m) {
@@ -339,18 +358,8 @@ Checked<mission::GoalDecision> from_msg(const sage_msgs_msg_dds__GoalDecision_& 
   d.zone_similarity = m.zone_similarity;
   d.sop_frontiers = m.sop_frontiers;
   d.sop_objects = m.sop_objects;
-  for (const auto& c : view(m.candidates)) {
-    mission::ObjectCandidate oc;
-    oc.instance_id = c.instance_id;
-    oc.position_m = vec(c.position);
-    oc.similarity = c.similarity;
-    oc.similarity_normalized = c.similarity_normalized;
-    oc.box_min_m = vec(c.box_min);
-    oc.box_max_m = vec(c.box_max);
-    oc.geometric_cost_s = c.geometric_cost_s;
-    oc.cost = c.cost;
-    d.candidates.push_back(oc);
-  }
+  for (const auto& c : view(m.candidates)) d.candidates.push_back(candidate_of(c));
+  for (const auto& c : view(m.withheld)) d.withheld.push_back(candidate_of(c));
   if (auto s = mission::validate(d); !s.ok()) return R::reject("invalid decision", s.error().message);
   return R{std::move(d), {}};
 }

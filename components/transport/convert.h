@@ -115,7 +115,7 @@ class GoalDecisionMsg {
   const sage_msgs_msg_dds__GoalDecision_& get() const { return msg_; }
 
  private:
-  std::vector<sage_msgs_msg_dds__ObjectCandidate_> candidates_;
+  std::vector<sage_msgs_msg_dds__ObjectCandidate_> candidates_, withheld_;
   sage_msgs_msg_dds__GoalDecision_ msg_;
 };
 

@@ -257,6 +257,9 @@ TEST(ConvertGoalDecision, RoundTripAndRejections) {
   d.sop_objects = 2;
   d.candidates.push_back({42, {3, 2.5, 1.1}, 0.27f, 0.9f, {3.5, 2, 0}, {4, 2.6, 0.9}});
   d.candidates.push_back({43, {1, 1, 1}, 0.2f, 0.7f, {0, 0, 0}, {0.5, 0.5, 0.5}});
+  mission::ObjectCandidate w{44, {2, 2, 1}, 0.25f, 0.8f, {1.8, 1.8, 0.5}, {2.2, 2.2, 1.5}};
+  w.withheld = 7;
+  d.withheld.push_back(w);
   const std::string frame = "world";
   GoalDecisionMsg msg(d, frame);
   auto back = from_msg(msg.get());
@@ -274,6 +277,9 @@ TEST(ConvertGoalDecision, RoundTripAndRejections) {
   ASSERT_EQ(b.candidates.size(), 2u);
   EXPECT_EQ(b.candidates[1].instance_id, 43u);
   EXPECT_EQ(b.candidates[1].box_max_m, Eigen::Vector3d(0.5, 0.5, 0.5));
+  ASSERT_EQ(b.withheld.size(), 1u);
+  EXPECT_EQ(b.withheld[0].withheld, 7);
+  EXPECT_EQ(mission::withheld_name(b.withheld[0].withheld), "no line of sight");
 
   sage_msgs_msg_dds__GoalDecision_ m = msg.get();
   m.goal_kind = 9;
@@ -290,6 +296,13 @@ TEST(ConvertGoalDecision, RoundTripAndRejections) {
   m = msg.get();
   m.instance_box_min.x = 9.0;  // min > max
   EXPECT_NE(from_msg(m).rejection.detail.find("instance box"), std::string::npos);
+  // A withheld instance must carry a reason.
+  std::vector<sage_msgs_msg_dds__ObjectCandidate_> bad(msg.get().withheld._buffer,
+                                                      msg.get().withheld._buffer + 1);
+  bad[0].withheld = 0;
+  m = msg.get();
+  borrow(m.withheld, bad.data(), bad.size());
+  EXPECT_EQ(from_msg(m).rejection.reason, "invalid decision");
 }
 
 }  // namespace

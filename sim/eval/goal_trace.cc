@@ -104,6 +104,9 @@ void TraceRecorder::on_decision(const mission::GoalDecision& d) {
     }
     td.candidate_matches.push_back(std::move(m));
   }
+  for (const mission::ObjectCandidate& c : d.withheld) {
+    td.withheld_matches.push_back(match(c.box_min_m, c.box_max_m));
+  }
   if (d.kind == mission::GoalKind::kObject) {
     td.goal_match = match(d.instance_box_min_m, d.instance_box_max_m);
     if (td.goal_match.target && d.end == mission::CycleEnd::kGoal) {
@@ -183,6 +186,18 @@ GoalTrace TraceRecorder::finish(const Info& info, const MissionMetrics& m) const
   return t;
 }
 
+std::string T1stBreakdown::main_withheld_reason() const {
+  std::string best;
+  int n = 0;
+  for (const auto& [reason, count] : target_withheld) {
+    if (count > n) {
+      n = count;
+      best = reason;
+    }
+  }
+  return best;
+}
+
 T1stBreakdown breakdown(const GoalTrace& t, double threshold_m) {
   T1stBreakdown b;
   b.threshold_m = threshold_m;
@@ -231,6 +246,14 @@ T1stBreakdown breakdown(const GoalTrace& t, double threshold_m) {
     const bool offered = std::any_of(d.candidate_matches.begin(), d.candidate_matches.end(),
                                      [](const GtMatch& m) { return m.target; });
     if (offered && what != Doing::kTarget) ++b.target_offered_not_chosen;
+    if (!offered) {
+      // The furthest a target's instance got this cycle (one count per cycle).
+      int best = -1;
+      for (size_t k = 0; k < d.withheld_matches.size() && k < d.decision.withheld.size(); ++k) {
+        if (d.withheld_matches[k].target) best = std::max<int>(best, d.decision.withheld[k].withheld);
+      }
+      if (best > 0) ++b.target_withheld[std::string(mission::withheld_name(static_cast<uint8_t>(best)))];
+    }
   }
   return b;
 }
@@ -316,6 +339,20 @@ Json to_json(const GoalTrace& t) {
       cs.push_back(cj);
     }
     e["candidates"] = cs;
+    Json ws = Json::array();
+    for (size_t k = 0; k < d.withheld.size(); ++k) {
+      const mission::ObjectCandidate& c = d.withheld[k];
+      Json cj{{"instance_id", c.instance_id},
+              {"reason", std::string(mission::withheld_name(c.withheld))},
+              {"position_m", vec(c.position_m)},
+              {"similarity", real(c.similarity)},
+              {"similarity_normalized", real(c.similarity_normalized)},
+              {"box_min_m", vec(c.box_min_m)},
+              {"box_max_m", vec(c.box_max_m)}};
+      if (k < td.withheld_matches.size()) cj["match"] = match_json(td.withheld_matches[k]);
+      ws.push_back(cj);
+    }
+    e["withheld"] = ws;
     ds.push_back(e);
   }
   j["decisions"] = ds;
@@ -431,6 +468,25 @@ common::Result<GoalTrace> parse_goal_trace(std::string_view text) {
         d.candidates.push_back(oc);
         td.candidate_matches.push_back(c.contains("match") ? get_match(c["match"]) : GtMatch{});
       }
+      if (e.contains("withheld")) {
+        for (const Json& c : e.at("withheld")) {
+          mission::ObjectCandidate oc;
+          oc.instance_id = c.at("instance_id").get<uint64_t>();
+          const std::string reason = c.at("reason").get<std::string>();
+          oc.withheld = 0;
+          for (uint8_t code = 1; code <= 8; ++code) {
+            if (mission::withheld_name(code) == reason) oc.withheld = code;
+          }
+          if (oc.withheld == 0) throw std::runtime_error("unknown withheld reason '" + reason + "'");
+          oc.position_m = get_vec(c, "position_m");
+          oc.similarity = c.at("similarity").get<float>();
+          oc.similarity_normalized = c.at("similarity_normalized").get<float>();
+          oc.box_min_m = get_vec(c, "box_min_m");
+          oc.box_max_m = get_vec(c, "box_max_m");
+          d.withheld.push_back(oc);
+          td.withheld_matches.push_back(c.contains("match") ? get_match(c["match"]) : GtMatch{});
+        }
+      }
       if (auto s = mission::validate(d); !s.ok()) {
         return common::Error{"goal trace: decision at " + fixed(td.t_s, 3) +
                              " s: " + s.error().message};
@@ -533,8 +589,8 @@ std::string explain(const GoalTrace& t) {
      << " such goals), idle / retries " << fixed(b.idle_s, 1) << " s; a target's viewpoint was "
      << "offered but not chosen in " << b.target_offered_not_chosen << " cycles.\n\n";
   os << "| t (s) | End | Goal | Ground truth | Path (m) | Arc geo -> policy | s_F / c_F or sim. | "
-        "s_R | Offered (on target) | Cheapest target offer: geo -> policy (sim.) |\n"
-        "|---:|---|---|---|---:|---|---|---:|---|---|\n";
+        "s_R | Offered (on target) | Cheapest target offer: geo -> policy (sim.) | Target withheld |\n"
+        "|---:|---|---|---|---:|---|---|---:|---|---|---|\n";
   for (const TraceDecision& td : t.decisions) {
     if (td.t_s > b.horizon_s) break;
     const mission::GoalDecision& d = td.decision;
@@ -566,7 +622,16 @@ std::string explain(const GoalTrace& t) {
        << (best ? fixed(best->geometric_cost_s, 1) + " -> " + fixed(best->cost, 1) + " (" +
                       fixed(best->similarity_normalized, 2) + ")"
                 : "")
-       << " |\n";
+       << " | ";
+    std::string reasons;
+    for (size_t k = 0; k < td.withheld_matches.size() && k < d.withheld.size(); ++k) {
+      if (!td.withheld_matches[k].target) continue;
+      if (!reasons.empty()) reasons += ", ";
+      reasons += std::to_string(d.withheld[k].instance_id) + ": " +
+                 std::string(mission::withheld_name(d.withheld[k].withheld)) + " (" +
+                 fixed(d.withheld[k].similarity_normalized, 2) + ")";
+    }
+    os << reasons << " |\n";
   }
   os << "\n";
   return os.str();
@@ -577,8 +642,9 @@ std::string breakdown_table(std::span<const GoalTrace> traces, double threshold_
   const std::string k = threshold_key(threshold_m);
   os << "| Map | Query | Method | Trial | T_1st cens. " << k
      << " m (s) | Visible | In memory | Offered | Goal | Frontier (s) | Target obj. (s) | Other obj. "
-        "(s) | No obj. (s) | Idle (s) | Non-target obj. goals | Target offered, not chosen |\n"
-        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+        "(s) | No obj. (s) | Idle (s) | Non-target obj. goals | Target offered, not chosen | "
+        "Target withheld (cycles, main reason) |\n"
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
   struct Acc {
     int n = 0;
     double t = 0, fr = 0, tg = 0, ot = 0, no = 0, id = 0, goals = 0, offered = 0;
@@ -595,7 +661,12 @@ std::string breakdown_table(std::span<const GoalTrace> traces, double threshold_
        << fixed(b.frontier_s, 1) << " | " << fixed(b.object_target_s, 1) << " | "
        << fixed(b.object_other_s, 1) << " | " << fixed(b.object_none_s, 1) << " | "
        << fixed(b.idle_s, 1) << " | " << b.object_goals_other << " | "
-       << b.target_offered_not_chosen << " |\n";
+       << b.target_offered_not_chosen << " | ";
+    int withheld_cycles = 0;
+    for (const auto& [reason, count] : b.target_withheld) withheld_cycles += count;
+    os << withheld_cycles;
+    if (withheld_cycles > 0) os << " (" << b.main_withheld_reason() << ")";
+    os << " |\n";
     if (!acc.count(t.planner)) order.push_back(t.planner);
     Acc& a = acc[t.planner];
     ++a.n;
@@ -614,7 +685,7 @@ std::string breakdown_table(std::span<const GoalTrace> traces, double threshold_
     os << "| **mean** | | " << p << " | " << a.n << " | " << fixed(a.t / n, 1)
        << " | | | | | " << fixed(a.fr / n, 1) << " | " << fixed(a.tg / n, 1) << " | "
        << fixed(a.ot / n, 1) << " | " << fixed(a.no / n, 1) << " | " << fixed(a.id / n, 1) << " | "
-       << fixed(a.goals / n, 1) << " | " << fixed(a.offered / n, 1) << " |\n";
+       << fixed(a.goals / n, 1) << " | " << fixed(a.offered / n, 1) << " | |\n";
   }
   return os.str();
 }

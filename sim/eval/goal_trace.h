@@ -23,6 +23,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <span>
 #include <string>
@@ -47,6 +48,7 @@ struct TraceDecision {
   mission::GoalDecision decision;
   GtMatch goal_match;                   // object goals
   std::vector<GtMatch> candidate_matches;  // same order as decision.candidates
+  std::vector<GtMatch> withheld_matches;   // same order as decision.withheld
 };
 
 struct TargetTimeline {
@@ -126,6 +128,10 @@ struct T1stBreakdown {
   // Cycles before the horizon that offered an object viewpoint on a target but chose
   // something else.
   int target_offered_not_chosen = 0;
+  // Cycles before the horizon in which a strong instance on a target got no viewpoint, by
+  // reason (mission::withheld_name), and the most frequent one ("" = none).
+  std::map<std::string, int> target_withheld;
+  std::string main_withheld_reason() const;
 };
 T1stBreakdown breakdown(const GoalTrace& t, double threshold_m);
 

@@ -91,7 +91,12 @@ TEST(GoalTrace, RecordsMatchesTimelineAndBreaksDownTheTimeBeforeTheFirstReach) {
   rec.on_objects(Time::from_seconds(3), snapshot);
 
   // 0.5 s: frontier; 4 s: object goal on the sofa while the chair is offered; 9 s: the chair.
-  rec.on_decision(frontier_goal(0.5, 11));
+  mission::GoalDecision first = frontier_goal(0.5, 11);
+  mission::ObjectCandidate crowded{1, {4.2, 1.2, 0.4}, 0.2f, 0.7f, on_chair.box_min_m,
+                                   on_chair.box_max_m};
+  crowded.withheld = 4;  // crowded out
+  first.withheld.push_back(crowded);
+  rec.on_decision(first);
   mission::GoalDecision sofa_goal =
       object_goal(4.0, 2, on_sofa.box_min_m, on_sofa.box_max_m);
   sofa_goal.candidates.push_back({2, {2, 2.5, 1}, 0.2f, 0.95f, on_sofa.box_min_m, on_sofa.box_max_m});
@@ -143,10 +148,12 @@ TEST(GoalTrace, RecordsMatchesTimelineAndBreaksDownTheTimeBeforeTheFirstReach) {
   EXPECT_NE(md.find("on other objects 4.0 s"), std::string::npos) << md;
   EXPECT_NE(md.find("| 4.0 | goal | object 2 | Sofa #4 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| 2 (1) | 0.0 -> 0.0 (0.80) |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 1: crowded out (0.70) |"), std::string::npos) << md;
+  EXPECT_EQ(b.target_withheld.at("crowded out"), 1);
   const std::vector<GoalTrace> all = {t};
   const std::string table = breakdown_table(all, 1.0);
   EXPECT_NE(table.find("| hand | chair | sage | 0 | 12.0 | 2.0 | 3.0 | 4.0 | 9.0 | 3.5 | 3.0 | "
-                       "4.0 | 0.0 | 1.5 | 1 | 1 |"),
+                       "4.0 | 0.0 | 1.5 | 1 | 1 | 1 (crowded out) |"),
             std::string::npos)
       << table;
 }
