@@ -229,9 +229,10 @@ the coverage table, the objects the explorer found matched to the ground truth,
 and writes a top-down picture with them (build/demo/run_pictures/*.png).
   --scene SPEC   builtin:apartment (default) | builtin:house | builtin:office | gen:<seed> |
                  procthor:<house.json>[,assets=<db.json>]
-  --planner P    sage (default) | falcon (geometric, ignores the query) | semantics (the
-                 paper's similarity-only ablation) | scripted (a seeded room tour, the
-                 evaluator's test driver)
+  --planner P    sage (default) | sage-paper (the paper's method exactly, without the
+                 rules docs/sage.md "Beyond the paper" adds) | falcon (geometric, ignores
+                 the query) | semantics (the paper's similarity-only ablation) | scripted
+                 (a seeded room tour, the evaluator's test driver)
   --transport    instead, the transport demo: synthetic depth + odometry between
                  processes, checked bit-exact, malformed inputs rejected, topic echo
 EOF

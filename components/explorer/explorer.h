@@ -102,12 +102,12 @@ struct ExplorerConfig {
   // KNOWN free space (with the escape safety radius around it) over its last this many
   // metres; the collision check treats unknown space as free (FALCON's optimistic rule), and
   // objects stand next to walls the map may not have seen yet. 0: not checked.
-  double object_approach_known_free_m = 0.0;
+  double object_approach_known_free_m = 1.0;
   // Beyond the paper (sage-paper: false): while the vehicle flies to an object viewpoint, only
   // the end of that trajectory or a predicted collision triggers a replan, not the period or
   // a change of the frontiers the SOP selected (FALCON's triggers, which abandoned half of the
   // object approaches on targets before they arrived, docs/sage.md).
-  bool commit_to_object_goals = false;
+  bool commit_to_object_goals = true;
   // Patch fusion (docs/sage.md, "Patches in real time"). A PatchEmbeddings_ (stamped with its
   // colour frame) is fused with the integrated depth frame nearest its stamp within
   // patch_window_s whose body pose differs from the body pose at the colour stamp by at most

@@ -415,12 +415,15 @@ TEST(ExplorerPatches, FusesAcrossStampsAndMountsThroughBothPoses) {
 TEST(ExplorerPatches, WithoutThePoseCorrectionThePatchesLandBesideTheObject) {
   // The same scene with the colour camera declared at the depth camera's mount (wrong by
   // 40 cm): the table patches are projected through the wrong camera and the most similar
-  // instance moves off the table (this is what the mount model prevents).
+  // instance moves off the table (this is what the mount model prevents). The paper's memory
+  // (every component of a patch takes its embedding), so that where each patch lands shows.
   ExplorerConfig cfg = test_config();
+  cfg.semantics.memory = semantics::paper_faithful(cfg.semantics.memory);
   cfg.color_camera_same_as_depth = false;
   cfg.color_camera_position_body_m = Vector3d(0.0, 0.4, 0.15);
   PatchFusionRig truth(cfg);
   ExplorerConfig wrong = test_config();  // colour = depth mount
+  wrong.semantics.memory = cfg.semantics.memory;
   PatchFusionRig rig(wrong);
   rig.T_body_color = truth.T_body_color;  // the patches still come from the offset camera
   rig.odometry_until(10.6);
@@ -515,6 +518,9 @@ TEST(ExplorerMission, SagePaperIgnoresTheRulesBeyondThePaper) {
   beyond.commit_to_object_goals = true;
   ExplorerConfig off = test_config();
   off.semantics = semantics::paper_faithful(off.semantics);
+  off.sage_policy = semantics::paper_faithful(off.sage_policy);
+  off.object_approach_known_free_m = 0.0;
+  off.commit_to_object_goals = false;
   const mapping::testing::Box table{Vector3d(7.5, 1.0, 0), Vector3d(8.3, 1.8, 0.8)};
   const auto a = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
                      Vector3d(2, 2, 1.2), 40.0, "sage-paper", table, -1.0, 0.0, beyond);

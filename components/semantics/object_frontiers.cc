@@ -18,6 +18,16 @@ using planning::Zone;
 using planning::ZoneId;
 using planning::ZoneKind;
 
+ObjectFrontierConfig paper_faithful(ObjectFrontierConfig c) {
+  c.similarity_fraction = 0.5;  // the paper: half the running max
+  c.max_box_distance_m = 0.0;
+  c.require_line_of_sight = false;
+  c.min_instance_voxels = 0;
+  c.min_instance_observations = 0;
+  c.ring_viewpoints = false;
+  return c;
+}
+
 void declare_config(ObjectFrontierConfig& c, common::ConfigDeclarer& d) {
   d.name("ObjectFrontierConfig");
   d.field("r_obj_m", c.r_obj_m, "m").greater_than(0.0);

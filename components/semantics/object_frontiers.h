@@ -59,7 +59,9 @@ namespace sage::semantics {
 
 struct ObjectFrontierConfig {
   double r_obj_m = 5.0;                // instances within this of the zone centre
-  double similarity_fraction = 0.5;    // paper: at least half the running max
+  // The paper: at least half the running max (0.5, paper_faithful()). SAGE: 0.75, a higher
+  // gate for object viewpoints than for the memory (docs/sage.md, "Changes").
+  double similarity_fraction = 0.75;
   int max_objects_per_zone = 3;        // paper: up to three per subregion
   double min_separation_m = 1.0;       // between the centroids of the instances of one zone
   int rays_per_object = 3;             // paper: three horizontal rays
@@ -71,13 +73,13 @@ struct ObjectFrontierConfig {
   // Beyond the paper (docs/sage.md, "Changes"; paper_faithful() turns them off):
   // A viewpoint is kept only when its endpoint is within this of the instance's box (so that
   // flying to it reaches the object); 0: any endpoint (the paper).
-  double max_box_distance_m = 0.0;
+  double max_box_distance_m = 1.0;
   // ... and sees the instance: the segment from the viewpoint to the box point nearest it
   // crosses no OCCUPIED voxel outside the instance's box. false: not checked (the paper).
-  bool require_line_of_sight = false;
+  bool require_line_of_sight = true;
   // Instances smaller than this or seen in fewer patch components get no viewpoint (tiny or
   // once-seen fragments). 0 / 1: every instance (the paper).
-  int min_instance_voxels = 0;
+  int min_instance_voxels = 10;
   int min_instance_observations = 0;
   // When the rays' best endpoint is farther than ring_max_distance_m from the instance's box
   // (or there is none), a viewpoint on the ring around the box instead: voxel columns whose
@@ -87,13 +89,15 @@ struct ObjectFrontierConfig {
   // paper's rays stop at the zone's edge, at the clearance or at the first obstacle, and in
   // the dev-set baseline 62 % of the viewpoints on targets ended more than 1 m from them, so
   // flying there did not reach the object. false: rays only (the paper).
-  bool ring_viewpoints = false;
+  bool ring_viewpoints = true;
   double ring_min_distance_m = 0.4;
   double ring_max_distance_m = 0.9;
   double ring_min_height_m = 0.6;  // above the map's floor (the flight band starts at 0.5)
 };
 
 void declare_config(ObjectFrontierConfig& c, common::ConfigDeclarer& d);
+// `c` with every rule beyond the paper off (the paper's gate, rays only, no filters).
+ObjectFrontierConfig paper_faithful(ObjectFrontierConfig c);
 
 // Why an instance got no object viewpoint in a cycle (the goal trace reports the strong ones;
 // docs/sage.md). The values order how far it got; an instance considered for two zones keeps

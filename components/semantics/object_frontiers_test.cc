@@ -62,8 +62,9 @@ ObjectInstance instance(uint64_t id, const Vector3d& centroid, double zmin, doub
 }
 
 // The geometry tests walk FREE voxels only (clearance 0); clearance has its own tests.
+// The paper's rules (sage's filters and ring viewpoints have tests of their own below).
 ObjectFrontierConfig geometric() {
-  ObjectFrontierConfig c;
+  ObjectFrontierConfig c = paper_faithful(ObjectFrontierConfig{});
   c.min_clearance_m = 0.0;
   return c;
 }
@@ -286,7 +287,7 @@ TEST(ObjectFrontiers, UpToThreePerZoneWithSeparation) {
 TEST(ObjectFrontiers, RaysMatchTheBruteForceOnRandomMaps) {
   std::mt19937 rng(21);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
-  ObjectFrontierConfig cfg;
+  ObjectFrontierConfig cfg = paper_faithful(ObjectFrontierConfig{});
   cfg.min_clearance_m = 0.15;
   const ObjectFrontiers of = make(cfg);
   int rays = 0, moved = 0, blocked_early = 0;

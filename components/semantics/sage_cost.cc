@@ -36,6 +36,11 @@ void declare_config(SagePolicyConfig& c, common::ConfigDeclarer& d) {
   d.field("scale_object_viewpoints", c.scale_object_viewpoints);
 }
 
+SagePolicyConfig paper_faithful(SagePolicyConfig c) {
+  c.scale_object_viewpoints = false;
+  return c;
+}
+
 common::Result<std::unique_ptr<SagePolicy>> SagePolicy::create(
     std::shared_ptr<SemanticField> field, const SagePolicyConfig& config) {
   if (!field) return common::Error{"SagePolicy: no semantic field"};
@@ -194,8 +199,7 @@ common::Result<std::unique_ptr<planning::CostPolicy>> make_cost_policy(
   }
   if (planner == "sage" || planner == "sage-paper") {
     // sage-paper: the paper's cost exactly (object viewpoints unscaled).
-    auto p = SagePolicy::create(std::move(field), planner == "sage-paper" ? SagePolicyConfig{}
-                                                                          : sage_config);
+    auto p = SagePolicy::create(std::move(field), planner == "sage-paper" ? paper_faithful(sage_config) : sage_config);
     if (!p.ok()) return p.error();
     return std::unique_ptr<planning::CostPolicy>(std::move(*p));
   }

@@ -126,8 +126,10 @@ struct SagePolicyConfig {
   // m_sop(s_instance, 1), instead of not at all. The paper leaves them unscaled ("already
   // similarity-gated"), so that a frontier beside a similar object costs up to 5x less than
   // the object itself.
-  bool scale_object_viewpoints = false;
+  bool scale_object_viewpoints = true;
 };
+// The paper's cost exactly: object viewpoints unscaled (planner sage-paper).
+SagePolicyConfig paper_faithful(SagePolicyConfig c);
 void declare_config(SagePolicyConfig& c, common::ConfigDeclarer& d);
 
 class SagePolicy final : public planning::CostPolicy {

@@ -261,7 +261,7 @@ TEST(SagePolicy, LocalCostsScaleFrontiersOnly) {
   auto field = std::make_shared<FakeField>();
   field->frontiers = {{1, {1.0, 1.0}}, {2, {-1.0, 0.0}}, {3, {0.5, 0.5}}};
   field->zones = {{10, 1.0}};
-  auto p = SagePolicy::create(field).value();
+  auto p = SagePolicy::create(field, paper_faithful(SagePolicyConfig{})).value();  // the paper: unscaled
   p->begin_cycle(PolicyContext{});
   const double g = 3.0;
   const auto robot = local_node(LocalNode::Kind::kRobot);
@@ -439,7 +439,7 @@ TEST(SagePolicy, SopVisitsTheSimilarFrontierFirstButLeavesObjectViewpointsUnscal
   field->frontiers = {{1, {0.0, 0.0}}, {2, {0.0, 0.0}}, {3, {1.0, 1.0}}};
   field->objects = {{Vector3d(12, 0, 1), 0.0, 9}};
   field->object_s = {{9, 1.0}};
-  auto sage = SagePolicy::create(field).value();
+  auto sage = SagePolicy::create(field, paper_faithful(SagePolicyConfig{})).value();  // the paper: unscaled
   sage->begin_cycle(PolicyContext{});
   ASSERT_EQ(sage->extra_viewpoints(PolicyContext{}).size(), 1u);
   auto solve = [&](const std::vector<LocalNode>& ln) {

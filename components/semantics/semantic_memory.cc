@@ -19,6 +19,12 @@ using mapping::VoxelBox;
 using mapping::VoxelMap;
 using mapping::VoxelState;
 
+SemanticMemoryConfig paper_faithful(SemanticMemoryConfig c) {
+  c.largest_component_only = false;
+  c.region_gate_fraction = 0.0;
+  return c;
+}
+
 void declare_config(SemanticMemoryConfig& c, common::ConfigDeclarer& d) {
   d.name("SemanticMemoryConfig");
   d.field("pixel_stride", c.pixel_stride, "px").in_range(1, 64);

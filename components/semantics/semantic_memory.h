@@ -91,14 +91,16 @@ struct SemanticMemoryConfig {
   // Only the largest component of a gated patch (most voxels; ties: the first) takes the
   // patch's embedding; the others (the floor, a wall, furniture beside the object the patch
   // is about) are left out. false: every component >= min_component_voxels (the paper).
-  bool largest_component_only = false;
+  bool largest_component_only = true;
   // The gate where instances are used: e_R pooling (region_embedding) and the temporal
   // cache's object fallback (embeddings_near_segment) take only instances whose similarity is
   // >= this x the current running max. 0: every instance (the paper gates at creation only).
-  double region_gate_fraction = 0.0;
+  double region_gate_fraction = 0.5;
 };
 
 void declare_config(SemanticMemoryConfig& c, common::ConfigDeclarer& d);
+// `c` with every rule beyond the paper off (every component, the gate at creation only).
+SemanticMemoryConfig paper_faithful(SemanticMemoryConfig c);
 
 // An OCCUPIED voxel seen by a patch: patch = row * cols + col, voxel = map linear index.
 struct PatchVoxel {

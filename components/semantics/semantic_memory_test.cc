@@ -59,7 +59,8 @@ mapping::testing::Box centre_box(const VoxelMap& map, const Vector3i& lo, const 
   return {map.center_of(lo), map.center_of(hi)};
 }
 
-SemanticMemory make_memory(SemanticMemoryConfig cfg = {}) {
+// The paper's memory unless a test turns a rule beyond it on.
+SemanticMemory make_memory(SemanticMemoryConfig cfg = paper_faithful(SemanticMemoryConfig{})) {
   auto r = SemanticMemory::create(cfg);
   EXPECT_TRUE(r.ok()) << r.error().message;
   return std::move(r).value();
@@ -249,7 +250,7 @@ TEST(SemanticMemoryProjection, MatchesBruteForceWithASeparateColourCamera) {
     patches.crop = clip::grid_crop(120, 80, clip::CropMode::kCenter);  // x 20, 80 x 80
     patches.rows = 5;
     patches.cols = 7;
-    SemanticMemoryConfig cfg;
+    SemanticMemoryConfig cfg = paper_faithful(SemanticMemoryConfig{});
     cfg.pixel_stride = 1 + trial % 3;
     cfg.max_depth_m = 4.5;
     SemanticMemory mem = make_memory(cfg);
@@ -298,7 +299,7 @@ struct TwoBoxScene {
 
 TEST(SemanticMemory, TwoBoxesGiveTwoInstancesWithTheirBoxes) {
   TwoBoxScene s;
-  SemanticMemoryConfig cfg;
+  SemanticMemoryConfig cfg = paper_faithful(SemanticMemoryConfig{});
   cfg.pixel_stride = 1;
   cfg.min_component_voxels = 1;
   SemanticMemory mem = make_memory(cfg);
@@ -378,7 +379,7 @@ TEST(SemanticMemory, IntegratedTsdfMapGivesInstancesOnTheBoxes) {
   // splits a side face from the front face by a one-voxel gap. With the default one-voxel
   // margin such a fragment is its own instance; a two-voxel margin bridges the gap.
   for (int margin : {1, 2}) {
-    SemanticMemoryConfig cfg;
+    SemanticMemoryConfig cfg = paper_faithful(SemanticMemoryConfig{});
     cfg.association_margin_voxels = margin;
     SemanticMemory mem = make_memory(cfg);
     ASSERT_TRUE(mem.set_query(unit(kDim, 0), "test-model").ok());
@@ -503,7 +504,7 @@ TEST(SemanticMemory, AssociationNeedsTheCosineThreshold) {
 TEST(SemanticMemory, AssociationNeedsBoxContactWithinTheMargin) {
   for (int margin : {0, 1}) {
     VoxelFixture fx;
-    SemanticMemoryConfig cfg;
+    SemanticMemoryConfig cfg = paper_faithful(SemanticMemoryConfig{});
     cfg.association_margin_voxels = margin;
     SemanticMemory mem = make_memory(cfg);
     ASSERT_TRUE(mem.set_query(unit(kDim, 0), "test-model").ok());
@@ -557,7 +558,7 @@ TEST(SemanticMemory, VerticalOverlapKeepsObjectsOutOfTheFloor) {
 
 TEST(SemanticMemory, FusionFollowsTheEmaEquationExactly) {
   VoxelFixture fx;
-  SemanticMemoryConfig cfg;
+  SemanticMemoryConfig cfg = paper_faithful(SemanticMemoryConfig{});
   cfg.association_cosine = 0.5;
   SemanticMemory mem = make_memory(cfg);
   ASSERT_TRUE(mem.set_query(mix(kDim, 0, 2, 0.3), "test-model").ok());
@@ -625,7 +626,7 @@ TEST(SemanticMemory, LargeInstancesMoveLess) {
 
 TEST(SemanticMemory, VoxelSetIsCappedButTheBoxKeepsGrowing) {
   VoxelFixture fx;
-  SemanticMemoryConfig cfg;
+  SemanticMemoryConfig cfg = paper_faithful(SemanticMemoryConfig{});
   cfg.max_voxels_per_instance = 50;
   SemanticMemory mem = make_memory(cfg);
   ASSERT_TRUE(mem.set_query(unit(kDim, 0), "test-model").ok());
@@ -755,7 +756,7 @@ TEST(SemanticMemory, RegionEmbeddingMatchesTheReferenceOnRandomMemories) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   VoxelFixture fx;
-  SemanticMemoryConfig cfg;
+  SemanticMemoryConfig cfg = paper_faithful(SemanticMemoryConfig{});
   cfg.association_cosine = 1.0;  // no fusion: one instance per component
   cfg.min_component_voxels = 1;
   SemanticMemory mem = make_memory(cfg);
@@ -783,7 +784,7 @@ TEST(SemanticMemory, RegionEmbeddingMatchesTheReferenceOnRandomMemories) {
 
 TEST(SemanticMemory, EmbeddingsNearASegment) {
   VoxelFixture fx;
-  SemanticMemoryConfig cfg;
+  SemanticMemoryConfig cfg = paper_faithful(SemanticMemoryConfig{});
   cfg.min_component_voxels = 1;
   SemanticMemory mem = make_memory(cfg);
   ASSERT_TRUE(mem.set_query(unit(kDim, 0), "test-model").ok());
@@ -964,7 +965,7 @@ TEST(SemanticMemory, DeterministicAcrossRuns) {
 // Beyond the paper: only the largest component of a patch takes its embedding.
 TEST(SemanticMemory, LargestComponentOnlyLeavesTheMinorSurfacesOut) {
   VoxelFixture fx;
-  SemanticMemoryConfig cfg;
+  SemanticMemoryConfig cfg = paper_faithful(SemanticMemoryConfig{});
   cfg.largest_component_only = true;
   SemanticMemory mem = make_memory(cfg);
   ASSERT_TRUE(mem.set_query(unit(kDim, 0), "test-model").ok());
@@ -979,7 +980,7 @@ TEST(SemanticMemory, LargestComponentOnlyLeavesTheMinorSurfacesOut) {
   ASSERT_EQ(mem.instances().size(), 1u);
   EXPECT_EQ(mem.instances()[0].voxel_count(), 27u);
   // The paper's rule: both.
-  SemanticMemory paper = make_memory();
+  SemanticMemory paper = make_memory(paper_faithful(SemanticMemoryConfig{}));
   ASSERT_TRUE(paper.set_query(unit(kDim, 0), "test-model").ok());
   ASSERT_TRUE(paper.integrate_patch_voxels(p, pairs, fx.map, kT0).ok());
   EXPECT_EQ(paper.instances().size(), 2u);
@@ -989,7 +990,7 @@ TEST(SemanticMemory, LargestComponentOnlyLeavesTheMinorSurfacesOut) {
 // created while the running max was low stops steering).
 TEST(SemanticMemory, RegionGateLeavesInstancesBelowTheCurrentGateOut) {
   VoxelFixture fx;
-  SemanticMemoryConfig cfg;
+  SemanticMemoryConfig cfg = paper_faithful(SemanticMemoryConfig{});
   cfg.region_gate_fraction = 0.5;
   SemanticMemory mem = make_memory(cfg);
   ASSERT_TRUE(mem.set_query(unit(kDim, 0), "test-model").ok());
@@ -1009,7 +1010,7 @@ TEST(SemanticMemory, RegionGateLeavesInstancesBelowTheCurrentGateOut) {
   const std::vector<float> e = mem.region_embedding(c, 5.0);
   EXPECT_NEAR(e[0], 1.0, 1e-6);  // only the strong one
   EXPECT_EQ(mem.embeddings_near_segment(c, c, 0.5).size(), 0u);
-  SemanticMemory paper = make_memory();  // region_gate_fraction 0: both pool
+  SemanticMemory paper = make_memory(paper_faithful(SemanticMemoryConfig{}));  // region_gate_fraction 0: both pool
   ASSERT_TRUE(paper.set_query(unit(kDim, 0), "test-model").ok());
   ASSERT_TRUE(paper.integrate_patch_voxels(weak, pairs_for(0, fx.map, vbox({2, 2, 2}, {3, 3, 3})),
                                            fx.map, kT0)

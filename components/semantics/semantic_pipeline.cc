@@ -20,14 +20,8 @@ void declare_config(SemanticPipelineConfig& c, common::ConfigDeclarer& d) {
 }
 
 SemanticPipelineConfig paper_faithful(SemanticPipelineConfig c) {
-  c.memory.largest_component_only = false;
-  c.memory.region_gate_fraction = 0.0;
-  c.object_frontiers.max_box_distance_m = 0.0;
-  c.object_frontiers.require_line_of_sight = false;
-  c.object_frontiers.min_instance_voxels = 0;
-  c.object_frontiers.min_instance_observations = 0;
-  c.object_frontiers.similarity_fraction = 0.5;  // the paper: half the running max
-  c.object_frontiers.ring_viewpoints = false;
+  c.memory = paper_faithful(c.memory);
+  c.object_frontiers = paper_faithful(c.object_frontiers);
   c.object_reach_m = 0.0;
   return c;
 }

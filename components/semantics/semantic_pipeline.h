@@ -44,7 +44,7 @@ struct SemanticPipelineConfig {
   // Beyond the paper (docs/sage.md, "Changes"): an instance also counts as visited (no object
   // viewpoint again) once the vehicle came within this of its box, tracked at every vehicle
   // position (on_vehicle_position); 0: only by reaching its viewpoint.
-  double object_reach_m = 0.0;
+  double object_reach_m = 1.0;
 };
 void declare_config(SemanticPipelineConfig& c, common::ConfigDeclarer& d);
 

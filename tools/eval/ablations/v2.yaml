@@ -1,5 +1,5 @@
-# Candidate for sage's defaults (docs/benchmarks.md): every rule beyond the paper, a lower
-# object-viewpoint gate than all.yaml, ring viewpoints, no minimum observation count.
+# sage's defaults since [W2 1/7] (docs/sage.md, "Changes"), written out: every rule beyond the paper,
+# the object-viewpoint gate at 0.75 of the running max, ring viewpoints, no minimum observation count.
 commit_to_object_goals: true
 object_approach_known_free_m: 1.0
 sage_policy:
