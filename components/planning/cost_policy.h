@@ -74,6 +74,13 @@ class CostPolicy {
     (void)context;
     return {};
   }
+  // Whether the SOP must visit this local node before every node for which this is false (a
+  // precedence constraint of the sequential ordering problem; asked after the costs). Only
+  // extra viewpoints may be marked; FALCON marks none.
+  virtual bool visit_first(const LocalNode& node) const {
+    (void)node;
+    return false;
+  }
 };
 
 // FALCON: the geometric costs unchanged, no extra viewpoints.

@@ -569,6 +569,25 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
                             : a.zone == c1.zone);
     if (has_c1 && in_c1 && first_cov + 1 < n) sp.precedences.push_back({j, first_cov});
   }
+  // Extra viewpoints the policy wants first precede every other node (frontiers, the other
+  // extras, the coverage nodes, the free end); among themselves the costs decide.
+  std::vector<char> first(static_cast<size_t>(n), 0);
+  bool any_first = false;
+  for (int j = 1; j < first_cov; ++j) {
+    const LocalNode& a = ln[static_cast<size_t>(j)];
+    if (a.kind == LocalNode::Kind::kExtra && policy.visit_first(a)) {
+      first[static_cast<size_t>(j)] = 1;
+      any_first = true;
+    }
+  }
+  if (any_first) {
+    for (int j = 1; j < first_cov; ++j) {
+      if (!first[static_cast<size_t>(j)]) continue;
+      for (int k = 1; k < n; ++k) {
+        if (!first[static_cast<size_t>(k)]) sp.precedences.push_back({j, k});
+      }
+    }
+  }
   std::vector<int> order;
   if (n == 2) {
     order = {0, 1};

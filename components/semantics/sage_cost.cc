@@ -34,10 +34,12 @@ double m_tsp(double s_r) {
 void declare_config(SagePolicyConfig& c, common::ConfigDeclarer& d) {
   d.name("SagePolicyConfig");
   d.field("scale_object_viewpoints", c.scale_object_viewpoints);
+  d.field("first_object_similarity", c.first_object_similarity, "1").in_range(0.0, 1.0);
 }
 
 SagePolicyConfig paper_faithful(SagePolicyConfig c) {
   c.scale_object_viewpoints = false;
+  c.first_object_similarity = 0.0;
   return c;
 }
 
@@ -76,6 +78,17 @@ double SagePolicy::local_factor(const LocalNode& to) const {
   if (to.kind != LocalNode::Kind::kFrontier) return 1.0;  // extras, coverage, end: unscaled
   const FrontierSemantics f = field_->frontier_semantics(to.frontier);
   return m_sop(f.similarity, f.confidence);
+}
+
+bool SagePolicy::visit_first(const LocalNode& node) const {
+  if (!(config_.first_object_similarity > 0.0) || node.kind != LocalNode::Kind::kExtra) {
+    return false;
+  }
+  if (node.extra_index < 0 || static_cast<size_t>(node.extra_index) >= extras_.size()) {
+    return false;
+  }
+  const auto s = field_->object_similarity(extras_[static_cast<size_t>(node.extra_index)].tag);
+  return s && std::isfinite(*s) && *s >= config_.first_object_similarity;
 }
 
 double SagePolicy::coverage_cost(const CoverageNode&, const CoverageNode& to,

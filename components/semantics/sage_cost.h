@@ -127,6 +127,13 @@ struct SagePolicyConfig {
   // similarity-gated"), so that a frontier beside a similar object costs up to 5x less than
   // the object itself.
   bool scale_object_viewpoints = true;
+  // Beyond the paper (sage-paper: 0): an object viewpoint whose instance's normalised
+  // similarity is >= this is visited before every frontier and every other viewpoint of the
+  // SOP (a precedence constraint). Destination scaling cannot do it: in a path through every
+  // node each node is entered exactly once, so scaling a node's incoming arcs favours a long
+  // arc into it, not an early visit; the goal traces showed targets offered for up to 25 s of
+  // cycles before the SOP chose them. 0: off (the costs alone order the SOP).
+  double first_object_similarity = 0.9;
 };
 // The paper's cost exactly: object viewpoints unscaled (planner sage-paper).
 SagePolicyConfig paper_faithful(SagePolicyConfig c);
@@ -146,6 +153,8 @@ class SagePolicy final : public planning::CostPolicy {
                     double geometric_s) const override;
   std::vector<planning::ExtraViewpoint> extra_viewpoints(
       const planning::PolicyContext& context) override;
+  // An object viewpoint of an instance at >= first_object_similarity (normalised).
+  bool visit_first(const planning::LocalNode& node) const override;
 
   // The destination factors (for logs and tests): m_tsp / m_sop, 1 where unscaled.
   double coverage_factor(const planning::CoverageNode& to) const;

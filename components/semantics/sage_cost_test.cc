@@ -767,6 +767,37 @@ TEST(SagePolicyInTheManager, ObjectViewpointsJoinTheLocalPath) {
   EXPECT_EQ(s.cycle.goal_frontier, planning::kNoFrontier);
 }
 
+// Beyond the paper: an object viewpoint of an instance at >= first_object_similarity is the
+// SOP's first node even at the far end of the corridor; the paper's costs (and a weaker
+// instance) leave it for later and fly to the nearest pocket first.
+TEST(SagePolicyInTheManager, AStrongObjectIsVisitedFirst) {
+  auto field = std::make_shared<FakeField>();
+  field->objects = {{Vector3d(24.0, 2.0, 1.2), 0.0, 77}};
+  field->object_s = {{77, 0.95}};
+  SagePolicyConfig cfg;  // sage: first_object_similarity 0.9
+  auto sage = SagePolicy::create(field, cfg).value();
+  const CorridorRun s = run_corridor(*sage);
+  EXPECT_EQ(s.goal, Vector3d(24.0, 2.0, 1.2)) << describe(s.cycle);
+  ASSERT_GE(s.cycle.local_path.size(), 2u);
+  EXPECT_EQ(s.cycle.local_path[1].kind, LocalNode::Kind::kExtra);
+  EXPECT_TRUE(sage->visit_first(s.cycle.local_path[1]));
+
+  auto paper = SagePolicy::create(field, paper_faithful(SagePolicyConfig{})).value();
+  const CorridorRun p = run_corridor(*paper);
+  EXPECT_LT(p.goal.x(), 15.0) << describe(p.cycle);
+  EXPECT_FALSE(paper->visit_first(s.cycle.local_path[1]));
+
+  auto weak_field = std::make_shared<FakeField>();
+  weak_field->objects = field->objects;
+  weak_field->object_s = {{77, 0.8}};
+  auto weak = SagePolicy::create(weak_field, cfg).value();
+  const CorridorRun w = run_corridor(*weak);
+  EXPECT_LT(w.goal.x(), 15.0) << describe(w.cycle);
+
+  // Non-finite similarity or a node that is not an extra is never first.
+  EXPECT_FALSE(sage->visit_first(local_node(LocalNode::Kind::kFrontier, 0, 1)));
+}
+
 TEST(SemanticsPolicyInTheManager, GoesToTheMostSimilarPocket) {
   auto field = std::make_shared<FakeField>();
   // Middle pocket most similar, the far one next, the near one least.
