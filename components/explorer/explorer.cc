@@ -108,6 +108,7 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
   d.nested("sage_policy", c.sage_policy);
   d.nested("semantics_policy", c.semantics_policy);
   d.field("object_approach_known_free_m", c.object_approach_known_free_m, "m").in_range(0.0, 10.0);
+  d.field("object_approach_defer_cycles", c.object_approach_defer_cycles).in_range(0, 1000);
   d.field("commit_to_object_goals", c.commit_to_object_goals);
   d.field("patch_window_s", c.patch_window_s, "s").in_range(0.0, 10.0);
   d.field("patch_max_motion_m", c.patch_max_motion_m, "m").at_least(0.0);
@@ -406,6 +407,7 @@ void Explorer::set_state(State s, const std::string& message, ExplorerStep& out)
 
 std::optional<std::string> Explorer::replan_trigger(Time now) const {
   if (!trajectory_ || !have_plan_) return "first plan";
+  if (pending_trigger_) return *pending_trigger_;
   const double since = (now - last_plan_).seconds();
   if ((trajectory_->end_time() - now).seconds() < config_.end_margin_s) return "trajectory end";
   const bool committed = goal_tag_ && config_.commit_to_object_goals && !paper_;
@@ -472,6 +474,7 @@ ExplorerStep Explorer::step(Time now) {
   if (now < next_retry_) return out;
   auto why = replan_trigger(now);
   if (!why) return out;
+  pending_trigger_.reset();
   out.reason = *why;
   replan(now, out, std::move(stages));
   return out;
@@ -724,17 +727,27 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
   const bool escape =
       start_clearance && *start_clearance < config_.trajectory.collision.safety_radius_m;
   auto plan = (escape ? escape_planner_ : planner_)->plan(rq, *map_);
+  bool defer = false;
   if (plan.ok() && plan->status != trajectory::PlanStatus::kStop && cycle->goal_tag && !paper_ &&
       config_.object_approach_known_free_m > 0.0) {
     if (auto why = unknown_near_end(plan->trajectory, *map_, config_.object_approach_known_free_m,
                                     config_.escape_safety_radius_m)) {
       plan->status = trajectory::PlanStatus::kStop;
       plan->reason = *why;
+      defer = config_.object_approach_defer_cycles > 0 && semantics_ != nullptr;
     }
   }
   stages.push_back({"trajectory", ms_since(t_traj)});
   finish_timing(stages);
   last_cycle_ = *cycle;
+  if (defer) {  // not flown now, not a failure: the next cycle plans without this instance
+    semantics_->defer_object(*cycle->goal_tag, config_.object_approach_defer_cycles);
+    out.decision =
+        decision(now, out.reason, mission::CycleEnd::kTrajectoryFailed, &*cycle, start.position);
+    pending_trigger_ = "object approach deferred";
+    ++status_.object_approaches_deferred;
+    return;
+  }
   if (!plan.ok() || plan->status == trajectory::PlanStatus::kStop) {
     if (cycle->goal_frontier != planning::kNoFrontier &&
         cycle->goal_frontier == last_failed_frontier_) {

@@ -103,6 +103,11 @@ struct ExplorerConfig {
   // metres; the collision check treats unknown space as free (FALCON's optimistic rule), and
   // objects stand next to walls the map may not have seen yet. 0: not checked.
   double object_approach_known_free_m = 1.0;
+  // ... and such an approach is not a failure: the vehicle keeps flying what it flies, the
+  // instance gets no viewpoint for this many replanning cycles (the frontiers near it get
+  // explored meanwhile) and the next cycle plans at once. 0: a failure like any other (two in
+  // a row drop the instance).
+  int object_approach_defer_cycles = 10;
   // Beyond the paper (sage-paper: false): while the vehicle flies to an object viewpoint, only
   // the end of that trajectory or a predicted collision triggers a replan, not the period or
   // a change of the frontiers the SOP selected (FALCON's triggers, which abandoned half of the
@@ -176,6 +181,7 @@ struct ExplorerStatus {
   uint64_t patches_fused = 0;     // PatchEmbeddings fused into the semantic memory
   uint64_t patches_rejected = 0;  // ... refused, by reason (patch_rejections)
   std::map<std::string, uint64_t> patch_rejections;  // reason -> count
+  uint64_t object_approaches_deferred = 0;  // object_approach_defer_cycles
   uint64_t replans_from_odometry = 0;  // the vehicle was off its trajectory (max_tracking_error_m)
 };
 
@@ -291,6 +297,7 @@ class Explorer {
   bool time_started_ = false;
   common::Time last_plan_;
   common::Time next_retry_;
+  std::optional<std::string> pending_trigger_;  // replan at the next step, for this reason
   bool have_plan_ = false;
   double last_plan_duration_ms_ = 0.0;  // on the planning clock
   int failures_ = 0;

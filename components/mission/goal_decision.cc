@@ -1,6 +1,7 @@
 #include "components/mission/goal_decision.h"
 
 #include <cmath>
+#include <iterator>
 
 namespace sage::mission {
 
@@ -37,8 +38,9 @@ std::string_view to_string(CycleEnd e) {
 std::string_view withheld_name(uint8_t code) {
   static constexpr std::string_view kNames[] = {
       "offered",       "out of range",      "below the gate",   "too small", "crowded out",
-      "no viewpoint",  "viewpoint too far", "no line of sight", "visited"};
-  return code < 9 ? kNames[code] : "?";
+      "no viewpoint",  "viewpoint too far", "no line of sight", "visited",   "deferred"};
+  static_assert(std::size(kNames) == kWithheldCodeMax + 1);
+  return code <= kWithheldCodeMax ? kNames[code] : "?";
 }
 
 common::Status validate(const GoalDecision& d) {
@@ -74,7 +76,7 @@ common::Status validate(const GoalDecision& d) {
     return Error{"object goal with an invalid instance box"};
   }
   for (const ObjectCandidate& c : d.withheld) {
-    if (c.withheld == 0 || c.withheld > 8) {
+    if (c.withheld == 0 || c.withheld > kWithheldCodeMax) {
       return Error{"withheld instance " + std::to_string(c.instance_id) + ": reason code " +
                    std::to_string(c.withheld)};
     }

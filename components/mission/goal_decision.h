@@ -42,10 +42,12 @@ struct ObjectCandidate {
   double cost = 0.0;              // ... and as the policy costed it
   // 0 for an offered viewpoint; for a withheld instance why it got none
   // (semantics::Withheld: 1 out of range, 2 below the gate, 3 too small, 4 crowded out, 5 no
-  // viewpoint, 6 viewpoint too far, 7 no line of sight, 8 visited).
+  // viewpoint, 6 viewpoint too far, 7 no line of sight, 8 visited, 9 deferred).
   uint8_t withheld = 0;
 };
-// semantics::to_string(Withheld) for the codes above ("offered" for 0, "?" beyond 8).
+// The largest withheld reason code (semantics::Withheld::kDeferred).
+inline constexpr uint8_t kWithheldCodeMax = 9;
+// semantics::to_string(Withheld) for the codes above ("offered" for 0, "?" beyond the max).
 std::string_view withheld_name(uint8_t code);
 
 struct GoalDecision {

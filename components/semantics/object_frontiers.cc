@@ -235,6 +235,8 @@ std::string_view to_string(Withheld w) {
       return "no line of sight";
     case Withheld::kVisited:
       return "visited";
+    case Withheld::kDeferred:
+      return "deferred";
   }
   return "?";
 }

@@ -112,6 +112,7 @@ enum class Withheld : uint8_t {
   kTooFar = 6,         // the viewpoint is farther than max_box_distance_m from the box
   kNoLineOfSight = 7,  // the viewpoint does not see the box
   kVisited = 8,        // visited or dropped (the pipeline's rule, after compute())
+  kDeferred = 9,       // its approach ended in unknown space a few cycles ago (the pipeline)
 };
 std::string_view to_string(Withheld w);
 

@@ -147,6 +147,11 @@ std::vector<planning::ExtraViewpoint> SemanticPipeline::object_viewpoints(
     return {};
   }
   std::vector<planning::ExtraViewpoint> out;
+  std::set<uint64_t> deferred;
+  for (auto it = deferred_.begin(); it != deferred_.end();) {
+    deferred.insert(it->first);
+    it = --it->second <= 0 ? deferred_.erase(it) : std::next(it);
+  }
   const auto& instances = memory_.instances();
   const float running_max = memory_.has_running_max() ? memory_.running_max() : 0.0f;
   std::vector<Withheld> why;
@@ -154,7 +159,7 @@ std::vector<planning::ExtraViewpoint> SemanticPipeline::object_viewpoints(
                                                     *context.decomposition, context.coverage_path,
                                                     context.robot_m, &why)) {
     const planning::ExtraViewpoint& v = ov.viewpoint;
-    if (visited_instances_.count(v.tag) != 0) continue;
+    if (visited_instances_.count(v.tag) != 0 || deferred.count(v.tag) != 0) continue;
     if ((v.position_m - context.robot_m).norm() < config_.object_visit_radius_m) {
       visited_instances_.insert(v.tag);
       continue;
@@ -167,6 +172,7 @@ std::vector<planning::ExtraViewpoint> SemanticPipeline::object_viewpoints(
       continue;
     }
     Withheld w = why[i];
+    if (w == Withheld::kOffered && deferred.count(instances[i].id) != 0) w = Withheld::kDeferred;
     if (visited_instances_.count(instances[i].id) != 0) w = Withheld::kVisited;
     if (w != Withheld::kOffered) withheld_.push_back({instances[i].id, w});
   }

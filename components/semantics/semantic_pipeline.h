@@ -102,6 +102,11 @@ class SemanticPipeline final : public SemanticField {
   // An instance whose object viewpoint cannot be flown to (the explorer's trajectory planner
   // failed on it twice in a row): treated as visited, no object viewpoint again this query.
   void drop_object(uint64_t instance_id) { visited_instances_.insert(instance_id); }
+  // An instance that gets no object viewpoint for the next `cycles` object_viewpoints() calls
+  // (its approach ends in unknown space now; withheld as "deferred").
+  void defer_object(uint64_t instance_id, int cycles) {
+    if (cycles > 0) deferred_[instance_id] = cycles;
+  }
   // The vehicle's position (every odometry): with object_reach_m > 0, instances whose box is
   // within that distance count as visited.
   void on_vehicle_position(const Eigen::Vector3d& position_m);
@@ -125,6 +130,7 @@ class SemanticPipeline final : public SemanticField {
   std::map<planning::ZoneId, double> region_s_;           // free zones with e_R != 0
   std::map<planning::FrontierId, FrontierSemantics> frontier_s_;
   std::set<uint64_t> visited_instances_;
+  std::map<uint64_t, int> deferred_;  // instance -> object_viewpoints() calls left
   std::vector<WithheldInstance> withheld_;
   PipelineCycleStats stats_;
   uint64_t frames_ = 0;

@@ -184,6 +184,50 @@ TEST(SemanticPipeline, WithoutQueryOrContextNothingIsScored) {
   EXPECT_TRUE(p->object_viewpoints(ctx).empty());
 }
 
+// Beyond the paper: a deferred instance (its approach ended in unknown space) gets no object
+// viewpoint for the given number of cycles, is withheld as "deferred", then comes back.
+TEST(SemanticPipeline, DeferredInstancesComeBackAfterTheirCycles) {
+  Scene s;
+  auto p = make(paper_faithful(SemanticPipelineConfig{}));
+  ASSERT_TRUE(p);
+  ASSERT_TRUE(p->set_query(query()).ok());
+  ASSERT_TRUE(p->observe(patches(), s.frame, s.map, common::Time::from_seconds(1)).ok());
+  auto dec = planning::SpaceDecomposition::create({}, s.map);
+  ASSERT_TRUE(dec.ok()) << dec.error().message;
+  ASSERT_TRUE(dec->rebuild(s.map).ok());
+  planning::PolicyContext ctx;
+  ctx.map = &s.map;
+  ctx.decomposition = &*dec;
+  ctx.robot_m = Vector3d(0.5, 0.0, 1.0);
+  p->on_cycle_begin(ctx);
+  auto offered = [&](uint64_t id) {
+    for (const auto& v : p->object_viewpoints(ctx)) {
+      if (v.tag == id) return true;
+    }
+    return false;
+  };
+  auto withheld_as = [&](uint64_t id) {
+    for (const auto& w : p->withheld()) {
+      if (w.instance_id == id) return w.reason;
+    }
+    return Withheld::kOffered;
+  };
+  const auto& inst = p->memory().instances();
+  const uint64_t best = std::max_element(inst.begin(), inst.end(), [](const auto& x, const auto& y) {
+                          return x.normalized_similarity < y.normalized_similarity;
+                        })->id;
+  ASSERT_TRUE(offered(best));
+  p->defer_object(best, 2);
+  EXPECT_FALSE(offered(best));
+  EXPECT_EQ(withheld_as(best), Withheld::kDeferred);
+  EXPECT_FALSE(offered(best));
+  EXPECT_TRUE(offered(best));
+  EXPECT_EQ(withheld_as(best), Withheld::kOffered);
+  p->defer_object(best, 0);  // nothing
+  EXPECT_TRUE(offered(best));
+  EXPECT_TRUE(p->visited_instances().empty());
+}
+
 // Beyond the paper: an instance counts as visited once the vehicle came within
 // object_reach_m of its box (not only of its viewpoint).
 TEST(SemanticPipeline, InstancesWithinReachOfTheVehicleAreVisited) {

@@ -474,7 +474,7 @@ common::Result<GoalTrace> parse_goal_trace(std::string_view text) {
           oc.instance_id = c.at("instance_id").get<uint64_t>();
           const std::string reason = c.at("reason").get<std::string>();
           oc.withheld = 0;
-          for (uint8_t code = 1; code <= 8; ++code) {
+          for (uint8_t code = 1; code <= mission::kWithheldCodeMax; ++code) {
             if (mission::withheld_name(code) == reason) oc.withheld = code;
           }
           if (oc.withheld == 0) throw std::runtime_error("unknown withheld reason '" + reason + "'");

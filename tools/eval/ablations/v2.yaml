@@ -1,9 +1,11 @@
-# sage's defaults since [W2 1/7] (docs/sage.md, "Changes"), written out: every rule beyond the paper,
-# the object-viewpoint gate at 0.75 of the running max, ring viewpoints, no minimum observation count.
+# The dev-set row sage@v2: every rule beyond the paper but the strong-object precedence and the
+# deferral of approaches into unknown space (added after it), gate 0.75, ring viewpoints.
+object_approach_defer_cycles: 0
 commit_to_object_goals: true
 object_approach_known_free_m: 1.0
 sage_policy:
   scale_object_viewpoints: true
+  first_object_similarity: 0.0
 semantics:
   memory:
     largest_component_only: true
