@@ -8,15 +8,16 @@
 #include <string>
 #include <vector>
 
+#include "sage_msgs/printers.h"
+
 #include "components/common/args.h"
 #include "components/common/clock.h"
-#include "components/transport/convert.h"
 #include "components/mission/mission.h"
+#include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
 #include "components/transport/participant.h"
 #include "components/transport/sequence.h"
 #include "components/transport/topics.h"
-#include "sage_msgs/printers.h"
 
 namespace {
 
@@ -33,7 +34,8 @@ static_assert(sage_msgs_msg_dds__MissionStatus_Constants_FINISHED == 5 &&
               sage_msgs_msg_dds__MissionStatus_Constants_STOPPED == 6 &&
               sage_msgs_msg_dds__MissionStatus_Constants_FAILED == 7);
 
-constexpr const char* kHelp = R"(usage: sage-mission start --query TEXT [--planner sage|falcon|semantics]
+constexpr const char* kHelp =
+    R"(usage: sage-mission start --query TEXT [--planner sage|falcon|semantics]
                           [--box xmin,ymin,zmin,xmax,ymax,zmax] [--id NAME] [--wait]
        sage-mission stop [--id NAME]
        sage-mission query TEXT
@@ -176,7 +178,8 @@ int watch(const transport::Participant& p, const Options& o, bool follow,
       std::string line = o.json ? msgs::to_json(m) : status_line(m);
       if (line != previous) std::cout << line << std::endl;
       previous = std::move(line);
-      if (!follow) rc = 0;
+      if (!follow)
+        rc = 0;
       else if (mission::is_terminal_state(m.state))
         rc = m.state == sage_msgs_msg_dds__MissionStatus_Constants_FINISHED ? 0 : 1;
     });
@@ -238,14 +241,17 @@ int run(std::vector<std::string> args) {
   if (verb == "start") {
     r.command = mission::Command::kStart;
     if (r.mission_id.empty()) {
-      r.mission_id = "mission-" + std::to_string(common::WallClock().now().nanoseconds() / 1000000000);
+      r.mission_id =
+          "mission-" + std::to_string(common::WallClock().now().nanoseconds() / 1000000000);
     }
   } else if (verb == "stop") {
     r.command = mission::Command::kStop;
   } else if (verb == "query") {
     r.command = mission::Command::kSetQuery;
-    if (positional.size() == 1) r.query = positional[0];
-    else if (!positional.empty()) throw std::invalid_argument("query takes one TEXT (quote it)");
+    if (positional.size() == 1)
+      r.query = positional[0];
+    else if (!positional.empty())
+      throw std::invalid_argument("query takes one TEXT (quote it)");
     positional.clear();
   } else if (verb == "status") {
     transport::Participant p(dds);
@@ -256,7 +262,8 @@ int run(std::vector<std::string> args) {
   } else {
     throw std::invalid_argument("unknown verb '" + verb + "' (see --help)");
   }
-  if (!positional.empty()) throw std::invalid_argument("unexpected argument '" + positional[0] + "'");
+  if (!positional.empty())
+    throw std::invalid_argument("unexpected argument '" + positional[0] + "'");
   if (auto s = mission::validate(r); !s.ok()) throw std::invalid_argument(s.error().message);
   transport::Participant p(dds);
   const int rc = send(p, o);

@@ -115,8 +115,10 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
   d.field("patch_max_rotation_deg", c.patch_max_rotation_deg, "deg").in_range(0.0, 180.0);
   d.field("depth_history_frames", c.depth_history_frames, "frames").in_range(1, 300);
   d.field("color_camera_same_as_depth", c.color_camera_same_as_depth);
-  d.field("color_camera_position_body_m", c.color_camera_position_body_m, "m").in_range(-10.0, 10.0);
-  d.field("color_camera_pitch_down_deg", c.color_camera_pitch_down_deg, "deg").in_range(-90.0, 90.0);
+  d.field("color_camera_position_body_m", c.color_camera_position_body_m, "m")
+      .in_range(-10.0, 10.0);
+  d.field("color_camera_pitch_down_deg", c.color_camera_pitch_down_deg, "deg")
+      .in_range(-90.0, 90.0);
   d.check(c.fast_plan_ms <= c.slow_plan_ms, "fast_plan_ms must be <= slow_plan_ms");
   d.check(c.map.esdf_max_distance_m >= c.trajectory.optimizer.clearance_m &&
               c.map.esdf_max_distance_m >= c.exploration.decomposition.free_clearance_m &&
@@ -306,8 +308,8 @@ Status Explorer::on_patches(std::shared_ptr<const clip::PatchEmbeddings> patches
   // identities where they hold (same stamp, same camera), so that an RGB-D camera's patches
   // project exactly as through one camera.
   const bool same_stamp = best->first == stamp;
-  const Eigen::Isometry3d T_bc_bd =
-      same_stamp ? Eigen::Isometry3d::Identity() : T_world_body_color->inverse() * T_world_body_depth;
+  const Eigen::Isometry3d T_bc_bd = same_stamp ? Eigen::Isometry3d::Identity()
+                                               : T_world_body_color->inverse() * T_world_body_depth;
   if (config_.color_camera_same_as_depth) {
     frame.T_color_depth = same_stamp ? Eigen::Isometry3d::Identity()
                                      : integrator_->T_body_camera().inverse() * T_bc_bd *
@@ -336,9 +338,9 @@ trajectory::PolyTrajectory Explorer::stop_trajectory(Time now) {
     yaw = common::yaw_from_quaternion(odom_->T_world_body.orientation);
   }
   goal_tag_.reset();
-  auto t = trajectory::make_stop_trajectory(s, yaw, config_.trajectory.limits.max_acceleration_m_s2,
-                                            config_.trajectory.stop_hold_s, now,
-                                            next_trajectory_id_++);
+  auto t =
+      trajectory::make_stop_trajectory(s, yaw, config_.trajectory.limits.max_acceleration_m_s2,
+                                       config_.trajectory.stop_hold_s, now, next_trajectory_id_++);
   trajectory_ = t;
   return t;
 }
@@ -420,7 +422,8 @@ std::optional<std::string> Explorer::replan_trigger(Time now) const {
           count > 0 ? std::abs(static_cast<double>(f->voxel_count()) - static_cast<double>(count)) /
                           static_cast<double>(count)
                     : 1.0;
-      if (changed >= config_.frontier_change_fraction || f->changed_fraction >= config_.frontier_change_fraction) {
+      if (changed >= config_.frontier_change_fraction ||
+          f->changed_fraction >= config_.frontier_change_fraction) {
         return "goal frontier changed";
       }
     }
@@ -480,8 +483,8 @@ ExplorerStep Explorer::step(Time now) {
   return out;
 }
 
-void Explorer::look_around(Time now, Time t0, const trajectory::BoundaryState& start,
-                           double yaw, int frontiers, ExplorerStep& out) {
+void Explorer::look_around(Time now, Time t0, const trajectory::BoundaryState& start, double yaw,
+                           int frontiers, ExplorerStep& out) {
   if (look_arounds_ < config_.look_around_turns) {
     if (start.velocity.norm() > 0.1) {  // brake first, then turn
       out.trajectory = stop_trajectory(now);
@@ -502,7 +505,11 @@ void Explorer::look_around(Time now, Time t0, const trajectory::BoundaryState& s
     s.cx = {start.position.x()};
     s.cy = {start.position.y()};
     s.cz = {start.position.z()};
-    s.cyaw = {yaw, 0.0, 0.0, 10.0 * d / std::pow(T, 3), -15.0 * d / std::pow(T, 4),
+    s.cyaw = {yaw,
+              0.0,
+              0.0,
+              10.0 * d / std::pow(T, 3),
+              -15.0 * d / std::pow(T, 4),
               6.0 * d / std::pow(T, 5)};
     tr.segments.push_back(s);
     goal_tag_.reset();
@@ -529,8 +536,8 @@ void Explorer::look_around(Time now, Time t0, const trajectory::BoundaryState& s
             out);
 }
 
-mission::GoalDecision Explorer::decision(Time now, const std::string& trigger, mission::CycleEnd end,
-                                         const planning::CycleResult* cycle,
+mission::GoalDecision Explorer::decision(Time now, const std::string& trigger,
+                                         mission::CycleEnd end, const planning::CycleResult* cycle,
                                          const Eigen::Vector3d& start) const {
   mission::GoalDecision d;
   d.stamp = now;
@@ -627,9 +634,10 @@ mission::GoalDecision Explorer::decision(Time now, const std::string& trigger, m
 
 void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTime> stages) {
   const Time clock0 = clock_->now();
-  const double offset_s = last_plan_duration_ms_ < config_.fast_plan_ms  ? config_.future_offset_fast_s
-                          : last_plan_duration_ms_ < config_.slow_plan_ms ? config_.future_offset_mid_s
-                                                                          : config_.future_offset_slow_s;
+  const double offset_s =
+      last_plan_duration_ms_ < config_.fast_plan_ms   ? config_.future_offset_fast_s
+      : last_plan_duration_ms_ < config_.slow_plan_ms ? config_.future_offset_mid_s
+                                                      : config_.future_offset_slow_s;
   const Time t0 = now + common::Duration::from_seconds(offset_s);
   trajectory::BoundaryState start;
   double yaw = 0.0, yaw_rate = 0.0;
@@ -781,9 +789,9 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
   }
   goal_tag_ = cycle->goal_tag;
   set_state(State::kExecTraj,
-            cycle->goal_tag ? "flying to the viewpoint of object " + std::to_string(*cycle->goal_tag)
-                            : "flying to a viewpoint of frontier " +
-                                  std::to_string(cycle->goal_frontier),
+            cycle->goal_tag
+                ? "flying to the viewpoint of object " + std::to_string(*cycle->goal_tag)
+                : "flying to a viewpoint of frontier " + std::to_string(cycle->goal_frontier),
             out);
 }
 

@@ -23,10 +23,10 @@
 // 0.1 / 0.2 s when the previous plan took < 50 ms / < 200 ms / longer on the planning
 // clock), or from odometry (at rest) without one. A plan that fails (no reachable viewpoint
 // or the trajectory planner stops) publishes a stop trajectory; a frontier whose trajectory
-// failed twice in a row is blacklisted; planning is retried at retry_interval_s. When frontiers exist but none has a
-// usable viewpoint (all dormant or blacklisted), the vehicle turns in place by 90 deg up to
-// look_around_turns times (new views give new viewpoints), then the blacklist is cleared
-// once, and only then the mission finishes ("N frontiers left without a reachable
+// failed twice in a row is blacklisted; planning is retried at retry_interval_s. When frontiers
+// exist but none has a usable viewpoint (all dormant or blacklisted), the vehicle turns in place by
+// 90 deg up to look_around_turns times (new views give new viewpoints), then the blacklist is
+// cleared once, and only then the mission finishes ("N frontiers left without a reachable
 // viewpoint").
 //
 // Determinism: decisions use only input stamps and the injected planning clock (in lockstep
@@ -174,14 +174,14 @@ struct ExplorerStatus {
   double explored_m3 = 0.0;
   uint32_t frontier_count = 0;
   uint32_t replan_count = 0;
-  double last_replan_ms = 0.0;                  // steady clock, whole cycle
+  double last_replan_ms = 0.0;                   // steady clock, whole cycle
   std::vector<planning::StageTime> last_stages;  // of the latest replan
   uint64_t frames_integrated = 0;
   uint64_t frames_rejected = 0;
   uint64_t patches_fused = 0;     // PatchEmbeddings fused into the semantic memory
   uint64_t patches_rejected = 0;  // ... refused, by reason (patch_rejections)
   std::map<std::string, uint64_t> patch_rejections;  // reason -> count
-  uint64_t object_approaches_deferred = 0;  // object_approach_defer_cycles
+  uint64_t object_approaches_deferred = 0;           // object_approach_defer_cycles
   uint64_t replans_from_odometry = 0;  // the vehicle was off its trajectory (max_tracking_error_m)
 };
 
@@ -311,9 +311,9 @@ class Explorer {
   std::shared_ptr<semantics::SemanticPipeline> semantics_;
   std::optional<common::PinholeIntrinsics> color_K_;
   std::deque<std::pair<common::Time, common::Image>> depth_history_;  // integrated frames
-  Eigen::Isometry3d T_body_color_ = Eigen::Isometry3d::Identity();  // colour camera mount
+  Eigen::Isometry3d T_body_color_ = Eigen::Isometry3d::Identity();    // colour camera mount
   std::map<uint64_t, InstanceReach> reach_;
-  bool paper_ = false;  // planner sage-paper: only the paper's rules
+  bool paper_ = false;                // planner sage-paper: only the paper's rules
   std::optional<uint64_t> goal_tag_;  // the running trajectory's object goal, if any
   void update_reach(const Eigen::Vector3d& position_m);
 };

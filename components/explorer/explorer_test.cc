@@ -2,12 +2,12 @@
 // analytic scenes with a perfectly tracking vehicle (odometry = commanded trajectory).
 #include "components/explorer/explorer.h"
 
-#include <gtest/gtest.h>
-
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <string>
-#include <cstdio>
+
+#include <gtest/gtest.h>
 
 #include "components/common/geometry.h"
 #include "components/mapping/reference_voxel_map.h"
@@ -15,8 +15,8 @@
 namespace sage::explorer {
 namespace {
 
-using Eigen::Vector3d;
 using common::Time;
+using Eigen::Vector3d;
 
 ExplorerConfig test_config() {
   ExplorerConfig c;
@@ -124,8 +124,8 @@ std::shared_ptr<const clip::PatchEmbeddings> test_patches(const common::Image& d
         hit = (w.array() >= target.min.array() - 0.1).all() &&
               (w.array() <= target.max.array() + 0.1).all();
       }
-      const std::vector<float> e = hit ? std::vector<float>{1, 0, 0, 0}
-                                       : std::vector<float>{0, 1, 0, 0};
+      const std::vector<float> e =
+          hit ? std::vector<float>{1, 0, 0, 0} : std::vector<float>{0, 1, 0, 0};
       p->patches.insert(p->patches.end(), e.begin(), e.end());
     }
   }
@@ -258,8 +258,8 @@ mapping::testing::Scene two_rooms() {
 TEST(ExplorerMission, AfterAHoldTheNextPlanStartsWhereTheVehicleIs) {
   const auto scene = two_rooms();
   // Following perfectly, every plan starts on the running trajectory.
-  const auto tracked = fly(scene, Vector3d(0, 0, 0), Vector3d(10, 5, 2.6), Vector3d(1.5, 1.5, 1.2),
-                           12.0);
+  const auto tracked =
+      fly(scene, Vector3d(0, 0, 0), Vector3d(10, 5, 2.6), Vector3d(1.5, 1.5, 1.2), 12.0);
   EXPECT_EQ(tracked.replans_from_odometry, 0u);
   // The vehicle holds for 4 s at 3 s (a VOXL bridge HOLD): the plans made meanwhile start
   // at the vehicle, not where the old trajectory would have taken it.
@@ -273,10 +273,11 @@ TEST(ExplorerMission, AfterAHoldTheNextPlanStartsWhereTheVehicleIs) {
 TEST(ExplorerMission, TwoRoomsFinishesCoveredWithoutCollision) {
   const auto r = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
                      Vector3d(2, 2, 1.2), 300.0);
-  std::printf("two rooms: %s after %.1f s sim, %u replans, explored %.1f m^3, known free %.1f of "
-              "%.1f m^3, min clearance %.2f m\n",
-              std::string(to_string(r.state)).c_str(), r.sim_s, r.replans, r.explored_m3,
-              r.known_free_m3, r.free_m3, r.min_clearance_m);
+  std::printf(
+      "two rooms: %s after %.1f s sim, %u replans, explored %.1f m^3, known free %.1f of "
+      "%.1f m^3, min clearance %.2f m\n",
+      std::string(to_string(r.state)).c_str(), r.sim_s, r.replans, r.explored_m3, r.known_free_m3,
+      r.free_m3, r.min_clearance_m);
   EXPECT_EQ(r.state, State::kFinished) << to_string(r.state);
   EXPECT_GE(r.known_free_m3, 0.95 * r.free_m3) << r.known_free_m3 << " of " << r.free_m3;
   EXPECT_GT(r.min_clearance_m, 0.2);  // never closer than 0.2 m to a surface
@@ -292,12 +293,13 @@ TEST(ExplorerMission, SageAndSemanticsFinishAndFindTheTable) {
   for (const std::string planner : {"sage", "semantics"}) {
     const auto r = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
                        Vector3d(2, 2, 1.2), 300.0, planner, table);
-    std::printf("%s: %s after %.1f s sim, %u replans, %lu patch grids fused, best instance "
-                "%.2f at (%.2f, %.2f, %.2f), known free %.1f of %.1f m^3\n",
-                planner.c_str(), std::string(to_string(r.state)).c_str(), r.sim_s, r.replans,
-                static_cast<unsigned long>(r.patches_fused), r.best_instance_similarity,
-                r.best_instance_m.x(), r.best_instance_m.y(), r.best_instance_m.z(),
-                r.known_free_m3, r.free_m3);
+    std::printf(
+        "%s: %s after %.1f s sim, %u replans, %lu patch grids fused, best instance "
+        "%.2f at (%.2f, %.2f, %.2f), known free %.1f of %.1f m^3\n",
+        planner.c_str(), std::string(to_string(r.state)).c_str(), r.sim_s, r.replans,
+        static_cast<unsigned long>(r.patches_fused), r.best_instance_similarity,
+        r.best_instance_m.x(), r.best_instance_m.y(), r.best_instance_m.z(), r.known_free_m3,
+        r.free_m3);
     EXPECT_EQ(r.state, State::kFinished) << planner << ": " << r.message;
     EXPECT_GE(r.known_free_m3, 0.95 * r.free_m3) << planner;
     EXPECT_GT(r.patches_fused, 10u) << planner;
@@ -312,8 +314,7 @@ TEST(ExplorerConfig, ObjectViewpointsKeepTheTrajectoryClearance) {
   // An object viewpoint nearer an obstacle than the trajectory check's safety radius has no
   // flyable trajectory (the first SAGE process missions failed on one 40 times in a row).
   const ExplorerConfig c;
-  EXPECT_GT(c.semantics.object_frontiers.min_clearance_m,
-            c.trajectory.collision.safety_radius_m);
+  EXPECT_GT(c.semantics.object_frontiers.min_clearance_m, c.trajectory.collision.safety_radius_m);
 }
 
 TEST(ExplorerMission, SameInputsSameMission) {
@@ -338,9 +339,9 @@ struct PatchFusionRig {
   mapping::testing::Scene scene = two_rooms();
   mapping::testing::Box table{Vector3d(7.5, 1.0, 0), Vector3d(8.3, 1.8, 0.8)};
 
-  explicit PatchFusionRig(ExplorerConfig cfg)
-      : e(std::move(Explorer::create(cfg, clock)).value()) {
-    T_body_depth = std::move(mapping::DepthIntegrator::create(cfg.integrator)).value().T_body_camera();
+  explicit PatchFusionRig(ExplorerConfig cfg) : e(std::move(Explorer::create(cfg, clock)).value()) {
+    T_body_depth =
+        std::move(mapping::DepthIntegrator::create(cfg.integrator)).value().T_body_camera();
     T_body_color = cfg.color_camera_same_as_depth
                        ? T_body_depth
                        : common::T_body_optical(cfg.color_camera_position_body_m,

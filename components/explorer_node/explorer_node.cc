@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstring>
 #include <map>
@@ -58,8 +58,8 @@ class MarkerBuilder {
  public:
   explicit MarkerBuilder(Time stamp) : stamp_(stamp) {}
 
-  void add(const std::string& ns, int32_t id, int32_t type, double scale, float r, float g,
-           float b, const std::vector<Eigen::Vector3d>& points) {
+  void add(const std::string& ns, int32_t id, int32_t type, double scale, float r, float g, float b,
+           const std::vector<Eigen::Vector3d>& points) {
     ns_.push_back(std::make_unique<std::string>(ns));
     auto pts = std::make_unique<std::vector<geometry_msgs_msg_dds__Point_>>();
     for (const auto& p : points) pts->push_back({p.x(), p.y(), p.z()});
@@ -306,8 +306,8 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
     if (const auto& c = ex.last_cycle()) {
       std::vector<Eigen::Vector3d> cov;
       for (const auto& n : c->coverage_path) cov.push_back(n.position_m);
-      b.add("coverage_path", 0, visualization_msgs_msg_dds__Marker_Constants_LINE_STRIP, 0.05,
-            1.0f, 0.6f, 0.0f, cov);
+      b.add("coverage_path", 0, visualization_msgs_msg_dds__Marker_Constants_LINE_STRIP, 0.05, 1.0f,
+            0.6f, 0.0f, cov);
       b.add("goal_path", 0, visualization_msgs_msg_dds__Marker_Constants_LINE_STRIP, 0.05, 0.0f,
             0.9f, 0.2f, c->path);
     }
@@ -338,11 +338,13 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
     publish_objects(stamp);
     if (const auto* sem = ex.semantics()) {
       int above = 0;
-      for (const auto& inst : sem->memory().instances()) above += inst.normalized_similarity >= 0.5f;
-      log->info("semantic memory: {} instances, {} at >= 0.5 of the running max {:.3f} for '{}'; "
-                "{} patch frames fused, {} rejected; {:.1f} MB",
-                sem->memory().instances().size(), above, sem->memory().running_max(), s.query,
-                s.patches_fused, s.patches_rejected, sem->footprint_bytes() / 1e6);
+      for (const auto& inst : sem->memory().instances())
+        above += inst.normalized_similarity >= 0.5f;
+      log->info(
+          "semantic memory: {} instances, {} at >= 0.5 of the running max {:.3f} for '{}'; "
+          "{} patch frames fused, {} rejected; {:.1f} MB",
+          sem->memory().instances().size(), above, sem->memory().running_max(), s.query,
+          s.patches_fused, s.patches_rejected, sem->footprint_bytes() / 1e6);
       for (const auto& [reason, count] : s.patch_rejections) {
         log->info("  patch frames rejected, {}: {}", reason, count);
       }
@@ -405,8 +407,8 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
         n2 += static_cast<double>(x) * static_cast<double>(x);
       }
       if (q.embedding.empty() || !finite || std::abs(std::sqrt(n2) - 1.0) > 1e-3) {
-        query_rejects.reject("invalid embedding", "query '" + q.text +
-                                                      "': empty, non-finite or not unit length");
+        query_rejects.reject("invalid embedding",
+                             "query '" + q.text + "': empty, non-finite or not unit length");
         return;
       }
       if (auto s = ex.on_query_embedding(q); !s.ok()) {
@@ -472,8 +474,7 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
       }
     });
     info_r.take([&](const sensor_msgs_msg_dds__CameraInfo_& m, const dds_sample_info_t&) {
-      if (auto s = ex.on_camera_info(intrinsics(m), transport::from_msg(m.header.stamp));
-          !s.ok()) {
+      if (auto s = ex.on_camera_info(intrinsics(m), transport::from_msg(m.header.stamp)); !s.ok()) {
         info_rejects.reject("invalid intrinsics", s.error().message);
       }
     });
@@ -489,16 +490,18 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
       }
       depth_q[stamp.nanoseconds()] = std::move(*c.value);
     });
-    odom_r.take([&](const nav_msgs_msg_dds__Odometry_& m, const dds_sample_info_t&) {
-      auto c = transport::from_msg(m);
-      if (!c.ok()) {
-        odom_rejects.reject(c.rejection.reason, c.rejection.detail);
-        // Lockstep: the tick is still processed (without a pose update).
-        odom_q[transport::from_msg(m.header.stamp).nanoseconds()] = std::nullopt;
-        return;
-      }
-      odom_q[c.value->stamp.nanoseconds()] = std::move(*c.value);
-    }, 64);
+    odom_r.take(
+        [&](const nav_msgs_msg_dds__Odometry_& m, const dds_sample_info_t&) {
+          auto c = transport::from_msg(m);
+          if (!c.ok()) {
+            odom_rejects.reject(c.rejection.reason, c.rejection.detail);
+            // Lockstep: the tick is still processed (without a pose update).
+            odom_q[transport::from_msg(m.header.stamp).nanoseconds()] = std::nullopt;
+            return;
+          }
+          odom_q[c.value->stamp.nanoseconds()] = std::move(*c.value);
+        },
+        64);
 
     // One tick: odometry, then its depth frame (poses up to the image stamp are in), then
     // the explorer step at the tick's stamp.
@@ -545,21 +548,23 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
       if (st.decision) decision_w.write(transport::GoalDecisionMsg(*st.decision, kWorld).get());
       if (ex.status().replans_from_odometry > replans_from_odometry) {
         replans_from_odometry = ex.status().replans_from_odometry;
-        log->info("replan #{} starts from the odometry: the vehicle is more than {} m off its "
-                  "trajectory ({} such replans)",
-                  ex.status().replan_count, o.config.max_tracking_error_m, replans_from_odometry);
+        log->info(
+            "replan #{} starts from the odometry: the vehicle is more than {} m off its "
+            "trajectory ({} such replans)",
+            ex.status().replan_count, o.config.max_tracking_error_m, replans_from_odometry);
       }
       if (st.replanned) {
         if (const auto& c = ex.last_cycle(); c && log->should_log(spdlog::level::debug)) {
           int extras = 0;
           for (const auto& n : c->local_path) extras += n.kind == planning::LocalNode::Kind::kExtra;
-          log->debug("replan #{} ({}): {:.1f} ms; goal ({:.2f}, {:.2f}, {:.2f}) {}; {} object "
-                     "viewpoints in the local path",
-                     ex.status().replan_count, st.reason, ex.status().last_replan_ms,
-                     c->goal_m.x(), c->goal_m.y(), c->goal_m.z(),
-                     c->goal_tag ? "object " + std::to_string(*c->goal_tag)
-                                 : "frontier " + std::to_string(c->goal_frontier),
-                     extras);
+          log->debug(
+              "replan #{} ({}): {:.1f} ms; goal ({:.2f}, {:.2f}, {:.2f}) {}; {} object "
+              "viewpoints in the local path",
+              ex.status().replan_count, st.reason, ex.status().last_replan_ms, c->goal_m.x(),
+              c->goal_m.y(), c->goal_m.z(),
+              c->goal_tag ? "object " + std::to_string(*c->goal_tag)
+                          : "frontier " + std::to_string(c->goal_frontier),
+              extras);
         }
         publish_markers(*now);
         publish_objects(*now);
@@ -658,11 +663,13 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
               // the mission down but must not change it. Go on without it only once it has
               // been silent for kClipLockstepTimeout.
               const auto tnow = std::chrono::steady_clock::now();
-              if (clip_wait_since == std::chrono::steady_clock::time_point{}) clip_wait_since = tnow;
+              if (clip_wait_since == std::chrono::steady_clock::time_point{})
+                clip_wait_since = tnow;
               const auto heard = std::max(clip_wait_since, clip_heard);
               if (tnow - heard < kClipLockstepTimeout) break;
               clip_waits.reject("timeout", "no Ack / patches from " + kClipNode + " for frame " +
-                                               std::to_string(info.frame) + " and no heartbeat for " +
+                                               std::to_string(info.frame) +
+                                               " and no heartbeat for " +
                                                std::to_string(kClipLockstepTimeout.count()) +
                                                " s; going on without it");
             }

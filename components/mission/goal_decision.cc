@@ -37,8 +37,8 @@ std::string_view to_string(CycleEnd e) {
 
 std::string_view withheld_name(uint8_t code) {
   static constexpr std::string_view kNames[] = {
-      "offered",       "out of range",      "below the gate",   "too small", "crowded out",
-      "no viewpoint",  "viewpoint too far", "no line of sight", "visited",   "deferred"};
+      "offered",      "out of range",      "below the gate",   "too small", "crowded out",
+      "no viewpoint", "viewpoint too far", "no line of sight", "visited",   "deferred"};
   static_assert(std::size(kNames) == kWithheldCodeMax + 1);
   return code <= kWithheldCodeMax ? kNames[code] : "?";
 }
@@ -81,14 +81,15 @@ common::Status validate(const GoalDecision& d) {
                    std::to_string(c.withheld)};
     }
   }
-  for (const auto* list : {&d.candidates, &d.withheld}) for (const ObjectCandidate& c : *list) {
-    if (!c.position_m.allFinite() || !std::isfinite(c.similarity) ||
-        !std::isfinite(c.geometric_cost_s) || !std::isfinite(c.cost) ||
-        !std::isfinite(c.similarity_normalized) || !box_ok(c.box_min_m, c.box_max_m)) {
-      return Error{"object candidate " + std::to_string(c.instance_id) +
-                   ": non-finite values or an invalid box"};
+  for (const auto* list : {&d.candidates, &d.withheld})
+    for (const ObjectCandidate& c : *list) {
+      if (!c.position_m.allFinite() || !std::isfinite(c.similarity) ||
+          !std::isfinite(c.geometric_cost_s) || !std::isfinite(c.cost) ||
+          !std::isfinite(c.similarity_normalized) || !box_ok(c.box_min_m, c.box_max_m)) {
+        return Error{"object candidate " + std::to_string(c.instance_id) +
+                     ": non-finite values or an invalid box"};
+      }
     }
-  }
   return common::ok_status();
 }
 

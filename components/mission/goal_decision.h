@@ -34,9 +34,9 @@ std::string_view to_string(CycleEnd e);  // "goal", "finished", ...
 struct ObjectCandidate {
   uint64_t instance_id = 0;
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  // viewpoint, world ENU
-  float similarity = 0.0f;             // instance-query cosine
-  float similarity_normalized = 0.0f;  // / running max
-  Eigen::Vector3d box_min_m = Eigen::Vector3d::Zero();  // the instance's box, world ENU
+  float similarity = 0.0f;                               // instance-query cosine
+  float similarity_normalized = 0.0f;                    // / running max
+  Eigen::Vector3d box_min_m = Eigen::Vector3d::Zero();   // the instance's box, world ENU
   Eigen::Vector3d box_max_m = Eigen::Vector3d::Zero();
   double geometric_cost_s = 0.0;  // robot -> viewpoint arc of the local path, geometric
   double cost = 0.0;              // ... and as the policy costed it
@@ -51,7 +51,7 @@ inline constexpr uint8_t kWithheldCodeMax = 9;
 std::string_view withheld_name(uint8_t code);
 
 struct GoalDecision {
-  common::Time stamp;  // the replan's time
+  common::Time stamp;   // the replan's time
   uint32_t replan = 0;  // replan count of the mission, 1 = first
   std::string trigger;  // why it replanned ("first plan", "period", ...)
   CycleEnd end = CycleEnd::kGoal;
@@ -74,9 +74,9 @@ struct GoalDecision {
   Eigen::Vector3d instance_box_max_m = Eigen::Vector3d::Zero();
   bool has_zone = false;  // the first zone of the coverage path (after the robot)
   uint64_t zone_id = 0;
-  double zone_similarity = 0.0;  // its s_R (normalised; 0 = no cue)
-  uint32_t sop_frontiers = 0;    // frontier viewpoints in the local path
-  uint32_t sop_objects = 0;      // object viewpoints in the local path
+  double zone_similarity = 0.0;             // its s_R (normalised; 0 = no cue)
+  uint32_t sop_frontiers = 0;               // frontier viewpoints in the local path
+  uint32_t sop_objects = 0;                 // object viewpoints in the local path
   std::vector<ObjectCandidate> candidates;  // the object viewpoints offered this cycle
   // The strong instances (>= half the running max) that got no viewpoint, with the reason
   // (position = the instance's centroid; no costs).

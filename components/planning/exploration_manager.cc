@@ -276,8 +276,8 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
     if (f->viewpoints.empty() || is_blacklisted(*f)) continue;
     valid.push_back(f);
     const Viewpoint* best = frontiers_.best_viewpoint(*f, robot.position_m);
-    refs.push_back({static_cast<uint64_t>(f->id),
-                    best ? best->position_m : f->viewpoints.front().position_m});
+    refs.push_back(
+        {static_cast<uint64_t>(f->id), best ? best->position_m : f->viewpoints.front().position_m});
   }
   out.frontier_count = static_cast<int>(valid.size());
   if (valid.empty()) {
@@ -347,7 +347,8 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
   const int N = static_cast<int>(nodes.size());
   std::vector<std::vector<double>> node_dist(static_cast<size_t>(N));
   for (int i = 1; i < N; ++i) {
-    node_dist[static_cast<size_t>(i)] = zone_distances(adj, {{nodes[static_cast<size_t>(i)].zone, 0.0}});
+    node_dist[static_cast<size_t>(i)] =
+        zone_distances(adj, {{nodes[static_cast<size_t>(i)].zone, 0.0}});
   }
   CostMatrix geo(N, 0.0);
   for (int i = 0; i < N; ++i) {
@@ -463,8 +464,8 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
     local.resize(static_cast<size_t>(cfg.sop_max_frontiers));
   }
   const std::vector<ExtraViewpoint> extras = policy.extra_viewpoints(ctx);
-  std::vector<LocalNode> ln{{LocalNode::Kind::kRobot, kNoFrontier, -1, 0, robot.position_m,
-                             robot.yaw_rad}};
+  std::vector<LocalNode> ln{
+      {LocalNode::Kind::kRobot, kNoFrontier, -1, 0, robot.position_m, robot.yaw_rad}};
   for (const Frontier* f : local) {
     const Viewpoint vp = vp_of(f);
     auto it = owner.find(f->id);
@@ -493,8 +494,8 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
     if (oz == nullptr || oz->kind != ZoneKind::kFree || !std::isfinite(dist[a.zone])) {
       return cy.unreachable(a.position_m, target.position_m);
     }
-    double c = (a.position_m - oz->centre_m).norm() / v + dist[a.zone] +
-               offset[static_cast<size_t>(node)];
+    double c =
+        (a.position_m - oz->centre_m).norm() / v + dist[a.zone] + offset[static_cast<size_t>(node)];
     if (target.kind == CoverageNode::Kind::kUnknownZone) c *= cfg.unknown_penalty;
     return c;
   };
@@ -540,8 +541,7 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
           c = cy.unreachable(a.position_m, b.position_m);
         } else {
           c = cy.path_time(*p, a.yaw_rad, b.yaw_rad,
-                           from_robot ? std::optional<Vector3d>(robot.velocity_m_s)
-                                      : std::nullopt);
+                           from_robot ? std::optional<Vector3d>(robot.velocity_m_s) : std::nullopt);
           if (penal || (!from_robot && crosses_unknown(map, *p))) c *= cfg.unknown_penalty;
         }
       }
@@ -563,10 +563,10 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
   // The frontiers the first coverage node stands for are visited before it.
   for (int j = 1; j < first_cov; ++j) {
     const LocalNode& a = ln[static_cast<size_t>(j)];
-    const bool in_c1 = a.kind == LocalNode::Kind::kFrontier && owner.count(a.frontier) &&
-                       (c1.kind == CoverageNode::Kind::kUnknownZone
-                            ? cell_of_zone(a.zone) == cell_of_zone(c1.zone)
-                            : a.zone == c1.zone);
+    const bool in_c1 =
+        a.kind == LocalNode::Kind::kFrontier && owner.count(a.frontier) &&
+        (c1.kind == CoverageNode::Kind::kUnknownZone ? cell_of_zone(a.zone) == cell_of_zone(c1.zone)
+                                                     : a.zone == c1.zone);
     if (has_c1 && in_c1 && first_cov + 1 < n) sp.precedences.push_back({j, first_cov});
   }
   // Extra viewpoints the policy wants first precede every other node (frontiers, the other
@@ -676,8 +676,8 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
     for (size_t k = 0; k < layers[l].size(); ++k) {
       const Cand& c = layers[l][k];
       if (l == 0) {
-        best[l][k] = cy.straight_time(robot.position_m, c.p, robot.yaw_rad, c.yaw,
-                                      robot.velocity_m_s);
+        best[l][k] =
+            cy.straight_time(robot.position_m, c.p, robot.yaw_rad, c.yaw, robot.velocity_m_s);
         continue;
       }
       for (size_t q = 0; q < layers[l - 1].size(); ++q) {
@@ -744,8 +744,7 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
       if (band_lo < band_hi) c.p.z() = std::clamp(c.p.z(), band_lo, band_hi);
     }
     bool reached = false;
-    for (size_t k = 0; k < cands.size() && k < 3 && attempts < kMaxGoalAttempts && !reached;
-         ++k) {
+    for (size_t k = 0; k < cands.size() && k < 3 && attempts < kMaxGoalAttempts && !reached; ++k) {
       ++attempts;
       if (map.state_at(cands[k].p) != mapping::VoxelState::kFree) continue;
       for (double clearance : {cfg.goal_clearance_m, 0.0}) {

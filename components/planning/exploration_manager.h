@@ -1,4 +1,5 @@
-// Exploration manager: FALCON's replanning cycle (docs/falcon-reference.md §6-7, docs/exploration.md).
+// Exploration manager: FALCON's replanning cycle (docs/falcon-reference.md §6-7,
+// docs/exploration.md).
 //
 //   Result<ExplorationManager> m = ExplorationManager::create(config, map, clock);
 //   m->update_map(map);                    // after integrating depth: ESDF, frontiers,
@@ -83,7 +84,7 @@ struct ExplorationManagerConfig {
   FrontierConfig frontier;
   SpaceDecompositionConfig decomposition;
   ConnectivityGraphConfig graph;
-  PathCostConfig cost;  // used by the cycle; graph / decomposition have their own copies
+  PathCostConfig cost;          // used by the cycle; graph / decomposition have their own copies
   AtspSolverConfig atsp = [] {  // replanning: a good tour in a few ms, not the last 0.1 %
     AtspSolverConfig c;
     c.max_kicks = 300;
@@ -108,12 +109,12 @@ struct ExplorationManagerConfig {
     c.max_expansions = 150000;
     return c;
   }();
-  double goal_clearance_m = 0.4;        // ESDF along the goal path (retried without)
+  double goal_clearance_m = 0.4;  // ESDF along the goal path (retried without)
   // Flight band (goals clamped into it, goal paths bounded by it): from task-box min z + this
   double goal_min_height_m = 0.5;
   // ... to task-box max z - this (the camera sees little of the ceiling it flies under)
   double goal_ceiling_margin_m = 0.6;
-  double unknown_penalty = 2.0;         // factor on costs that involve unknown space
+  double unknown_penalty = 2.0;  // factor on costs that involve unknown space
   double robot_unknown_offset_s = 1000.0;
   double unreachable_offset_s = 1000.0;  // + distance / v_max for pairs without a path
   double far_pair_distance_m = 15.0;     // local pairs farther apart are not searched
@@ -155,11 +156,11 @@ struct CycleResult {
   FrontierId goal_frontier = kNoFrontier;
   // The goal is the policy's extra viewpoint with this tag (e.g. an object instance id).
   std::optional<uint64_t> goal_tag;
-  std::vector<Eigen::Vector3d> path;         // robot .. goal (shortened A* path)
-  std::vector<CoverageNode> coverage_path;   // ATSP order, [0] = robot
-  std::vector<LocalNode> local_path;         // SOP order, [0] = robot
-  std::vector<FrontierId> selected;          // frontiers before the first coverage node
-  std::vector<Eigen::Vector3d> refined_m;    // refined viewpoints, in order
+  std::vector<Eigen::Vector3d> path;        // robot .. goal (shortened A* path)
+  std::vector<CoverageNode> coverage_path;  // ATSP order, [0] = robot
+  std::vector<LocalNode> local_path;        // SOP order, [0] = robot
+  std::vector<FrontierId> selected;         // frontiers before the first coverage node
+  std::vector<Eigen::Vector3d> refined_m;   // refined viewpoints, in order
   // What the solvers saw (goal traces, docs/exploration.md): per node of coverage_path /
   // local_path, the geometric cost (s) and the policy's cost of the arc that enters it in that
   // order (0 for the robot at [0]).
@@ -178,12 +179,12 @@ struct CycleResult {
   bool goal_first_choice = false;
   double goal_geometric_s = 0.0;
   double goal_cost = 0.0;
-  std::vector<StageTime> timings;            // activation, coverage, local, refine, goal
+  std::vector<StageTime> timings;  // activation, coverage, local, refine, goal
   int active_zones = 0;
-  int frontier_count = 0;  // regular frontiers with a viewpoint, not blacklisted
+  int frontier_count = 0;         // regular frontiers with a viewpoint, not blacklisted
   int unplannable_frontiers = 0;  // kNoReachableGoal because every frontier is dormant or
                                   // blacklisted: how many there are
-  uint64_t searches = 0;   // A* runs in this cycle
+  uint64_t searches = 0;          // A* runs in this cycle
 };
 
 class ExplorationManager {

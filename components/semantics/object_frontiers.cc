@@ -348,11 +348,13 @@ std::optional<Vector3d> ObjectFrontiers::ring_viewpoint(const VoxelMap& map,
     top = map.origin_m().z() + (dec.cell(planning::cell_of_zone(zone)).box.max.z() + 0.5) * res;
   }
   const double lo = map.origin_m().z() + config_.ring_min_height_m;
-  const double height = std::clamp(0.5 * (inst.box_m.min.z() + inst.box_m.max.z()), lo,
-                                   std::max(lo, top));
+  const double height =
+      std::clamp(0.5 * (inst.box_m.min.z() + inst.box_m.max.z()), lo, std::max(lo, top));
   const double R = config_.ring_max_distance_m, r0 = config_.ring_min_distance_m;
-  const Vector3i vmin = map.voxel_of(Vector3d(inst.box_m.min.x() - R, inst.box_m.min.y() - R, height));
-  const Vector3i vmax = map.voxel_of(Vector3d(inst.box_m.max.x() + R, inst.box_m.max.y() + R, height));
+  const Vector3i vmin =
+      map.voxel_of(Vector3d(inst.box_m.min.x() - R, inst.box_m.min.y() - R, height));
+  const Vector3i vmax =
+      map.voxel_of(Vector3d(inst.box_m.max.x() + R, inst.box_m.max.y() + R, height));
   std::optional<Vector3d> best;
   double best_d2 = std::numeric_limits<double>::infinity();
   for (int j = vmin.y(); j <= vmax.y(); ++j) {
@@ -379,7 +381,8 @@ std::optional<Vector3d> ObjectFrontiers::ring_viewpoint(const VoxelMap& map,
   return best;
 }
 
-bool ObjectFrontiers::sees(const VoxelMap& map, const Vector3d& from_m, const ObjectInstance& inst) {
+bool ObjectFrontiers::sees(const VoxelMap& map, const Vector3d& from_m,
+                           const ObjectInstance& inst) {
   if (inst.box_m.is_empty() || !from_m.allFinite()) return false;
   const Vector3d to = from_m.cwiseMax(inst.box_m.min).cwiseMin(inst.box_m.max);
   const double len = (to - from_m).norm();

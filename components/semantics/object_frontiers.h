@@ -58,7 +58,7 @@
 namespace sage::semantics {
 
 struct ObjectFrontierConfig {
-  double r_obj_m = 5.0;                // instances within this of the zone centre
+  double r_obj_m = 5.0;  // instances within this of the zone centre
   // The paper: at least half the running max (0.5, paper_faithful()). SAGE: 0.75, a higher
   // gate for object viewpoints than for the memory (docs/sage.md, "Changes").
   double similarity_fraction = 0.75;
@@ -69,7 +69,7 @@ struct ObjectFrontierConfig {
   // ESDF a ray voxel needs (0: FREE + zone suffice). Above the trajectory collision check's
   // safety radius (0.3 m): a viewpoint closer to an obstacle has no flyable trajectory.
   double min_clearance_m = 0.35;
-  bool use_active_centre = true;       // rays from the zone's active centre when active
+  bool use_active_centre = true;  // rays from the zone's active centre when active
   // Beyond the paper (docs/sage.md, "Changes"; paper_faithful() turns them off):
   // A viewpoint is kept only when its endpoint is within this of the instance's box (so that
   // flying to it reaches the object); 0: any endpoint (the paper).
@@ -176,6 +176,7 @@ class ObjectFrontiers {
   explicit ObjectFrontiers(const ObjectFrontierConfig& config) : config_(config) {}
   bool passable(const mapping::VoxelMap& map, const planning::SpaceDecomposition& dec,
                 planning::ZoneId zone, const Eigen::Vector3i& v) const;
+
  public:
   // Whether the segment from `from_m` to the point of the instance's box nearest it crosses
   // no OCCUPIED voxel outside that box (voxel traversal at map resolution).
@@ -188,7 +189,6 @@ class ObjectFrontiers {
                                                 const ObjectInstance& instance) const;
 
  private:
-
   ObjectFrontierConfig config_;
 };
 

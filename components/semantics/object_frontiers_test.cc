@@ -388,24 +388,25 @@ TEST(ObjectFrontiers, FiltersKeepOnlyViewpointsThatReachAndSeeTheirObject) {
     World w({box});
     // Unfiltered: the endpoint stops 0.5 m short (in xy) of the centroid, x ~3.5 -> within
     // 0.3 m of the box, in sight.
-    const auto all = make().compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
-                                    Vector3d(1, 1, 1));
+    const auto all =
+        make().compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0}, Vector3d(1, 1, 1));
     ASSERT_EQ(all.size(), 1u);
     ObjectFrontierConfig c = geometric();
     c.max_box_distance_m = 1.0;
     c.require_line_of_sight = true;
-    EXPECT_EQ(make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0}, Vector3d(1, 1, 1))
+    EXPECT_EQ(make(c)
+                  .compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0}, Vector3d(1, 1, 1))
                   .size(),
               1u);
     // Tiny / once-seen: filtered.
     c.min_instance_voxels = 41;
-    EXPECT_TRUE(make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
-                                Vector3d(1, 1, 1))
+    EXPECT_TRUE(make(c)
+                    .compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0}, Vector3d(1, 1, 1))
                     .empty());
     c.min_instance_voxels = 0;
     c.min_instance_observations = 4;
-    EXPECT_TRUE(make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
-                                Vector3d(1, 1, 1))
+    EXPECT_TRUE(make(c)
+                    .compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0}, Vector3d(1, 1, 1))
                     .empty());
   }
   {
@@ -418,15 +419,15 @@ TEST(ObjectFrontiers, FiltersKeepOnlyViewpointsThatReachAndSeeTheirObject) {
     ASSERT_EQ(unfiltered.size(), 1u);
     EXPECT_FALSE(ObjectFrontiers::sees(w.map, unfiltered[0].viewpoint.position_m, inst));
     c.require_line_of_sight = true;
-    EXPECT_TRUE(make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
-                                Vector3d(1, 1, 1))
+    EXPECT_TRUE(make(c)
+                    .compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0}, Vector3d(1, 1, 1))
                     .empty());
     // The endpoint is 0.2+ m from the box (the pillar stops the ray at x ~3.5): a 0.1 m
     // distance limit drops it too.
     ObjectFrontierConfig d = geometric();
     d.max_box_distance_m = 0.1;
-    EXPECT_TRUE(make(d).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
-                                Vector3d(1, 1, 1))
+    EXPECT_TRUE(make(d)
+                    .compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0}, Vector3d(1, 1, 1))
                     .empty());
   }
 }
@@ -446,8 +447,8 @@ TEST(ObjectFrontiers, RingViewpointWhenTheRaysEndFarFromTheObject) {
   inst.box_m.max = Vector3d(4.4, 2.8, 0.8);
   const std::vector<ObjectInstance> insts = {inst};
   ObjectFrontierConfig c = geometric();
-  const auto rays = make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
-                                    Vector3d(1, 1, 1));
+  const auto rays =
+      make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0}, Vector3d(1, 1, 1));
   double ray_d = 1e9;
   for (const auto& v : rays) {
     const Vector3d q = v.viewpoint.position_m.cwiseMax(inst.box_m.min).cwiseMin(inst.box_m.max);
@@ -456,8 +457,8 @@ TEST(ObjectFrontiers, RingViewpointWhenTheRaysEndFarFromTheObject) {
   EXPECT_GT(ray_d, 1.0);  // the paper's rays stay far from it (or give nothing)
   c.ring_viewpoints = true;
   c.max_box_distance_m = 1.0;
-  const auto ring = make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
-                                    Vector3d(1, 1, 1));
+  const auto ring =
+      make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0}, Vector3d(1, 1, 1));
   ASSERT_EQ(ring.size(), 1u);
   const Vector3d p = ring[0].viewpoint.position_m;
   const Vector3d q = p.cwiseMax(inst.box_m.min).cwiseMin(inst.box_m.max);
@@ -465,8 +466,8 @@ TEST(ObjectFrontiers, RingViewpointWhenTheRaysEndFarFromTheObject) {
   EXPECT_EQ(ring[0].ray, -1);
   EXPECT_EQ(w.map.state_at(p), VoxelState::kFree);
   EXPECT_TRUE(ObjectFrontiers::sees(w.map, p, inst));
-  EXPECT_NEAR(ring[0].viewpoint.yaw_rad, std::atan2(inst.centroid_m.y() - p.y(), inst.centroid_m.x() - p.x()),
-              1e-12);
+  EXPECT_NEAR(ring[0].viewpoint.yaw_rad,
+              std::atan2(inst.centroid_m.y() - p.y(), inst.centroid_m.x() - p.x()), 1e-12);
   EXPECT_GE(p.z(), 0.6 - 0.05);  // the ring's minimum height (voxel centre)
 }
 
@@ -479,16 +480,16 @@ TEST(ObjectFrontiers, WithheldReasonsNameTheStageEachInstanceStoppedAt) {
   hidden.box_m.min = Vector3d(3.8, 2.0, 0.0);
   hidden.box_m.max = Vector3d(4.2, 3.0, 1.0);
   hidden.voxels.assign(40, 0);
-  ObjectInstance weak = instance(2, {1.0, 1.0, 1.0}, 0.5, 1.5, 0.1f);   // below 0.5 x 0.3
-  ObjectInstance tiny = instance(3, {1.0, 4.0, 1.0}, 0.5, 1.5, 0.3f);   // no voxels
-  ObjectInstance far = instance(4, {9.9, 4.9, 1.0}, 0.5, 1.5, 0.3f);    // 7.8 m away
+  ObjectInstance weak = instance(2, {1.0, 1.0, 1.0}, 0.5, 1.5, 0.1f);  // below 0.5 x 0.3
+  ObjectInstance tiny = instance(3, {1.0, 4.0, 1.0}, 0.5, 1.5, 0.3f);  // no voxels
+  ObjectInstance far = instance(4, {9.9, 4.9, 1.0}, 0.5, 1.5, 0.3f);   // 7.8 m away
   const std::vector<ObjectInstance> insts = {hidden, weak, tiny, far};
   ObjectFrontierConfig c = geometric();
   c.require_line_of_sight = true;
   c.min_instance_voxels = 10;
   std::vector<Withheld> why;
-  const auto out = make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
-                                   Vector3d(1, 1, 1), &why);
+  const auto out =
+      make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0}, Vector3d(1, 1, 1), &why);
   EXPECT_TRUE(out.empty());
   ASSERT_EQ(why.size(), 4u);
   EXPECT_EQ(why[0], Withheld::kNoLineOfSight);
@@ -496,8 +497,8 @@ TEST(ObjectFrontiers, WithheldReasonsNameTheStageEachInstanceStoppedAt) {
   EXPECT_EQ(why[2], Withheld::kTooSmall);
   EXPECT_EQ(why[3], Withheld::kOutOfRange);
   c.require_line_of_sight = false;
-  const auto offered = make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0},
-                                       Vector3d(1, 1, 1), &why);
+  const auto offered =
+      make(c).compute(insts, 0.3f, w.map, *w.dec, std::vector<ZoneId>{0}, Vector3d(1, 1, 1), &why);
   ASSERT_EQ(offered.size(), 1u);
   EXPECT_EQ(why[0], Withheld::kOffered);
   EXPECT_EQ(to_string(Withheld::kCrowded), "crowded out");

@@ -43,8 +43,8 @@ SagePolicyConfig paper_faithful(SagePolicyConfig c) {
   return c;
 }
 
-common::Result<std::unique_ptr<SagePolicy>> SagePolicy::create(
-    std::shared_ptr<SemanticField> field, const SagePolicyConfig& config) {
+common::Result<std::unique_ptr<SagePolicy>> SagePolicy::create(std::shared_ptr<SemanticField> field,
+                                                               const SagePolicyConfig& config) {
   if (!field) return common::Error{"SagePolicy: no semantic field"};
   if (common::Status s = common::validate(config); !s.ok()) return s.error();
   return std::unique_ptr<SagePolicy>(new SagePolicy(std::move(field), config));
@@ -212,7 +212,8 @@ common::Result<std::unique_ptr<planning::CostPolicy>> make_cost_policy(
   }
   if (planner == "sage" || planner == "sage-paper") {
     // sage-paper: the paper's cost exactly (object viewpoints unscaled).
-    auto p = SagePolicy::create(std::move(field), planner == "sage-paper" ? paper_faithful(sage_config) : sage_config);
+    auto p = SagePolicy::create(
+        std::move(field), planner == "sage-paper" ? paper_faithful(sage_config) : sage_config);
     if (!p.ok()) return p.error();
     return std::unique_ptr<planning::CostPolicy>(std::move(*p));
   }

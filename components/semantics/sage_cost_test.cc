@@ -261,7 +261,8 @@ TEST(SagePolicy, LocalCostsScaleFrontiersOnly) {
   auto field = std::make_shared<FakeField>();
   field->frontiers = {{1, {1.0, 1.0}}, {2, {-1.0, 0.0}}, {3, {0.5, 0.5}}};
   field->zones = {{10, 1.0}};
-  auto p = SagePolicy::create(field, paper_faithful(SagePolicyConfig{})).value();  // the paper: unscaled
+  auto p =
+      SagePolicy::create(field, paper_faithful(SagePolicyConfig{})).value();  // the paper: unscaled
   p->begin_cycle(PolicyContext{});
   const double g = 3.0;
   const auto robot = local_node(LocalNode::Kind::kRobot);
@@ -439,7 +440,8 @@ TEST(SagePolicy, SopVisitsTheSimilarFrontierFirstButLeavesObjectViewpointsUnscal
   field->frontiers = {{1, {0.0, 0.0}}, {2, {0.0, 0.0}}, {3, {1.0, 1.0}}};
   field->objects = {{Vector3d(12, 0, 1), 0.0, 9}};
   field->object_s = {{9, 1.0}};
-  auto sage = SagePolicy::create(field, paper_faithful(SagePolicyConfig{})).value();  // the paper: unscaled
+  auto sage =
+      SagePolicy::create(field, paper_faithful(SagePolicyConfig{})).value();  // the paper: unscaled
   sage->begin_cycle(PolicyContext{});
   ASSERT_EQ(sage->extra_viewpoints(PolicyContext{}).size(), 1u);
   auto solve = [&](const std::vector<LocalNode>& ln) {
@@ -516,7 +518,8 @@ TEST(SemanticsPolicy, CreateAndFactory) {
   EXPECT_FALSE(make_cost_policy("sage", nullptr).ok());
   auto bad = make_cost_policy("FALCON", field);
   ASSERT_FALSE(bad.ok());
-  EXPECT_NE(bad.error().message.find("expected sage, sage-paper, falcon or semantics"), std::string::npos);
+  EXPECT_NE(bad.error().message.find("expected sage, sage-paper, falcon or semantics"),
+            std::string::npos);
 }
 
 TEST(SemanticsPolicy, CostsAreOneMinusSimilarityAndIgnoreDistance) {

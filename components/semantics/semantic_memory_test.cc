@@ -1001,8 +1001,7 @@ TEST(SemanticMemory, RegionGateLeavesInstancesBelowTheCurrentGateOut) {
                                          fx.map, kT0)
                   .ok());
   const auto strong = make_patches(1, 1, kDim, 30, 10, {unit(kDim, 0)});
-  ASSERT_TRUE(mem.integrate_patch_voxels(strong,
-                                         pairs_for(0, fx.map, vbox({10, 2, 2}, {11, 3, 3})),
+  ASSERT_TRUE(mem.integrate_patch_voxels(strong, pairs_for(0, fx.map, vbox({10, 2, 2}, {11, 3, 3})),
                                          fx.map, kT0)
                   .ok());
   ASSERT_EQ(mem.instances().size(), 2u);
@@ -1010,14 +1009,16 @@ TEST(SemanticMemory, RegionGateLeavesInstancesBelowTheCurrentGateOut) {
   const std::vector<float> e = mem.region_embedding(c, 5.0);
   EXPECT_NEAR(e[0], 1.0, 1e-6);  // only the strong one
   EXPECT_EQ(mem.embeddings_near_segment(c, c, 0.5).size(), 0u);
-  SemanticMemory paper = make_memory(paper_faithful(SemanticMemoryConfig{}));  // region_gate_fraction 0: both pool
+  SemanticMemory paper =
+      make_memory(paper_faithful(SemanticMemoryConfig{}));  // region_gate_fraction 0: both pool
   ASSERT_TRUE(paper.set_query(unit(kDim, 0), "test-model").ok());
-  ASSERT_TRUE(paper.integrate_patch_voxels(weak, pairs_for(0, fx.map, vbox({2, 2, 2}, {3, 3, 3})),
-                                           fx.map, kT0)
+  ASSERT_TRUE(paper
+                  .integrate_patch_voxels(weak, pairs_for(0, fx.map, vbox({2, 2, 2}, {3, 3, 3})),
+                                          fx.map, kT0)
                   .ok());
-  ASSERT_TRUE(paper.integrate_patch_voxels(strong,
-                                           pairs_for(0, fx.map, vbox({10, 2, 2}, {11, 3, 3})),
-                                           fx.map, kT0)
+  ASSERT_TRUE(paper
+                  .integrate_patch_voxels(
+                      strong, pairs_for(0, fx.map, vbox({10, 2, 2}, {11, 3, 3})), fx.map, kT0)
                   .ok());
   EXPECT_LT(paper.region_embedding(c, 5.0)[0], 0.99f);
   EXPECT_EQ(paper.embeddings_near_segment(c, c, 0.5).size(), 1u);

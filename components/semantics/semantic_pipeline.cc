@@ -57,8 +57,8 @@ common::Result<std::shared_ptr<SemanticPipeline>> SemanticPipeline::create(
   if (!s.ok()) return Error{"frontier store: " + s.error().message};
   auto o = ObjectFrontiers::create(config.object_frontiers);
   if (!o.ok()) return Error{"object frontiers: " + o.error().message};
-  return std::shared_ptr<SemanticPipeline>(new SemanticPipeline(
-      config, std::move(*m), std::move(*t), std::move(*s), std::move(*o)));
+  return std::shared_ptr<SemanticPipeline>(
+      new SemanticPipeline(config, std::move(*m), std::move(*t), std::move(*s), std::move(*o)));
 }
 
 common::Status SemanticPipeline::set_query(const clip::TextEmbedding& query) {
@@ -76,8 +76,8 @@ common::Status SemanticPipeline::observe(std::shared_ptr<const clip::PatchEmbedd
   if (!patches) return Error{"no patches"};
   if (!memory_.has_query()) return Error{"no query embedding yet"};
   if (patches->model_id != memory_.model_id()) {
-    return Error{"patches of model '" + patches->model_id + "', query of '" +
-                 memory_.model_id() + "'"};
+    return Error{"patches of model '" + patches->model_id + "', query of '" + memory_.model_id() +
+                 "'"};
   }
   // Both steps validate the frame the same way (depth_frame.h); the memory first, so that a
   // rejected frame reaches neither.
@@ -155,9 +155,9 @@ std::vector<planning::ExtraViewpoint> SemanticPipeline::object_viewpoints(
   const auto& instances = memory_.instances();
   const float running_max = memory_.has_running_max() ? memory_.running_max() : 0.0f;
   std::vector<Withheld> why;
-  for (const ObjectViewpoint& ov : objects_.compute(instances, running_max, *context.map,
-                                                    *context.decomposition, context.coverage_path,
-                                                    context.robot_m, &why)) {
+  for (const ObjectViewpoint& ov :
+       objects_.compute(instances, running_max, *context.map, *context.decomposition,
+                        context.coverage_path, context.robot_m, &why)) {
     const planning::ExtraViewpoint& v = ov.viewpoint;
     if (visited_instances_.count(v.tag) != 0 || deferred.count(v.tag) != 0) continue;
     if ((v.position_m - context.robot_m).norm() < config_.object_visit_radius_m) {

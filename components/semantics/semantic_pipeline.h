@@ -15,9 +15,9 @@
 #pragma once
 
 #include <map>
-#include <set>
 #include <memory>
 #include <optional>
+#include <set>
 
 #include "components/clip/encoder.h"
 #include "components/semantics/depth_frame.h"
@@ -127,7 +127,7 @@ class SemanticPipeline final : public SemanticField {
   TemporalCache cache_;
   FrontierEmbeddingStore store_;
   ObjectFrontiers objects_;
-  std::map<planning::ZoneId, double> region_s_;           // free zones with e_R != 0
+  std::map<planning::ZoneId, double> region_s_;  // free zones with e_R != 0
   std::map<planning::FrontierId, FrontierSemantics> frontier_s_;
   std::set<uint64_t> visited_instances_;
   std::map<uint64_t, int> deferred_;  // instance -> object_viewpoints() calls left

@@ -213,9 +213,10 @@ TEST(SemanticPipeline, DeferredInstancesComeBackAfterTheirCycles) {
     return Withheld::kOffered;
   };
   const auto& inst = p->memory().instances();
-  const uint64_t best = std::max_element(inst.begin(), inst.end(), [](const auto& x, const auto& y) {
-                          return x.normalized_similarity < y.normalized_similarity;
-                        })->id;
+  const uint64_t best =
+      std::max_element(inst.begin(), inst.end(), [](const auto& x, const auto& y) {
+        return x.normalized_similarity < y.normalized_similarity;
+      })->id;
   ASSERT_TRUE(offered(best));
   p->defer_object(best, 2);
   EXPECT_FALSE(offered(best));
@@ -253,9 +254,10 @@ TEST(SemanticPipeline, InstancesWithinReachOfTheVehicleAreVisited) {
     }
   }
   auto& mem = const_cast<SemanticMemory&>(p->memory());
-  ASSERT_TRUE(mem.integrate_patch_voxels(testing::make_patches(1, 1, 8, 4, 4, {testing::unit(8, 0)}, "m"),
-                                         pairs, map, common::Time::from_seconds(1))
-                  .ok());
+  ASSERT_TRUE(
+      mem.integrate_patch_voxels(testing::make_patches(1, 1, 8, 4, 4, {testing::unit(8, 0)}, "m"),
+                                 pairs, map, common::Time::from_seconds(1))
+          .ok());
   ASSERT_EQ(p->memory().instances().size(), 1u);
   const uint64_t id = p->memory().instances()[0].id;
   p->on_vehicle_position(Eigen::Vector3d(0.5, 1.05, 0.55));  // 1.5 m from the box (x 2.0)

@@ -23,7 +23,8 @@ Checked<common::Image> from_msg(const sensor_msgs_msg_dds__Image_& m) {
   using R = Checked<common::Image>;
   const std::string_view enc = view_string(m.encoding);
   const auto encoding = common::parse_encoding(enc);
-  if (!encoding) return R::reject("unknown encoding", "unknown encoding '" + std::string(enc) + "'");
+  if (!encoding)
+    return R::reject("unknown encoding", "unknown encoding '" + std::string(enc) + "'");
   const uint32_t bpp = common::bytes_per_pixel(*encoding);
   if (m.is_bigendian && bpp / common::channels(*encoding) > 1) {
     return R::reject("big-endian", "big-endian " + std::string(enc) + " is not supported");
@@ -360,7 +361,8 @@ Checked<mission::GoalDecision> from_msg(const sage_msgs_msg_dds__GoalDecision_& 
   d.sop_objects = m.sop_objects;
   for (const auto& c : view(m.candidates)) d.candidates.push_back(candidate_of(c));
   for (const auto& c : view(m.withheld)) d.withheld.push_back(candidate_of(c));
-  if (auto s = mission::validate(d); !s.ok()) return R::reject("invalid decision", s.error().message);
+  if (auto s = mission::validate(d); !s.ok())
+    return R::reject("invalid decision", s.error().message);
   return R{std::move(d), {}};
 }
 

@@ -8,6 +8,11 @@
 #include <string>
 #include <vector>
 
+#include "sage_msgs/builtin_interfaces.h"
+#include "sage_msgs/nav_msgs.h"
+#include "sage_msgs/sage_msgs.h"
+#include "sage_msgs/sensor_msgs.h"
+
 #include "components/clip/encoder.h"
 #include "components/common/frames.h"
 #include "components/common/image.h"
@@ -15,10 +20,6 @@
 #include "components/common/time.h"
 #include "components/mission/goal_decision.h"
 #include "components/trajectory/poly_trajectory.h"
-#include "sage_msgs/builtin_interfaces.h"
-#include "sage_msgs/nav_msgs.h"
-#include "sage_msgs/sage_msgs.h"
-#include "sage_msgs/sensor_msgs.h"
 
 namespace sage::transport {
 
@@ -53,8 +54,7 @@ sensor_msgs_msg_dds__Image_ borrow_msg(const common::Image& img);
 // for latched camera info.
 sensor_msgs_msg_dds__CameraInfo_ camera_info_msg(const common::PinholeIntrinsics& K,
                                                  const std::string& frame_id,
-                                                 const std::string& model,
-                                                 common::Time stamp = {});
+                                                 const std::string& model, common::Time stamp = {});
 
 // ---- odometry ----
 // Rejects: non-finite position/velocity, NaN / non-unit quaternion (normalised

@@ -1,3 +1,5 @@
+#include "components/transport/convert.h"
+
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -6,7 +8,6 @@
 
 #include <gtest/gtest.h>
 
-#include "components/transport/convert.h"
 #include "components/transport/sequence.h"
 
 namespace sage::transport {
@@ -298,7 +299,7 @@ TEST(ConvertGoalDecision, RoundTripAndRejections) {
   EXPECT_NE(from_msg(m).rejection.detail.find("instance box"), std::string::npos);
   // A withheld instance must carry a reason.
   std::vector<sage_msgs_msg_dds__ObjectCandidate_> bad(msg.get().withheld._buffer,
-                                                      msg.get().withheld._buffer + 1);
+                                                       msg.get().withheld._buffer + 1);
   bad[0].withheld = 0;
   m = msg.get();
   borrow(m.withheld, bad.data(), bad.size());

@@ -101,9 +101,10 @@ int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& 
   // The colour camera's mount for the explorer's patch projection (its model: position and
   // pitch of a forward-looking camera, as for depth).
   if (auto T_frd_color = ext->lookup(c.body_frame, c.color_frame); !T_frd_color.ok()) {
-    log->warn("extrinsics: no colour camera '{}' ({}): the explorer takes colour and depth as "
-              "one camera",
-              c.color_frame, T_frd_color.error().message);
+    log->warn(
+        "extrinsics: no colour camera '{}' ({}): the explorer takes colour and depth as "
+        "one camera",
+        c.color_frame, T_frd_color.error().message);
   } else {
     const Eigen::Isometry3d T = T_flu_optical_from_T_frd_camera(T_frd_color.value());
     const Eigen::Vector3d z = T.linear().col(2);  // optical axis in body FLU
@@ -114,16 +115,18 @@ int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& 
     const double off_deg =
         Eigen::AngleAxisd(model.linear().transpose() * T.linear()).angle() * 180.0 / M_PI;
     const Eigen::Vector3d p = T.translation();
-    log->info("colour: camera '{}' at body FLU ({:.3f}, {:.3f}, {:.3f}) m, pitched down {:.2f} deg; "
-              "the explorer must use color_camera_same_as_depth: false, "
-              "color_camera_position_body_m: [{:.3f}, {:.3f}, {:.3f}] and "
-              "color_camera_pitch_down_deg: {:.2f}",
-              c.color_frame, p.x(), p.y(), p.z(), pitch_deg, p.x(), p.y(), p.z(), pitch_deg);
+    log->info(
+        "colour: camera '{}' at body FLU ({:.3f}, {:.3f}, {:.3f}) m, pitched down {:.2f} deg; "
+        "the explorer must use color_camera_same_as_depth: false, "
+        "color_camera_position_body_m: [{:.3f}, {:.3f}, {:.3f}] and "
+        "color_camera_pitch_down_deg: {:.2f}",
+        c.color_frame, p.x(), p.y(), p.z(), pitch_deg, p.x(), p.y(), p.z(), pitch_deg);
     if (off_deg > 2.0) {
-      log->warn("colour: the camera is {:.1f} deg (yaw {:.1f} deg) off the explorer's mount model "
-                "(a forward-looking camera with pitch only): patches will be projected that far "
-                "off",
-                off_deg, side_deg);
+      log->warn(
+          "colour: the camera is {:.1f} deg (yaw {:.1f} deg) off the explorer's mount model "
+          "(a forward-looking camera with pitch only): patches will be projected that far "
+          "off",
+          off_deg, side_deg);
     }
   }
   VioConversion vio_conv;
@@ -153,8 +156,8 @@ int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& 
       log->info("pipe '{}' ({}): type {}, server {}", pipe, role, type,
                 info->value("server_name", std::string("?")));
     } else {
-      log->warn("pipe '{}' ({}) is not available yet: {}; connecting when it appears", pipe,
-                role, info.error().message);
+      log->warn("pipe '{}' ({}) is not available yet: {}; connecting when it appears", pipe, role,
+                info.error().message);
     }
     PipeClientOptions po;
     po.mpa_root = o.mpa_root;
@@ -259,8 +262,7 @@ int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& 
     std::vector<pollfd> fds;
     for (auto& in : inputs) {
       if (in.client->poll_connect(now) && !in.was_connected) {
-        log->info("connected to '{}' as {}", in.client->options().pipe,
-                  in.client->channel_name());
+        log->info("connected to '{}' as {}", in.client->options().pipe, in.client->channel_name());
       }
       if (in.client->connected()) fds.push_back({in.client->fd(), POLLIN, 0});
     }
@@ -311,8 +313,8 @@ int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& 
           ++depth_frames;
           ++in.packets;
         }
-        const auto& st = c.depth_pipe_format == "point_cloud" ? cloud_stream.stats()
-                                                              : tof2_stream.stats();
+        const auto& st =
+            c.depth_pipe_format == "point_cloud" ? cloud_stream.stats() : tof2_stream.stats();
         report_stream_errors(st, in, depth_rejects);
       } else if (in.role == "colour") {
         auto frames = color_stream.push(in.bytes);
@@ -334,8 +336,8 @@ int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& 
             }
             color_K = K.value();
             color_info_w.write(transport::camera_info_msg(*color_K, kColorFrame, kPlumbBob));
-            log->info("colour: {}x{} px, fx {:.1f} px; every {} frame(s) sent as {}",
-                      f.meta.width, f.meta.height, color_K->fx, c.color_every_n_frames,
+            log->info("colour: {}x{} px, fx {:.1f} px; every {} frame(s) sent as {}", f.meta.width,
+                      f.meta.height, color_K->fx, c.color_every_n_frames,
                       c.color_jpeg ? "JPEG" : "rgb8");
           }
           rgb.value().frame_id = kColorFrame;
@@ -363,11 +365,12 @@ int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& 
             odoms.push_back(odometry_from_pose_vel_6dof(pk, stamp_offset));
           }
         } else {
-          for (const auto& v : vio_stream.push(in.bytes)) odoms.push_back(odometry_from_vio(v, vio_conv));
+          for (const auto& v : vio_stream.push(in.bytes))
+            odoms.push_back(odometry_from_vio(v, vio_conv));
         }
-        report_stream_errors(c.odometry_pipe_format == "pose_vel_6dof" ? pose_stream.stats()
-                                                                       : vio_stream.stats(),
-                             in, odom_rejects);
+        report_stream_errors(
+            c.odometry_pipe_format == "pose_vel_6dof" ? pose_stream.stats() : vio_stream.stats(),
+            in, odom_rejects);
         for (auto& od : odoms) {
           ++in.packets;
           if (!od.ok()) {
@@ -404,8 +407,9 @@ int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& 
         const Eigen::Vector3d hi(m.task_box_max.x, m.task_box_max.y, m.task_box_max.z);
         if (lo.allFinite() && hi.allFinite() && (lo.array() < hi.array()).all()) {
           safety.set_geofence(lo, hi);
-          log->info("geofence: task box [{:.2f}, {:.2f}, {:.2f}] - [{:.2f}, {:.2f}, {:.2f}] m + {} m",
-                    lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z(), c.geofence_margin_m);
+          log->info(
+              "geofence: task box [{:.2f}, {:.2f}, {:.2f}] - [{:.2f}, {:.2f}, {:.2f}] m + {} m",
+              lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z(), c.geofence_margin_m);
         }
       }
     });
@@ -479,9 +483,11 @@ int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& 
       std::string msg = "safety " + safety.status();
       bool all_connected = true;
       for (auto& in : inputs) {
-        const double rate = static_cast<double>(in.packets - in.packets_at_last_health) / kHealthPeriodS;
+        const double rate =
+            static_cast<double>(in.packets - in.packets_at_last_health) / kHealthPeriodS;
         in.packets_at_last_health = in.packets;
-        msg += "; " + in.client->options().pipe + (in.client->connected() ? " " : " DISCONNECTED ") +
+        msg += "; " + in.client->options().pipe +
+               (in.client->connected() ? " " : " DISCONNECTED ") +
                std::to_string(static_cast<int>(rate + 0.5)) + " Hz";
         all_connected = all_connected && in.client->connected();
       }
@@ -489,9 +495,8 @@ int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& 
              "; trajectories " + std::to_string(trajectories) + " (" +
              std::to_string(forwarder.stats().acks) + " ACK, " +
              std::to_string(forwarder.stats().nacks) + " NACK)";
-      const std::string state = forwarder.estopped() || !safety.status().starts_with("ok")
-                                    ? "error"
-                                : all_connected ? "ok"
+      const std::string state = forwarder.estopped() || !safety.status().starts_with("ok") ? "error"
+                                : all_connected                                            ? "ok"
                                                 : "degraded";
       sage_msgs_msg_dds__ComponentHealth_ h;
       std::memset(&h, 0, sizeof(h));
@@ -511,8 +516,8 @@ int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& 
       log->debug("{}", msg);
     }
   }
-  log->info("stopping: {} depth frames, {} colour frames, {} odometry, {} trajectories", depth_frames,
-            color_frames, odometry_msgs, trajectories);
+  log->info("stopping: {} depth frames, {} colour frames, {} odometry, {} trajectories",
+            depth_frames, color_frames, odometry_msgs, trajectories);
   depth_rejects.log_summary();
   color_rejects.log_summary();
   odom_rejects.log_summary();

@@ -157,10 +157,9 @@ void Simulator::sense() {
   const auto every = static_cast<uint64_t>(config_.camera_every_n_ticks);
   const auto offset = static_cast<uint64_t>(config_.color_offset_ticks);
   frame_.has_camera = frame_.tick % every == 0;
-  frame_.has_color = frame_.tick >= offset && (frame_.tick - offset) % every == 0 &&
-                     ((frame_.tick - offset) / every) %
-                             static_cast<uint64_t>(config_.color_every_n_frames) ==
-                         0;
+  frame_.has_color =
+      frame_.tick >= offset && (frame_.tick - offset) % every == 0 &&
+      ((frame_.tick - offset) / every) % static_cast<uint64_t>(config_.color_every_n_frames) == 0;
   if (!frame_.has_camera && !frame_.has_color) return;
   Eigen::Isometry3d T_world_body = Eigen::Isometry3d::Identity();
   T_world_body.linear() = s.orientation.toRotationMatrix();

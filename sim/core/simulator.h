@@ -23,9 +23,9 @@
 namespace sage::sim {
 
 struct SimConfig {
-  std::string camera_rig = "epee";      // "epee" (640x480, fx=fy=320) | "starling2"
-  double odometry_rate_hz = 30.0;       // one simulation tick per odometry message
-  int camera_every_n_ticks = 2;         // camera frames at odometry_rate / n (15 Hz)
+  std::string camera_rig = "epee";  // "epee" (640x480, fx=fy=320) | "starling2"
+  double odometry_rate_hz = 30.0;   // one simulation tick per odometry message
+  int camera_every_n_ticks = 2;     // camera frames at odometry_rate / n (15 Hz)
   // Colour (+ instance) images on every Nth camera frame only (depth on all): what a link
   // that ships every Nth colour frame gives the CLIP server (the VOXL bridge's option).
   // 1 = every camera frame; each skipped colour frame is a render and ~2 MB not sent.
@@ -35,12 +35,12 @@ struct SimConfig {
   // hi-res camera beside its ToF), its frames rendered at their own tick and pose and stamped
   // with them. Must be < camera_every_n_ticks.
   int color_offset_ticks = 0;
-  double max_mission_s = 600.0;         // the mission is cut (not completed) past this
+  double max_mission_s = 600.0;            // the mission is cut (not completed) past this
   double depth_noise_sigma_m_at_1m = 0.0;  // sigma = this * z^2, 0 = noiseless
   double depth_dropout_probability = 0.0;
   int render_threads = 2;
-  int coverage_pixel_stride = 4;        // px, ground-truth observed-volume ray stride (4 keeps 99.9 %)
-  double start_height_m = 1.2;          // m above the floor for the start pose
+  int coverage_pixel_stride = 4;  // px, ground-truth observed-volume ray stride (4 keeps 99.9 %)
+  double start_height_m = 1.2;    // m above the floor for the start pose
   VehicleConfig vehicle;
   eval::CoverageGridConfig coverage;
 };

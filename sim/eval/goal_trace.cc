@@ -130,9 +130,8 @@ void TraceRecorder::on_objects(common::Time stamp, std::span<const FoundObject> 
   }
 }
 
-void TraceRecorder::on_color_frame(common::Time stamp, const uint8_t* data, int width,
-                                   int height, size_t step_bytes,
-                                   const Eigen::Vector3d& camera_position_m) {
+void TraceRecorder::on_color_frame(common::Time stamp, const uint8_t* data, int width, int height,
+                                   size_t step_bytes, const Eigen::Vector3d& camera_position_m) {
   if (data == nullptr || targets_.empty() || width <= 0 || height <= 0) return;
   std::fill(pixel_counts_.begin(), pixel_counts_.end(), 0);
   std::unordered_map<int32_t, size_t> index;
@@ -250,9 +249,11 @@ T1stBreakdown breakdown(const GoalTrace& t, double threshold_m) {
       // The furthest a target's instance got this cycle (one count per cycle).
       int best = -1;
       for (size_t k = 0; k < d.withheld_matches.size() && k < d.decision.withheld.size(); ++k) {
-        if (d.withheld_matches[k].target) best = std::max<int>(best, d.decision.withheld[k].withheld);
+        if (d.withheld_matches[k].target)
+          best = std::max<int>(best, d.decision.withheld[k].withheld);
       }
-      if (best > 0) ++b.target_withheld[std::string(mission::withheld_name(static_cast<uint8_t>(best)))];
+      if (best > 0)
+        ++b.target_withheld[std::string(mission::withheld_name(static_cast<uint8_t>(best)))];
     }
   }
   return b;
@@ -426,14 +427,14 @@ common::Result<GoalTrace> parse_goal_trace(std::string_view text) {
       mission::GoalDecision& d = td.decision;
       d.replan = e.at("replan").get<uint32_t>();
       d.trigger = e.at("trigger").get<std::string>();
-      d.end = parse_enum<CycleEnd>(e.at("end").get<std::string>(),
-                                   {CycleEnd::kGoal, CycleEnd::kFinished, CycleEnd::kNoReachableGoal,
-                                    CycleEnd::kTrajectoryFailed, CycleEnd::kLookAround,
-                                    CycleEnd::kError},
-                                   "end");
-      d.kind = parse_enum<GoalKind>(e.at("kind").get<std::string>(),
-                                    {GoalKind::kNone, GoalKind::kFrontier, GoalKind::kObject},
-                                    "kind");
+      d.end = parse_enum<CycleEnd>(
+          e.at("end").get<std::string>(),
+          {CycleEnd::kGoal, CycleEnd::kFinished, CycleEnd::kNoReachableGoal,
+           CycleEnd::kTrajectoryFailed, CycleEnd::kLookAround, CycleEnd::kError},
+          "end");
+      d.kind =
+          parse_enum<GoalKind>(e.at("kind").get<std::string>(),
+                               {GoalKind::kNone, GoalKind::kFrontier, GoalKind::kObject}, "kind");
       d.frontier_id = e.at("frontier_id").get<uint64_t>();
       d.instance_id = e.at("instance_id").get<uint64_t>();
       d.start_m = get_vec(e, "start_m");
@@ -477,7 +478,8 @@ common::Result<GoalTrace> parse_goal_trace(std::string_view text) {
           for (uint8_t code = 1; code <= mission::kWithheldCodeMax; ++code) {
             if (mission::withheld_name(code) == reason) oc.withheld = code;
           }
-          if (oc.withheld == 0) throw std::runtime_error("unknown withheld reason '" + reason + "'");
+          if (oc.withheld == 0)
+            throw std::runtime_error("unknown withheld reason '" + reason + "'");
           oc.position_m = get_vec(c, "position_m");
           oc.similarity = c.at("similarity").get<float>();
           oc.similarity_normalized = c.at("similarity_normalized").get<float>();
@@ -567,9 +569,9 @@ std::string explain(const GoalTrace& t) {
     os << "\n";
     for (const TargetTimeline& tl : t.targets) {
       os << "| " << tl.category << " #" << tl.instance_id << " | "
-         << (tl.first_visible_s ? fixed(*tl.first_visible_s, 1) + " at " +
-                                      fixed(tl.first_visible_distance_m, 1)
-                                : "--")
+         << (tl.first_visible_s
+                 ? fixed(*tl.first_visible_s, 1) + " at " + fixed(tl.first_visible_distance_m, 1)
+                 : "--")
          << " | " << opt_s(tl.first_in_memory_s) << " | " << opt_s(tl.first_candidate_s) << " | "
          << opt_s(tl.first_goal_s) << " |";
       for (const auto& r : tl.reach_s) os << " " << opt_s(r) << " |";
@@ -579,9 +581,9 @@ std::string explain(const GoalTrace& t) {
   }
   if (t.thresholds_m.empty()) return os.str();
   const T1stBreakdown b = breakdown(t, t.thresholds_m.front());
-  os << "Before " << (b.t_first_s ? "the first reach at " + threshold_key(b.threshold_m) + " m ("
-                                        : "the end (nothing reached within " +
-                                              threshold_key(b.threshold_m) + " m, ")
+  os << "Before "
+     << (b.t_first_s ? "the first reach at " + threshold_key(b.threshold_m) + " m ("
+                     : "the end (nothing reached within " + threshold_key(b.threshold_m) + " m, ")
      << fixed(b.horizon_s, 1) << " s): frontiers " << fixed(b.frontier_s, 1) << " s ("
      << b.frontier_goals << " goals), object viewpoints on targets " << fixed(b.object_target_s, 1)
      << " s (" << b.object_goals_target << "), on other objects " << fixed(b.object_other_s, 1)
@@ -589,7 +591,8 @@ std::string explain(const GoalTrace& t) {
      << " such goals), idle / retries " << fixed(b.idle_s, 1) << " s; a target's viewpoint was "
      << "offered but not chosen in " << b.target_offered_not_chosen << " cycles.\n\n";
   os << "| t (s) | End | Goal | Ground truth | Path (m) | Arc geo -> policy | s_F / c_F or sim. | "
-        "s_R | Offered (on target) | Cheapest target offer: geo -> policy (sim.) | Target withheld |\n"
+        "s_R | Offered (on target) | Cheapest target offer: geo -> policy (sim.) | Target withheld "
+        "|\n"
         "|---:|---|---|---|---:|---|---|---:|---|---|---|\n";
   for (const TraceDecision& td : t.decisions) {
     if (td.t_s > b.horizon_s) break;
@@ -617,8 +620,8 @@ std::string explain(const GoalTrace& t) {
        << (d.kind == mission::GoalKind::kObject ? gt_name(td.goal_match) : "") << " | "
        << fixed(d.path_length_m, 1) << " | " << fixed(d.geometric_cost_s, 1) << " -> "
        << fixed(d.cost, 1) << " | " << terms << " | "
-       << (d.has_zone ? fixed(d.zone_similarity, 2) : "--") << " | " << d.candidates.size()
-       << " (" << on_target << ") | "
+       << (d.has_zone ? fixed(d.zone_similarity, 2) : "--") << " | " << d.candidates.size() << " ("
+       << on_target << ") | "
        << (best ? fixed(best->geometric_cost_s, 1) + " -> " + fixed(best->cost, 1) + " (" +
                       fixed(best->similarity_normalized, 2) + ")"
                 : "")
@@ -641,7 +644,8 @@ std::string breakdown_table(std::span<const GoalTrace> traces, double threshold_
   std::ostringstream os;
   const std::string k = threshold_key(threshold_m);
   os << "| Map | Query | Method | Trial | T_1st cens. " << k
-     << " m (s) | Visible | In memory | Offered | Goal | Frontier (s) | Target obj. (s) | Other obj. "
+     << " m (s) | Visible | In memory | Offered | Goal | Frontier (s) | Target obj. (s) | Other "
+        "obj. "
         "(s) | No obj. (s) | Idle (s) | Non-target obj. goals | Target offered, not chosen | "
         "Target withheld (cycles, main reason) |\n"
         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
@@ -682,10 +686,10 @@ std::string breakdown_table(std::span<const GoalTrace> traces, double threshold_
   for (const std::string& p : order) {
     const Acc& a = acc[p];
     const double n = a.n;
-    os << "| **mean** | | " << p << " | " << a.n << " | " << fixed(a.t / n, 1)
-       << " | | | | | " << fixed(a.fr / n, 1) << " | " << fixed(a.tg / n, 1) << " | "
-       << fixed(a.ot / n, 1) << " | " << fixed(a.no / n, 1) << " | " << fixed(a.id / n, 1) << " | "
-       << fixed(a.goals / n, 1) << " | " << fixed(a.offered / n, 1) << " | |\n";
+    os << "| **mean** | | " << p << " | " << a.n << " | " << fixed(a.t / n, 1) << " | | | | | "
+       << fixed(a.fr / n, 1) << " | " << fixed(a.tg / n, 1) << " | " << fixed(a.ot / n, 1) << " | "
+       << fixed(a.no / n, 1) << " | " << fixed(a.id / n, 1) << " | " << fixed(a.goals / n, 1)
+       << " | " << fixed(a.offered / n, 1) << " | |\n";
   }
   return os.str();
 }

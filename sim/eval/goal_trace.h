@@ -46,7 +46,7 @@ using GtMatch = FoundMatch;
 struct TraceDecision {
   double t_s = 0.0;  // decision.stamp, s from the mission start
   mission::GoalDecision decision;
-  GtMatch goal_match;                   // object goals
+  GtMatch goal_match;                      // object goals
   std::vector<GtMatch> candidate_matches;  // same order as decision.candidates
   std::vector<GtMatch> withheld_matches;   // same order as decision.withheld
 };
@@ -54,8 +54,8 @@ struct TraceDecision {
 struct TargetTimeline {
   int32_t instance_id = 0;
   std::string category;
-  std::optional<double> first_visible_s;    // s from mission start
-  double first_visible_distance_m = 0.0;    // camera to the object's box then
+  std::optional<double> first_visible_s;  // s from mission start
+  double first_visible_distance_m = 0.0;  // camera to the object's box then
   std::optional<double> first_in_memory_s;
   std::optional<double> first_candidate_s;
   std::optional<double> first_goal_s;

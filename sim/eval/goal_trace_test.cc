@@ -92,15 +92,16 @@ TEST(GoalTrace, RecordsMatchesTimelineAndBreaksDownTheTimeBeforeTheFirstReach) {
 
   // 0.5 s: frontier; 4 s: object goal on the sofa while the chair is offered; 9 s: the chair.
   mission::GoalDecision first = frontier_goal(0.5, 11);
-  mission::ObjectCandidate crowded{1, {4.2, 1.2, 0.4}, 0.2f, 0.7f, on_chair.box_min_m,
-                                   on_chair.box_max_m};
+  mission::ObjectCandidate crowded{1,    {4.2, 1.2, 0.4},    0.2f,
+                                   0.7f, on_chair.box_min_m, on_chair.box_max_m};
   crowded.withheld = 4;  // crowded out
   first.withheld.push_back(crowded);
   rec.on_decision(first);
-  mission::GoalDecision sofa_goal =
-      object_goal(4.0, 2, on_sofa.box_min_m, on_sofa.box_max_m);
-  sofa_goal.candidates.push_back({2, {2, 2.5, 1}, 0.2f, 0.95f, on_sofa.box_min_m, on_sofa.box_max_m});
-  sofa_goal.candidates.push_back({1, {3, 1.25, 1}, 0.2f, 0.8f, on_chair.box_min_m, on_chair.box_max_m});
+  mission::GoalDecision sofa_goal = object_goal(4.0, 2, on_sofa.box_min_m, on_sofa.box_max_m);
+  sofa_goal.candidates.push_back(
+      {2, {2, 2.5, 1}, 0.2f, 0.95f, on_sofa.box_min_m, on_sofa.box_max_m});
+  sofa_goal.candidates.push_back(
+      {1, {3, 1.25, 1}, 0.2f, 0.8f, on_chair.box_min_m, on_chair.box_max_m});
   rec.on_decision(sofa_goal);
   mission::GoalDecision retry = frontier_goal(8.0, 0);
   retry.end = mission::CycleEnd::kTrajectoryFailed;
@@ -126,10 +127,10 @@ TEST(GoalTrace, RecordsMatchesTimelineAndBreaksDownTheTimeBeforeTheFirstReach) {
 
   const T1stBreakdown b = breakdown(t, 1.0);
   EXPECT_NEAR(b.horizon_s, 12.0, 1e-6);
-  EXPECT_NEAR(b.idle_s, 0.5 + 1.0, 1e-6);       // before the first decision + the retry
-  EXPECT_NEAR(b.frontier_s, 3.5, 1e-6);         // 0.5 .. 4
-  EXPECT_NEAR(b.object_other_s, 4.0, 1e-6);     // the sofa, 4 .. 8
-  EXPECT_NEAR(b.object_target_s, 3.0, 1e-6);    // 9 .. 12
+  EXPECT_NEAR(b.idle_s, 0.5 + 1.0, 1e-6);     // before the first decision + the retry
+  EXPECT_NEAR(b.frontier_s, 3.5, 1e-6);       // 0.5 .. 4
+  EXPECT_NEAR(b.object_other_s, 4.0, 1e-6);   // the sofa, 4 .. 8
+  EXPECT_NEAR(b.object_target_s, 3.0, 1e-6);  // 9 .. 12
   EXPECT_EQ(b.object_goals_other, 1);
   EXPECT_EQ(b.object_goals_target, 1);
   EXPECT_EQ(b.target_offered_not_chosen, 1);
@@ -166,8 +167,8 @@ TEST(GoalTrace, NeverReachedCoversTheWholeMission) {
   MissionInputs in;
   in.trajectory = {{Time::from_seconds(10), {0, 5, 1}}, {Time::from_seconds(30), {0, 6, 1}}};
   in.targets = targets;
-  const GoalTrace t = rec.finish({"hand", "chair", "falcon", 1, 8},
-                                 compute_mission_metrics(in).value());
+  const GoalTrace t =
+      rec.finish({"hand", "chair", "falcon", 1, 8}, compute_mission_metrics(in).value());
   const T1stBreakdown b = breakdown(t, 1.0);
   EXPECT_FALSE(b.t_first_s.has_value());
   EXPECT_NEAR(b.horizon_s, 20.0, 1e-9);

@@ -95,13 +95,13 @@ struct MissionInputs {
   std::vector<TargetObject> targets;  // relevant instances for the query
   std::optional<common::Time> end;    // mission end (default: last trajectory sample)
   int32_t collisions = 0;
-  bool completed = false;         // the planner reported exploration finished
-  double wall_s = 0.0;            // wall-clock seconds the run took
-  double explored_m3 = 0.0;       // the planner's explored (known) volume
-  double explored_gt_m3 = 0.0;    // ObservedVolume::explored_gt_m3()
-  double reachable_m3 = 0.0;      // GroundTruthGrid::reachable_m3()
+  bool completed = false;          // the planner reported exploration finished
+  double wall_s = 0.0;             // wall-clock seconds the run took
+  double explored_m3 = 0.0;        // the planner's explored (known) volume
+  double explored_gt_m3 = 0.0;     // ObservedVolume::explored_gt_m3()
+  double reachable_m3 = 0.0;       // GroundTruthGrid::reachable_m3()
   double reachable_covered = 0.0;  // ObservedVolume::reachable_fraction(), 0..1
-  std::vector<double> replan_ms;  // planner replanning times
+  std::vector<double> replan_ms;   // planner replanning times
   // CLIP patch grids the planner fused / refused (its last MissionStatus_; 0 for falcon).
   int64_t patches_fused = 0, patches_rejected = 0;
 };
@@ -115,7 +115,7 @@ struct MissionMetrics {
   double explored_m3 = 0.0;
   double explored_gt_m3 = 0.0;
   double reachable_m3 = 0.0;
-  double reachable_covered = 0.0;  // observed fraction of the reachable volume
+  double reachable_covered = 0.0;            // observed fraction of the reachable volume
   int32_t total = 0;                         // relevant instances
   std::vector<ThresholdMetrics> thresholds;  // config order
   SampleStats replan_ms;

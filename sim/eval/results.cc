@@ -1,7 +1,5 @@
 #include "sim/eval/results.h"
 
-#include "sim/eval/paired.h"
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -12,6 +10,8 @@
 #include <set>
 #include <sstream>
 #include <tuple>
+
+#include "sim/eval/paired.h"
 
 namespace sage::sim::eval {
 namespace {
@@ -175,9 +175,9 @@ std::vector<SummaryRow> summarize(const std::vector<RunResult>& runs,
       row.explored_gt_m3 += r->explored_gt_m3 / n;
       row.reachable_m3 += r->reachable_m3 / n;
       row.reachable_covered += r->reachable_covered / n;
-      row.min_reachable_covered = r == g.front() ? r->reachable_covered
-                                                 : std::min(row.min_reachable_covered,
-                                                            r->reachable_covered);
+      row.min_reachable_covered = r == g.front()
+                                      ? r->reachable_covered
+                                      : std::min(row.min_reachable_covered, r->reachable_covered);
       if (r->replan_ms.p95) {
         row.replan_p95_ms = std::max(row.replan_p95_ms.value_or(0.0), *r->replan_ms.p95);
       }
@@ -412,8 +412,8 @@ common::Status write_results_json(const std::string& path, const std::vector<Run
 
 std::string scene_label(const std::string& spec) {
   if (spec.rfind("procthor:", 0) != 0) return spec;
-  std::string file = spec.substr(9, spec.find(',') == std::string::npos ? std::string::npos
-                                                                         : spec.find(',') - 9);
+  std::string file =
+      spec.substr(9, spec.find(',') == std::string::npos ? std::string::npos : spec.find(',') - 9);
   if (auto slash = file.rfind('/'); slash != std::string::npos) file = file.substr(slash + 1);
   if (file.size() > 5 && file.compare(file.size() - 5, 5, ".json") == 0) {
     file.resize(file.size() - 5);
@@ -461,7 +461,7 @@ std::string markdown_table(const std::vector<SummaryRow>& rows) {
       // Every run within the threshold at start: "--" (the paper's mark); else the runs that
       // did not start within it.
       const bool all_at_start = t->at_start_n > 0 && t->at_start_n == r.runs;
-      const std::string t_first = all_at_start  ? "--"
+      const std::string t_first = all_at_start   ? "--"
                                   : t->t_first_s ? fixed(*t->t_first_s, 2)
                                                  : "n/a";
       const std::string cens = all_at_start ? "--"
@@ -479,13 +479,15 @@ std::string markdown_table(const std::vector<SummaryRow>& rows) {
 std::string coverage_table(const std::vector<SummaryRow>& rows) {
   std::ostringstream os;
   os << "| Map | Query | Method | Runs | Done | Coll. | Cov. (%) | Cov. min (%) | Replan p95 (ms) "
-        "| Replan max (ms) | Patches fused (%) |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+        "| Replan max (ms) | Patches fused (%) "
+        "|\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   const auto opt = [](const std::optional<double>& v) { return v ? fixed(*v, 1) : "--"; };
   for (const SummaryRow& r : rows) {
-    os << "| " << scene_label(r.scene) << " | " << r.query << " | " << r.planner << " | " << r.runs << " | "
-       << r.completed << " | " << fixed(r.collisions, 1) << " | "
-       << fixed(100.0 * r.reachable_covered, 1) << " | " << fixed(100.0 * r.min_reachable_covered, 1)
-       << " | " << opt(r.replan_p95_ms) << " | " << opt(r.replan_max_ms) << " | "
+    os << "| " << scene_label(r.scene) << " | " << r.query << " | " << r.planner << " | " << r.runs
+       << " | " << r.completed << " | " << fixed(r.collisions, 1) << " | "
+       << fixed(100.0 * r.reachable_covered, 1) << " | "
+       << fixed(100.0 * r.min_reachable_covered, 1) << " | " << opt(r.replan_p95_ms) << " | "
+       << opt(r.replan_max_ms) << " | "
        << (r.patches_fused + r.patches_rejected > 0
                ? fixed(100.0 * static_cast<double>(r.patches_fused) /
                            static_cast<double>(r.patches_fused + r.patches_rejected),
@@ -534,8 +536,8 @@ std::string pairwise_table(const std::vector<SummaryRow>& rows, const std::strin
     std::string str() const { return std::to_string(wins) + "/" + std::to_string(decided); }
   };
   std::ostringstream os;
-  os << "| Thr. | Baseline | Pairs | T_1st cens. (wins) | All (wins) | R/T (wins) | Dur. " << planner
-     << "/base | Path " << planner << "/base | Vol. " << planner << "/base |\n"
+  os << "| Thr. | Baseline | Pairs | T_1st cens. (wins) | All (wins) | R/T (wins) | Dur. "
+     << planner << "/base | Path " << planner << "/base | Vol. " << planner << "/base |\n"
      << "|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
   for (double thr : thresholds) {
     for (const std::string& b : baselines) {
@@ -563,8 +565,9 @@ std::string pairwise_table(const std::vector<SummaryRow>& rows, const std::strin
       }
       os << "| " << threshold_key(thr) << " m | " << b << " | " << pairs << " | " << t1.str()
          << " | " << all.str() << " | " << rt.str() << " | "
-         << (pairs ? fixed(dur / pairs, 2) : "--") << " | " << (pairs ? fixed(path / pairs, 2) : "--")
-         << " | " << (pairs ? fixed(vol / pairs, 2) : "--") << " |\n";
+         << (pairs ? fixed(dur / pairs, 2) : "--") << " | "
+         << (pairs ? fixed(path / pairs, 2) : "--") << " | "
+         << (pairs ? fixed(vol / pairs, 2) : "--") << " |\n";
     }
   }
   return os.str();

@@ -12,11 +12,11 @@
 //              "patches_fused": n, "patches_rejected": n (optional when parsing: 0)}],
 //    "summary": [{"scene", "query", "planner", "runs", "completed", "collisions",
 //                 "duration_s", "path_m", "explored_m3", "explored_gt_m3", "reachable_m3",
-//                 "reachable_covered", "min_reachable_covered", "wall_s", "t_first_s": {..: mean|null}, "t_first_n": {..: runs with a
-//                 value}, "t_first_at_start": {..: runs within the threshold at start},
-//                 "t_first_censored_median_s": {..: x|null}, "t_first_censored_n": {..: n},
-//                 "reached": {..: mean}, "total": mean, "p_over_pf": x|null,
-//                 "all": {..: trials with every relevant instance reached}}],
+//                 "reachable_covered", "min_reachable_covered", "wall_s", "t_first_s": {..:
+//                 mean|null}, "t_first_n": {..: runs with a value}, "t_first_at_start": {..: runs
+//                 within the threshold at start}, "t_first_censored_median_s": {..: x|null},
+//                 "t_first_censored_n": {..: n}, "reached": {..: mean}, "total": mean, "p_over_pf":
+//                 x|null, "all": {..: trials with every relevant instance reached}}],
 //    "paired": [paired.h to_json(PairedComparison) ...]}
 // t_first_s (summary): mean over the runs that reached a target, at-start runs left out.
 // Determinism: every real is rounded to 1e-3 before serialisation (printed as the shortest
@@ -90,9 +90,9 @@ struct SummaryRow {
   double collisions = 0.0;  // mean
   double duration_s = 0.0, path_m = 0.0, explored_m3 = 0.0, explored_gt_m3 = 0.0;
   double reachable_m3 = 0.0, reachable_covered = 0.0, wall_s = 0.0;  // means
-  double min_reachable_covered = 0.0;  // worst run
-  int64_t patches_fused = 0, patches_rejected = 0;  // sums over the runs
-  std::optional<double> replan_p95_ms, replan_max_ms;  // worst run
+  double min_reachable_covered = 0.0;                                // worst run
+  int64_t patches_fused = 0, patches_rejected = 0;                   // sums over the runs
+  std::optional<double> replan_p95_ms, replan_max_ms;                // worst run
   std::vector<ThresholdSummary> thresholds;
   double total = 0.0;  // mean
   // Mean path / the reference planner's mean path on the same scene: its group with the same
@@ -149,6 +149,7 @@ std::string coverage_table(const std::vector<SummaryRow>& rows);
 // with a tie or no value on either side are left out), then the mean over the pairs of
 // planner / baseline for Dur., Path and Vol. Planner names compare case-insensitively; an
 // empty string when the planner or every baseline has no rows.
-std::string pairwise_table(const std::vector<SummaryRow>& rows, const std::string& planner = "sage");
+std::string pairwise_table(const std::vector<SummaryRow>& rows,
+                           const std::string& planner = "sage");
 
 }  // namespace sage::sim::eval

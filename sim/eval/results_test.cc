@@ -79,21 +79,37 @@ TEST(EvalResultsJson, ShapeAndKeyOrder) {
   const auto& r = doc["runs"][0];
   std::vector<std::string> keys;
   for (auto it = r.begin(); it != r.end(); ++it) keys.push_back(it.key());
-  EXPECT_EQ(keys, (std::vector<std::string>{
-                      "scene", "query", "planner", "trial", "seed", "completed", "collisions",
-                      "duration_s", "path_m", "explored_m3", "explored_gt_m3", "reachable_m3",
-                      "reachable_covered", "wall_s", "t_first_s", "t_first_at_start", "reached", "total", "replan_ms",
-                      "patches_fused", "patches_rejected"}));
+  EXPECT_EQ(keys, (std::vector<std::string>{"scene",
+                                            "query",
+                                            "planner",
+                                            "trial",
+                                            "seed",
+                                            "completed",
+                                            "collisions",
+                                            "duration_s",
+                                            "path_m",
+                                            "explored_m3",
+                                            "explored_gt_m3",
+                                            "reachable_m3",
+                                            "reachable_covered",
+                                            "wall_s",
+                                            "t_first_s",
+                                            "t_first_at_start",
+                                            "reached",
+                                            "total",
+                                            "replan_ms",
+                                            "patches_fused",
+                                            "patches_rejected"}));
   EXPECT_EQ(r["t_first_s"]["1.0"], 5.0);
   EXPECT_EQ(r["t_first_s"]["1.5"], 3.0);
   EXPECT_EQ(r["reached"]["1.0"], 11);
   EXPECT_TRUE(doc["runs"][5]["t_first_s"]["1.0"].is_null());
   EXPECT_EQ(r["replan_ms"]["mean"], 12.346);  // rounded to 1e-3
   const auto& s = doc["summary"][0];
-  for (const char* k : {"scene", "query", "planner", "runs", "duration_s", "path_m", "explored_m3",
-                        "explored_gt_m3", "reachable_m3", "reachable_covered",
-                        "min_reachable_covered", "t_first_s", "t_first_n", "reached",
-                        "total", "p_over_pf", "all"}) {
+  for (const char* k :
+       {"scene", "query", "planner", "runs", "duration_s", "path_m", "explored_m3",
+        "explored_gt_m3", "reachable_m3", "reachable_covered", "min_reachable_covered", "t_first_s",
+        "t_first_n", "reached", "total", "p_over_pf", "all"}) {
     EXPECT_TRUE(s.contains(k)) << k;
   }
   EXPECT_EQ(s["all"]["1.0"], 1);
@@ -194,8 +210,7 @@ TEST(EvalPairwiseTable, WinCountsAndMeanRatios) {
       run("map1", "chair", "falcon", 0, 70.0, 6, 9, 11),
       run("map1", "chair", "falcon", 1, 80.0, 7, 9, 11),
       // map1 bed: SAGE path 60, FALCON 50; R/T 4 vs 4 at 1 m (tie: left out).
-      run("map1", "bed", "sage", 0, 60.0, 4, 4, 4),
-      run("map1", "bed", "falcon", 0, 50.0, 4, 3, 4)};
+      run("map1", "bed", "sage", 0, 60.0, 4, 4, 4), run("map1", "bed", "falcon", 0, 50.0, 4, 3, 4)};
   const std::string t = pairwise_table(summarize(runs), "sage");
   // 1 m: T_1st sage 5.5 vs falcon 5.5 on chair (tie), 5 vs 5 on bed (tie): 0/0 decided.
   // All: chair 1 vs 0 (win), bed 1 vs 1 (tie) -> 1/1. R/T: chair 9.5 vs 6.5 (win), bed tie

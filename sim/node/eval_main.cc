@@ -7,14 +7,14 @@
 
 #include <atomic>
 #include <chrono>
-#include <map>
-#include <mutex>
-#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
+#include <mutex>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "components/common/args.h"
@@ -121,8 +121,8 @@ std::vector<std::string> planner_args(const std::string& planner, const std::str
   char box[256];
   std::snprintf(box, sizeof(box), "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f", b.min.x(), b.min.y(), b.min.z(),
                 b.max.x(), b.max.y(), b.max.z());
-  std::vector<std::string> a{"--start", "--box", box,  "--planner", planner,
-                             "--query", query,   "--id", name, "--exit-when-done"};
+  std::vector<std::string> a{"--start", "--box", box,    "--planner", planner,
+                             "--query", query,   "--id", name,        "--exit-when-done"};
   if (lockstep) a.push_back("--lockstep");
   return a;
 }
@@ -192,7 +192,8 @@ int main(int argc, char** argv) {
         explorer_config = std::filesystem::absolute(explorer_config).string();
       } else if (a.is("--color-every-n")) {
         color_every_n = a.value();
-        if (std::stoi(color_every_n) < 1) throw std::invalid_argument("--color-every-n must be >= 1");
+        if (std::stoi(color_every_n) < 1)
+          throw std::invalid_argument("--color-every-n must be >= 1");
       } else if (a.is("--oracle-profile")) {
         oracle_profile = a.value();
         if (oracle_profile != "default" && oracle_profile != "pessimistic") {
@@ -255,7 +256,8 @@ int main(int argc, char** argv) {
       if (std::ifstream in(marker); in) std::getline(in, stored);
       if (!stored.empty() && stored != mode) {
         throw std::invalid_argument(run_dir.string() + " holds runs flown with '" + stored +
-                                    "', not '" + mode + "' (oracle profile, real time): use another --out");
+                                    "', not '" + mode +
+                                    "' (oracle profile, real time): use another --out");
       }
       std::ofstream(marker) << mode << "\n";
     }
@@ -286,9 +288,10 @@ int main(int argc, char** argv) {
       }
     }
     const int total = static_cast<int>(jobs.size());
-    log->info("{} missions ({} scenes, {} queries, {} planners, {} trials; falcon / scripted "
-              "reused across queries), {} at a time",
-              total, scenes.size(), queries.size(), planners.size(), trials, jobs_n);
+    log->info(
+        "{} missions ({} scenes, {} queries, {} planners, {} trials; falcon / scripted "
+        "reused across queries), {} at a time",
+        total, scenes.size(), queries.size(), planners.size(), trials, jobs_n);
     std::vector<std::vector<sim::eval::RunResult>> job_runs(jobs.size());
     std::vector<std::string> job_errors(jobs.size());
     std::mutex mu;
@@ -323,11 +326,16 @@ int main(int argc, char** argv) {
       const auto pp = *planner_process(spec.name);
       testing::ProcessGroup group(testing::DdsTestEnv::make_private("eval_" + j.name));
       std::vector<std::string> sim_args{
-          "--scene", j.scene, "--query", j.query, "--planner", j.planner,
-          "--trial", std::to_string(j.trial), "--seed", std::to_string(s),
-          "--max-mission-s", max_mission_s, "--color-every-n", color_every_n,
-          "--result-out", result_file.string(), "--picture", picture.string(),
-          "--trace-out", (pictures / (j.name + "_trace.json")).string()};
+          "--scene",         j.scene,
+          "--query",         j.query,
+          "--planner",       j.planner,
+          "--trial",         std::to_string(j.trial),
+          "--seed",          std::to_string(s),
+          "--max-mission-s", max_mission_s,
+          "--color-every-n", color_every_n,
+          "--result-out",    result_file.string(),
+          "--picture",       picture.string(),
+          "--trace-out",     (pictures / (j.name + "_trace.json")).string()};
       if (realtime) {
         sim_args.insert(sim_args.end(), {"--realtime-factor", "1"});
       } else {
@@ -372,18 +380,21 @@ int main(int argc, char** argv) {
       if (!realtime) planp = &group.start(bin + "/" + pp.binary, pargs);
       auto& plan = *planp;
       const auto t0 = std::chrono::steady_clock::now();
-      auto r = simp.wait(std::chrono::seconds(static_cast<int>(std::stod(max_mission_s)) * 3 + 120));
+      auto r =
+          simp.wait(std::chrono::seconds(static_cast<int>(std::stod(max_mission_s)) * 3 + 120));
       plan.terminate();
       {
         // Every process's log beside the mission's pictures (what went wrong, afterwards).
         std::ofstream lf(pictures / (j.name + ".log"));
-        lf << "== sage-sim\n" << simp.stderr_text() << "\n== " << pp.binary << "\n"
+        lf << "== sage-sim\n"
+           << simp.stderr_text() << "\n== " << pp.binary << "\n"
            << plan.stderr_text() << "\n";
         if (clip_proc != nullptr) lf << "== sage-clip-server\n" << clip_proc->stderr_text() << "\n";
       }
       if (!r || r->exit_code != 0) {
-        job_errors[ji] = j.name + ": sage-sim failed (exit " + std::to_string(r ? r->exit_code : -1) +
-                         "):\n" + simp.stderr_text() + "\n" + pp.binary + ":\n" + plan.stderr_text();
+        job_errors[ji] = j.name + ": sage-sim failed (exit " +
+                         std::to_string(r ? r->exit_code : -1) + "):\n" + simp.stderr_text() +
+                         "\n" + pp.binary + ":\n" + plan.stderr_text();
         return;
       }
       auto parsed = read_runs(result_file);
@@ -392,21 +403,23 @@ int main(int argc, char** argv) {
                          (parsed.ok() ? "wrong number of runs" : parsed.error().message);
         return;
       }
-      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::lock_guard lk(mu);
       job_runs[ji] = *parsed;
       ++done;
       for (const auto& run : *parsed) {
         std::string reach;
         for (const auto& t : run.thresholds) {
-          reach += " " + sim::eval::threshold_key(t.threshold_m) + " m: " +
-                   std::to_string(t.reached) + "/" + std::to_string(run.total) + ";";
+          reach += " " + sim::eval::threshold_key(t.threshold_m) +
+                   " m: " + std::to_string(t.reached) + "/" + std::to_string(run.total) + ";";
         }
-        log->info("[{}/{}] {} '{}' {} trial {}: {}, {:.1f} s, {:.1f} m, {} collisions,{} "
-                  "wall {:.1f} s ({:.1f}x real time)",
-                  done, total, j.scene, run.query, j.planner, j.trial,
-                  run.completed ? "completed" : "NOT completed", run.duration_s, run.path_m,
-                  run.collisions, reach, wall, wall > 0 ? run.duration_s / wall : 0.0);
+        log->info(
+            "[{}/{}] {} '{}' {} trial {}: {}, {:.1f} s, {:.1f} m, {} collisions,{} "
+            "wall {:.1f} s ({:.1f}x real time)",
+            done, total, j.scene, run.query, j.planner, j.trial,
+            run.completed ? "completed" : "NOT completed", run.duration_s, run.path_m,
+            run.collisions, reach, wall, wall > 0 ? run.duration_s / wall : 0.0);
       }
     };
     std::vector<std::thread> workers;
@@ -451,9 +464,10 @@ int main(int argc, char** argv) {
     }
     const auto paired = sim::eval::paired_comparisons(runs, compare);
     if (const std::string pt = sim::eval::paired_pooled_table(paired); !pt.empty()) {
-      table += "\nPaired differences " + compare + " - baseline (same seeds), pooled over the "
-               "map-query pairs (two-stage bootstrap 95 % CI):\n\n" + pt +
-               "\nPer map-query pair (bootstrap over trials):\n\n" +
+      table += "\nPaired differences " + compare +
+               " - baseline (same seeds), pooled over the "
+               "map-query pairs (two-stage bootstrap 95 % CI):\n\n" +
+               pt + "\nPer map-query pair (bootstrap over trials):\n\n" +
                sim::eval::paired_pairs_table(paired);
     }
     if (missing > 0) {
@@ -487,8 +501,8 @@ int main(int argc, char** argv) {
       f << "# What the vehicle did before its first reach (goal traces)\n\n"
         << "Per mission: censored T_1st, when a target was first visible / in memory / offered "
            "as an object viewpoint / chosen, and the seconds before T_1st by what the vehicle "
-           "flew to (docs/benchmarks.md). Each mission in detail: " << pictures.string()
-        << "/<mission>_trace.md.\n";
+           "flew to (docs/benchmarks.md). Each mission in detail: "
+        << pictures.string() << "/<mission>_trace.md.\n";
       for (double thr : {1.0, 1.5}) {
         f << "\n## " << sim::eval::threshold_key(thr) << " m\n\n"
           << sim::eval::breakdown_table(traces, thr);

@@ -8,8 +8,8 @@
 #include <optional>
 #include <thread>
 
-#include "components/common/clock.h"
 #include "components/codec/image_codec.h"
+#include "components/common/clock.h"
 #include "components/common/log.h"
 #include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
@@ -113,10 +113,10 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
     log->error("{}", start.error().message);
     return 2;
   }
-  log->info("scene {}: {} objects, {} relevant to '{}'; start ({:.2f}, {:.2f}, {:.2f}) yaw {:.1f} deg",
-            o.scene_spec, scene->objects.size(), targets.size(), o.query,
-            start->position.x(), start->position.y(), start->position.z(),
-            start->yaw * 180.0 / common::kPi);
+  log->info(
+      "scene {}: {} objects, {} relevant to '{}'; start ({:.2f}, {:.2f}, {:.2f}) yaw {:.1f} deg",
+      o.scene_spec, scene->objects.size(), targets.size(), o.query, start->position.x(),
+      start->position.y(), start->position.z(), start->yaw * 180.0 / common::kPi);
   log->info("config:\n{}", common::describe_config(o.sim));
   auto created = Simulator::create(scene.value(), start.value(), o.sim, o.seed);
   if (!created.ok()) {
@@ -151,7 +151,8 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
   common::RejectCounter decision_rejects(log, "goal decision");
   std::vector<eval::TraceRecorder> recorders;
   recorders.emplace_back(scene.value(), targets, Simulator::epoch());
-  for (const auto& st : score_targets) recorders.emplace_back(scene.value(), st, Simulator::epoch());
+  for (const auto& st : score_targets)
+    recorders.emplace_back(scene.value(), st, Simulator::epoch());
   auto take_decisions = [&] {
     decision_r.take([&](const sage_msgs_msg_dds__GoalDecision_& m, const dds_sample_info_t&) {
       auto d = transport::from_msg(m);
@@ -334,9 +335,9 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
       color_w.write(image_msg(f.images.color.rgb, f.stamp, kColorFrame));
       if (jpeg_w) {
         const render::Image& rgb = f.images.color.rgb;
-        common::Image img = common::Image::create(static_cast<uint32_t>(rgb.width),
-                                                  static_cast<uint32_t>(rgb.height),
-                                                  common::Encoding::kRgb8);
+        common::Image img =
+            common::Image::create(static_cast<uint32_t>(rgb.width),
+                                  static_cast<uint32_t>(rgb.height), common::Encoding::kRgb8);
         for (int v = 0; v < rgb.height; ++v) {
           std::memcpy(img.data.data() + static_cast<size_t>(v) * img.step,
                       rgb.data.data() + static_cast<size_t>(v) * rgb.step, img.step);
@@ -392,15 +393,14 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
         dropped_reported = coordinator.dropped().size();
       }
     } else {
-      const auto target = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                           std::chrono::duration<double>(
-                                               static_cast<double>(f.tick + 1) * tick_s /
-                                               o.realtime_factor));
+      const auto target =
+          wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                           std::chrono::duration<double>(static_cast<double>(f.tick + 1) * tick_s /
+                                                         o.realtime_factor));
       while (std::chrono::steady_clock::now() < target) {
         ws.wait(std::min<std::chrono::nanoseconds>(
-            std::chrono::milliseconds(5),
-            std::chrono::duration_cast<std::chrono::nanoseconds>(
-                target - std::chrono::steady_clock::now())));
+            std::chrono::milliseconds(5), std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                              target - std::chrono::steady_clock::now())));
         drain();
       }
       drain();
@@ -416,7 +416,8 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
                 sim.vehicle().path_length_m(), sim.collisions());
     }
   }
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   // The explorer writes its final object instances as it ends: wait briefly for them.
   if (objects_r.raw().matched_writers() > 0) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(2);
@@ -426,14 +427,15 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     } while (std::chrono::steady_clock::now() < until);
     const eval::FoundReport report = eval::match_found(scene.value(), targets, found);
-    log->info("explorer reported {} object instances, {} at >= 0.5 of the running max ({} on a "
-              "target); {} of {} targets found",
-              found.size(), report.strong, report.strong_on_targets, report.targets_found,
-              report.targets);
+    log->info(
+        "explorer reported {} object instances, {} at >= 0.5 of the running max ({} on a "
+        "target); {} of {} targets found",
+        found.size(), report.strong, report.strong_on_targets, report.targets_found,
+        report.targets);
     if (!o.objects_out.empty()) {
       std::ofstream f(o.objects_out);
-      f << "Object instances reported by the explorer for '" << o.query << "' on "
-        << o.scene_spec << " (normalised similarity >= 0.5), matched to the ground truth:\n\n"
+      f << "Object instances reported by the explorer for '" << o.query << "' on " << o.scene_spec
+        << " (normalised similarity >= 0.5), matched to the ground truth:\n\n"
         << eval::found_table(found, report);
       if (!f) {
         log->error("cannot write {}", o.objects_out);
@@ -503,8 +505,8 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
   if (!o.trace_out.empty()) {
     take_decisions();
     std::vector<eval::GoalTrace> traces;
-    traces.push_back(recorders[0].finish({o.scene_spec, o.query, o.planner, o.trial, o.seed},
-                                         metrics.value()));
+    traces.push_back(
+        recorders[0].finish({o.scene_spec, o.query, o.planner, o.trial, o.seed}, metrics.value()));
     for (size_t i = 0; i < o.score_queries.size(); ++i) {
       eval::MissionInputs in_q = in;
       in_q.targets = score_targets[i];

@@ -81,9 +81,9 @@ struct OracleConfig {
   // between unrelated queries.
   double image_unrelated_similarity = 0.50;
   double text_unrelated_similarity = 0.75;
-  double falloff_near_m = 3.0;         // full strength up to here (camera to object box)
-  double falloff_far_m = 10.0;         // structure level from here on; linear in between
-  double noise_sigma = 0.01;           // per component; ~ std of each cosine similarity
+  double falloff_near_m = 3.0;  // full strength up to here (camera to object box)
+  double falloff_far_m = 10.0;  // structure level from here on; linear in between
+  double noise_sigma = 0.01;    // per component; ~ std of each cosine similarity
   // Confusions (instance-level false positives and misses, as a real CLIP makes them): each
   // ground-truth object is, with this probability, confused with another category present in
   // the scene (chosen by a hash of the seed and its instance id, so every planner and trial
@@ -199,9 +199,9 @@ class OracleEncoder final : public clip::Encoder {
   // Ground truth.
   std::vector<OracleObject> objects_;
   std::vector<std::string> confused_;  // per object: the confused category or ""
-  std::vector<Box> boxes_;           // per object slot - kFirstObjectSlot
-  std::vector<float> image_protos_;  // slot-major, dim floats each
-  std::vector<int32_t> dense_slot_;  // id -> slot for ids < dense_slot_.size() (0 = none)
+  std::vector<Box> boxes_;             // per object slot - kFirstObjectSlot
+  std::vector<float> image_protos_;    // slot-major, dim floats each
+  std::vector<int32_t> dense_slot_;    // id -> slot for ids < dense_slot_.size() (0 = none)
   std::unordered_map<int32_t, uint32_t> sparse_slot_;  // ids beyond the dense table
 
   // Per-frame scratch (reused; no allocation in steady state).

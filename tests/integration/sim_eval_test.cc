@@ -22,8 +22,8 @@ std::string test_name() {
 
 nlohmann::json run_eval(ProcessGroup& g, const std::string& scene, const std::string& planner,
                         const std::string& out, const std::vector<std::string>& extra = {}) {
-  std::vector<std::string> args{"--scene", scene, "--query", "chair", "--planner", planner,
-                                "--trials", "1", "--seed", "4", "--out", out};
+  std::vector<std::string> args{"--scene",  scene, "--query", "chair", "--planner", planner,
+                                "--trials", "1",   "--seed",  "4",     "--out",     out};
   args.insert(args.end(), extra.begin(), extra.end());
   auto& p = g.start("sage-eval", args);
   auto r = p.wait(std::chrono::minutes(10));
@@ -66,8 +66,7 @@ void check_twice(const std::string& scene, const std::string& planner = "scripte
     // The explorer finishes on its own with the reachable volume observed (issue 4/7).
     EXPECT_GE(run["reachable_covered"].get<double>(), 0.95) << run.dump();
   }
-  EXPECT_EQ(without_wall_clock(a), without_wall_clock(b))
-      << a.dump(2) << "\n---\n" << b.dump(2);
+  EXPECT_EQ(without_wall_clock(a), without_wall_clock(b)) << a.dump(2) << "\n---\n" << b.dump(2);
   EXPECT_TRUE(std::filesystem::exists(dir / "a_pictures"));
   std::filesystem::remove_all(dir);
 }

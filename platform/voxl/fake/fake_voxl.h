@@ -35,7 +35,7 @@ struct FakeVoxlOptions {
   sim::SimConfig sim = [] {
     sim::SimConfig c;
     c.camera_rig = "starling2";
-    c.color_every_n_frames = 3;   // 5 Hz colour: the bridge sends 2 Hz of it at most
+    c.color_every_n_frames = 3;  // 5 Hz colour: the bridge sends 2 Hz of it at most
     // The hi-res camera is its own sensor: its frames come one tick (33 ms) after the ToF's,
     // from the pose of that instant (as on a Starling 2, where the two are not synchronised).
     c.color_offset_ticks = 1;
@@ -65,8 +65,8 @@ common::Status write_extrinsics(const std::string& path, const sim::render::Came
 
 // Runs for duration_s of simulated time, paced to real time (or until `stop`). Packets are
 // stamped with CLOCK_MONOTONIC at emission, as a real sensor is, so a fake that falls behind
-// real time (a loaded machine) shows up as latency, not as stamps in the past. Errors: bad scene, pipe servers that
-// cannot be created.
+// real time (a loaded machine) shows up as latency, not as stamps in the past. Errors: bad scene,
+// pipe servers that cannot be created.
 common::Result<FakeVoxlSummary> run_fake_voxl(const FakeVoxlOptions& options,
                                               const std::atomic<bool>& stop);
 
