@@ -35,13 +35,14 @@ static_assert(sage_msgs_msg_dds__MissionStatus_Constants_FINISHED == 5 &&
               sage_msgs_msg_dds__MissionStatus_Constants_FAILED == 7);
 
 constexpr const char* kHelp =
-    R"(usage: sage-mission start --query TEXT [--planner sage|falcon|semantics]
+    R"(usage: sage-mission start --query TEXT [--planner sage|sage-paper|falcon|semantics]
                           [--box xmin,ymin,zmin,xmax,ymax,zmax] [--id NAME] [--wait]
        sage-mission stop [--id NAME]
        sage-mission query TEXT
        sage-mission status [--follow] [--json]
        sage-mission objects [--json] [--min-similarity F]
-start   send START to the explorer: the query, the planner (default sage) and the task
+start   send START to the explorer: the query, the planner (default sage; sage-paper =
+        the paper's method without the rules docs/sage.md adds) and the task
         box in metres, world ENU (default: the explorer's configured box). --id names
         the mission (default mission-<unix time>). --wait then follows the status until
         the mission ends (exit 0 when FINISHED, 1 when STOPPED or FAILED).

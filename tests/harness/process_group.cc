@@ -9,6 +9,7 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <cstdio>
 #include <fstream>
 #include <functional>
 #include <memory>
@@ -55,7 +56,12 @@ DdsTestEnv DdsTestEnv::make_private(const std::string& test_name) {
   e.domain_id = 1 + static_cast<uint32_t>(h % 230);
   std::string clean;
   for (char c : test_name) clean += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
-  e.tag = "t" + std::to_string(pid) + "_" + clean.substr(0, 40);
+  // The full name's hash in the tag: names that share their first characters (every ProcTHOR
+  // mission of an evaluation starts with the same path) must not share a tag, or two missions
+  // that also drew the same domain id see each other (a lockstep mission then hangs).
+  char digest[17];
+  std::snprintf(digest, sizeof(digest), "%016zx", std::hash<std::string>{}(test_name));
+  e.tag = "t" + std::to_string(pid) + "_" + clean.substr(0, 24) + "_" + digest;
   e.config_uri = std::string("file://") + SAGE_SOURCE_DIR + "/deploy/dds/localhost.xml";
   return e;
 }

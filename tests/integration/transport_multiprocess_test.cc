@@ -86,6 +86,18 @@ TEST(TransportMultiprocess, DiscoveryTagIsolatesParallelRuns) {
 
 // `sage topic echo` shows the live depth stream of a running publisher: header,
 // sizes, and a summary of the payload instead of its bytes.
+// Names that share a long prefix (every ProcTHOR mission of an evaluation begins with the
+// same house path) get tags of their own; the same name the same tag.
+TEST(DdsTestEnv, NamesWithACommonPrefixGetTheirOwnTags) {
+  const std::string prefix = "eval_procthor__work_shared_data_procthor_houses_zg_houses20_";
+  const DdsTestEnv a = DdsTestEnv::make_private(prefix + "house_2_sofa_semantics_0");
+  const DdsTestEnv b = DdsTestEnv::make_private(prefix + "house_2_toilet_semantics_0");
+  EXPECT_NE(a.tag, b.tag);
+  EXPECT_EQ(a.tag, DdsTestEnv::make_private(prefix + "house_2_sofa_semantics_0").tag);
+  EXPECT_GE(a.domain_id, 1u);
+  EXPECT_LE(a.domain_id, 230u);
+}
+
 TEST(TransportMultiprocess, TopicEchoShowsTheDepthStream) {
   ProcessGroup group(DdsTestEnv::make_private(test_name()));
   group.start("sage-test-publisher", {"--count", "0", "--rate-hz", "20"});
