@@ -67,26 +67,30 @@ nlohmann::json probe_output(Process& p, std::chrono::seconds timeout) {
 
 TEST(ClipServerProcess, MissingOrCorruptModelIsAClearStartupError) {
   ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  // A file that is not a TorchScript archive.
+  const auto junk = std::filesystem::temp_directory_path() / (test_name() + ".pt");
+  { std::ofstream(junk) << "not a model"; }
+  // No vocabulary for the real encoder (needs no data).
+  {
+    auto& c = g.start("sage-clip-server", {"--model", junk.string()});
+    auto r = c.wait(std::chrono::seconds(60));
+    ASSERT_TRUE(r.has_value());
+    EXPECT_EQ(r->exit_code, 2);
+    EXPECT_NE(c.stderr_text().find("vocab"), std::string::npos) << c.stderr_text();
+  }
+  // The model errors come after the tokenizer has loaded its vocabulary (../shared/data).
+  if (!std::filesystem::exists(kVocab)) GTEST_SKIP() << "no CLIP vocabulary at " << kVocab;
   auto& a = g.start("sage-clip-server", {"--backend", "libtorch", "--model",
                                          "/nonexistent/model.pt", "--vocab", kVocab});
   auto r = a.wait(std::chrono::seconds(60));
   ASSERT_TRUE(r.has_value());
   EXPECT_EQ(r->exit_code, 2);
   EXPECT_NE(a.stderr_text().find("/nonexistent/model.pt"), std::string::npos) << a.stderr_text();
-  // A file that is not a TorchScript archive.
-  const auto junk = std::filesystem::temp_directory_path() / (test_name() + ".pt");
-  { std::ofstream(junk) << "not a model"; }
   auto& b = g.start("sage-clip-server", {"--model", junk.string(), "--vocab", kVocab});
   r = b.wait(std::chrono::seconds(60));
   ASSERT_TRUE(r.has_value());
   EXPECT_EQ(r->exit_code, 2);
   EXPECT_NE(b.stderr_text().find("libtorch encoder"), std::string::npos) << b.stderr_text();
-  // No vocabulary for the real encoder.
-  auto& c = g.start("sage-clip-server", {"--model", junk.string()});
-  r = c.wait(std::chrono::seconds(60));
-  ASSERT_TRUE(r.has_value());
-  EXPECT_EQ(r->exit_code, 2);
-  EXPECT_NE(c.stderr_text().find("vocab"), std::string::npos) << c.stderr_text();
 }
 
 TEST(ClipServerProcess, LibTorchEmbedsRawAndJpegFramesAndAnswersQueries) {
