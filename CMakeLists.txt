@@ -69,6 +69,7 @@ add_subdirectory(platform/voxl_node)  # sage-voxl-bridge: its DDS adapter
 if(SAGE_BUILD_SIM)
   add_subdirectory(sim)
 endif()
+add_subdirectory(bench)  # benches of the core on the simulator's workloads
 add_subdirectory(tests)
 add_subdirectory(deploy/security)  # DDS Security credentials + the secure-pair test
 

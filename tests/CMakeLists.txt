@@ -13,7 +13,8 @@ sage_test(NAME transport_multiprocess_test
   LABELS integration)
 add_dependencies(transport_multiprocess_test sage-test-publisher sage-test-subscriber sage-topic)
 
-# Architecture rule: core libraries never include DDS or generated message headers.
+# Architecture rule: core libraries never include DDS or generated message headers, and
+# core directories under components/ never include sim/ or platform/.
 get_property(core_dirs GLOBAL PROPERTY SAGE_CORE_DIRS)
 add_test(NAME core_libraries_have_no_dds
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/check_core_includes.sh ${core_dirs})

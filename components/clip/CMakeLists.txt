@@ -60,15 +60,5 @@ sage_executable(NAME sage-bench-clip
   DEPS sage_clip_libtorch sage_common nlohmann_json::nlohmann_json)
 target_compile_definitions(sage-bench-clip PRIVATE ${SAGE_CLIP_DEFS})
 
-# sage_clip_server_config: sage-clip-server's configuration and encoder factory (libtorch,
-# and the simulation oracle of sim/oracle when the simulator is built).
-sage_library(NAME sage_clip_server_config CORE
-  SOURCES server_config.cc
-  DEPS sage_clip sage_clip_libtorch sage_clip_tokenizer)
-if(SAGE_BUILD_SIM)
-  target_link_libraries(sage_clip_server_config PUBLIC sage_sim_oracle)
-  target_compile_definitions(sage_clip_server_config PUBLIC SAGE_HAVE_ORACLE=1)
-endif()
-sage_test(NAME clip_server_config_test
-  SOURCES server_config_test.cc
-  DEPS sage_clip_server_config)
+# sage-clip-server's configuration and encoder factory (libtorch + the simulation oracle):
+# components/clip_node, where the encoders are composed (it includes sim/oracle).

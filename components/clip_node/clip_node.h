@@ -16,7 +16,7 @@
 // (sage-explorer) knows whether to wait for it.
 #pragma once
 
-#include "components/clip/server_config.h"
+#include "components/clip_node/server_config.h"
 #include "components/transport/participant.h"
 
 namespace sage::clip {

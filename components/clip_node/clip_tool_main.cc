@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "components/clip/tokenizer.h"
-#include "components/clip/server_config.h"
+#include "components/clip_node/server_config.h"
 #include "components/common/args.h"
 #include "components/common/log.h"
 

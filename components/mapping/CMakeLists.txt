@@ -26,15 +26,4 @@ sage_executable(NAME mapping_microbench
   SOURCES mapping_bench.cc
   DEPS sage_mapping benchmark::benchmark)
 
-# ./sage bench mapping: SAGE vs OctoMap insertPointCloud on simulator depth (or the
-# analytic room when the simulator is not built).
-if(SAGE_BUILD_SIM)
-  sage_executable(NAME sage-bench-mapping
-    SOURCES bench_mapping_main.cc
-    DEPS sage_mapping octomap sage_sim_core)
-  target_compile_definitions(sage-bench-mapping PRIVATE SAGE_BENCH_MAPPING_WITH_SIM=1)
-else()
-  sage_executable(NAME sage-bench-mapping
-    SOURCES bench_mapping_main.cc
-    DEPS sage_mapping octomap)
-endif()
+# ./sage bench mapping: bench/ (it drives the core with the simulator's depth tour).

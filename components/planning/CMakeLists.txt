@@ -63,12 +63,7 @@ sage_executable(NAME sage-sop SOURCES sop_main.cc DEPS sage_planning_solvers)
 sage_executable(NAME sage-bench-tsp SOURCES solvers_bench_main.cc DEPS sage_planning_solvers)
 target_compile_definitions(sage-bench-tsp PRIVATE SAGE_SHARED_DATA_DIR="${SAGE_SHARED_DATA_DIR}")
 
-# ./sage bench planning: per-frame preprocessing during a simulated tour (needs the simulator).
-if(SAGE_BUILD_SIM)
-  sage_executable(NAME sage-bench-planning
-    SOURCES bench_planning_main.cc
-    DEPS sage_planning_frontiers sage_planning_search sage_explorer sage_sim_core)
-endif()
+# ./sage bench planning: bench/ (it drives the core with the simulator's depth tour).
 
 # sage_planning_exploration: FALCON's replanning cycle (activation, coverage ATSP, local SOP,
 # refinement, goal path) behind the CostPolicy interface.

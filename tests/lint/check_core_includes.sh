@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Fails when a core library (registered with `sage_library(... CORE)`) includes a
-# DDS header or a generated message header, or links Cyclone DDS by name.
+# DDS header or a generated message header, or links Cyclone DDS by name; and when a
+# file of a core directory under components/ includes sim/ or platform/ (the core
+# never knows the simulator or the vehicle: they are injected).
 # Usage: check_core_includes.sh DIR...
 set -u
 [ $# -gt 0 ] || { echo "check_core_includes: no core directories registered" >&2; exit 1; }
@@ -14,10 +16,20 @@ for dir in "$@"; do
     echo "$hits" >&2
     bad=1
   fi
+  case "$dir" in
+    */components/*)
+      hits=$(grep -rnE '^[[:space:]]*#[[:space:]]*include[[:space:]]*"(sim|platform)/' \
+               --include='*.h' --include='*.hpp' --include='*.cc' --include='*.cpp' "$dir")
+      if [ -n "$hits" ]; then
+        echo "core directory $dir includes sim/ or platform/ (inject it instead):" >&2
+        echo "$hits" >&2
+        bad=1
+      fi;;
+  esac
   if grep -qE 'CycloneDDS::|sage_msgs|sage_transport' "$dir/CMakeLists.txt" 2>/dev/null; then
     echo "core library $dir/CMakeLists.txt links DDS, sage_msgs or sage_transport" >&2
     bad=1
   fi
 done
-[ $bad = 0 ] && echo "checked $# core libraries: no DDS includes"
+[ $bad = 0 ] && echo "checked $# core libraries: no DDS includes, no sim/ or platform/ in components/"
 exit $bad

@@ -1,4 +1,4 @@
-#include "components/clip/server_config.h"
+#include "components/clip_node/server_config.h"
 
 #include <string>
 
