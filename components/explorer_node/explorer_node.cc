@@ -342,9 +342,10 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
         above += inst.normalized_similarity >= 0.5f;
       log->info(
           "semantic memory: {} instances, {} at >= 0.5 of the running max {:.3f} for '{}'; "
-          "{} patch frames fused, {} rejected; {:.1f} MB",
+          "{} patch frames fused, {} rejected; {} object approaches deferred; {:.1f} MB",
           sem->memory().instances().size(), above, sem->memory().running_max(), s.query,
-          s.patches_fused, s.patches_rejected, sem->footprint_bytes() / 1e6);
+          s.patches_fused, s.patches_rejected, s.object_approaches_deferred,
+          sem->footprint_bytes() / 1e6);
       for (const auto& [reason, count] : s.patch_rejections) {
         log->info("  patch frames rejected, {}: {}", reason, count);
       }

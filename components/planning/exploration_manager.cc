@@ -572,20 +572,14 @@ Result<CycleResult> ExplorationManager::plan(const VoxelMap& map, const RobotSta
   // Extra viewpoints the policy wants first precede every other node (frontiers, the other
   // extras, the coverage nodes, the free end); among themselves the costs decide.
   std::vector<char> first(static_cast<size_t>(n), 0);
-  bool any_first = false;
   for (int j = 1; j < first_cov; ++j) {
     const LocalNode& a = ln[static_cast<size_t>(j)];
-    if (a.kind == LocalNode::Kind::kExtra && policy.visit_first(a)) {
-      first[static_cast<size_t>(j)] = 1;
-      any_first = true;
-    }
+    first[static_cast<size_t>(j)] = a.kind == LocalNode::Kind::kExtra && policy.visit_first(a);
   }
-  if (any_first) {
-    for (int j = 1; j < first_cov; ++j) {
-      if (!first[static_cast<size_t>(j)]) continue;
-      for (int k = 1; k < n; ++k) {
-        if (!first[static_cast<size_t>(k)]) sp.precedences.push_back({j, k});
-      }
+  for (int j = 1; j < first_cov; ++j) {
+    if (!first[static_cast<size_t>(j)]) continue;
+    for (int k = 1; k < n; ++k) {
+      if (!first[static_cast<size_t>(k)]) sp.precedences.push_back({j, k});
     }
   }
   std::vector<int> order;

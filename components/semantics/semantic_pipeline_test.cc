@@ -89,6 +89,23 @@ std::shared_ptr<SemanticPipeline> make(SemanticPipelineConfig cfg = {}) {
   return p.ok() ? *p : nullptr;
 }
 
+// The instance most similar to the query.
+const ObjectInstance& most_similar(const SemanticPipeline& p) {
+  const auto& inst = p.memory().instances();
+  return *std::max_element(inst.begin(), inst.end(), [](const auto& x, const auto& y) {
+    return x.normalized_similarity < y.normalized_similarity;
+  });
+}
+
+// A replanning cycle's context on the scene's map and `dec`, the robot at the camera.
+planning::PolicyContext context(const Scene& s, const planning::SpaceDecomposition& dec) {
+  planning::PolicyContext ctx;
+  ctx.map = &s.map;
+  ctx.decomposition = &dec;
+  ctx.robot_m = Vector3d(0.5, 0.0, 1.0);
+  return ctx;
+}
+
 TEST(SemanticPipeline, ObserveFillsMemoryAndCacheAndScoresZones) {
   Scene s;
   auto p = make();
@@ -100,10 +117,7 @@ TEST(SemanticPipeline, ObserveFillsMemoryAndCacheAndScoresZones) {
   EXPECT_EQ(p->frames_observed(), 1u);
   // Box A is the only instance above half the running max (box B's patches are orthogonal).
   ASSERT_FALSE(p->memory().instances().empty());
-  const auto& inst = p->memory().instances();
-  const auto best = std::max_element(inst.begin(), inst.end(), [](const auto& x, const auto& y) {
-    return x.normalized_similarity < y.normalized_similarity;
-  });
+  const ObjectInstance* best = &most_similar(*p);
   EXPECT_FLOAT_EQ(best->normalized_similarity, 1.0f);
   EXPECT_TRUE(s.a.contains(s.map.voxel_of(best->centroid_m)));
   EXPECT_GT(p->cache().entry_count(), 0u);
@@ -111,10 +125,7 @@ TEST(SemanticPipeline, ObserveFillsMemoryAndCacheAndScoresZones) {
   auto dec = planning::SpaceDecomposition::create({}, s.map);
   ASSERT_TRUE(dec.ok()) << dec.error().message;
   ASSERT_TRUE(dec->rebuild(s.map).ok());
-  planning::PolicyContext ctx;
-  ctx.map = &s.map;
-  ctx.decomposition = &*dec;
-  ctx.robot_m = Vector3d(0.5, 0.0, 1.0);
+  const planning::PolicyContext ctx = context(s, *dec);
   p->on_cycle_begin(ctx);
   EXPECT_GT(p->last_cycle().free_zones, 1u);
   EXPECT_GE(p->last_cycle().zones_with_objects, 1u);
@@ -195,10 +206,7 @@ TEST(SemanticPipeline, DeferredInstancesComeBackAfterTheirCycles) {
   auto dec = planning::SpaceDecomposition::create({}, s.map);
   ASSERT_TRUE(dec.ok()) << dec.error().message;
   ASSERT_TRUE(dec->rebuild(s.map).ok());
-  planning::PolicyContext ctx;
-  ctx.map = &s.map;
-  ctx.decomposition = &*dec;
-  ctx.robot_m = Vector3d(0.5, 0.0, 1.0);
+  const planning::PolicyContext ctx = context(s, *dec);
   p->on_cycle_begin(ctx);
   auto offered = [&](uint64_t id) {
     for (const auto& v : p->object_viewpoints(ctx)) {
@@ -212,11 +220,7 @@ TEST(SemanticPipeline, DeferredInstancesComeBackAfterTheirCycles) {
     }
     return Withheld::kOffered;
   };
-  const auto& inst = p->memory().instances();
-  const uint64_t best =
-      std::max_element(inst.begin(), inst.end(), [](const auto& x, const auto& y) {
-        return x.normalized_similarity < y.normalized_similarity;
-      })->id;
+  const uint64_t best = most_similar(*p).id;
   ASSERT_TRUE(offered(best));
   p->defer_object(best, 2);
   EXPECT_FALSE(offered(best));

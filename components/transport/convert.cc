@@ -259,9 +259,7 @@ Checked<trajectory::PolyTrajectory> from_msg(const sage_msgs_msg_dds__PolyTrajec
 namespace {
 geometry_msgs_msg_dds__Point_ point(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z()}; }
 Eigen::Vector3d vec(const geometry_msgs_msg_dds__Point_& p) { return {p.x, p.y, p.z}; }
-}  // namespace
 
-namespace {
 sage_msgs_msg_dds__ObjectCandidate_ candidate_msg(const mission::ObjectCandidate& c) {
   sage_msgs_msg_dds__ObjectCandidate_ m;
   std::memset(&m, 0, sizeof(m));
