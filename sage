@@ -24,6 +24,7 @@ usage: ./sage <verb> [options]        ./sage <verb> --help for details
   test       install, build and run every test (what CI runs)
   eval       batch evaluation: scenes x queries x planners x trials (lockstep, JSON + table)
   bench      performance benchmarks: transport, render, mapping, planning, tsp, sop
+  sim        a simulated Starling 2 in real time on the current DDS domain (sage-sim --help)
   explorer   run the exploration process on the current DDS domain (sage-explorer --help)
   clip       CLIP: tokenize a text, embed a text, run the CLIP server (./sage clip --help)
   voxl       VOXL 2: the MPA bridge, the fake VOXL, DDS Security credentials (./sage voxl --help)
@@ -403,6 +404,22 @@ EOF
   esac
 }
 
+# ./sage sim: the simulator as a first-class process: a simulated Starling 2 in real time on
+# the current DDS domain, for ./sage explorer + ./sage mission start (README, "Fly it
+# yourself"). A mission ends the simulation (and scores it); the time limit is an hour.
+cmd_sim() {
+  need_bin sage-sim
+  case "${1:-}" in -h|--help)
+    "$BIN/sage-sim" --help
+    echo "(./sage sim runs in real time with --max-mission-s 3600 unless given; Ctrl-C ends it)"
+    return;;
+  esac
+  local has_max=0 a
+  for a in "$@"; do [ "$a" = "--max-mission-s" ] && has_max=1; done
+  [ $has_max = 0 ] && set -- "$@" --max-mission-s 3600
+  exec "$BIN/sage-sim" "$@"
+}
+
 # ./sage mission|tsp|sop ...: thin wrappers of the CLIs (their --help lists the options).
 cmd_solver() {
   local bin="$1"; shift
@@ -424,6 +441,7 @@ case "$verb" in
   mission) cmd_solver sage-mission "$@";;
   objects) cmd_solver sage-mission objects "$@";;
   explorer) cmd_solver sage-explorer "$@";;
+  sim) cmd_sim "$@";;
   voxl) cmd_voxl "$@";;
   clip) cmd_clip "$@";;
   tsp) cmd_solver sage-tsp "$@";;

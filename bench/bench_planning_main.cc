@@ -109,9 +109,9 @@ std::string run_mission(const std::string& spec, double max_s, common::BenchRepo
   common::ManualClock clock;  // lockstep: plan durations are 0 on it, as in sage-explorer
   explorer::ExplorerConfig ec;
   auto ex = must(explorer::Explorer::create(ec, clock), "explorer");
-  explorer::Mission m;
-  m.box_min_m = box.min;
-  m.box_max_m = box.max;
+  mission::MissionRequest m;  // falcon: geometric replanning
+  m.planner = mission::Planner::kFalcon;
+  m.box = mission::TaskBox{box.min, box.max};
   const auto& cam = simulator->rig().depth;
   common::PinholeIntrinsics K;
   K.width = cam.width;

@@ -1,4 +1,5 @@
 add_subdirectory(common)
+add_subdirectory(lockstep)
 add_subdirectory(codec)
 add_subdirectory(clip)
 add_subdirectory(transport)

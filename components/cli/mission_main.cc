@@ -35,14 +35,15 @@ static_assert(sage_msgs_msg_dds__MissionStatus_Constants_FINISHED == 5 &&
               sage_msgs_msg_dds__MissionStatus_Constants_FAILED == 7);
 
 constexpr const char* kHelp =
-    R"(usage: sage-mission start --query TEXT [--planner sage|sage-paper|falcon|semantics]
+    R"(usage: sage-mission start [--query TEXT] [--planner sage|sage-paper|falcon|semantics]
                           [--box xmin,ymin,zmin,xmax,ymax,zmax] [--id NAME] [--wait]
        sage-mission stop [--id NAME]
        sage-mission query TEXT
        sage-mission status [--follow] [--json]
        sage-mission objects [--json] [--min-similarity F]
-start   send START to the explorer: the query, the planner (default sage; sage-paper =
-        the paper's method without the rules docs/sage.md adds) and the task
+start   send START to the explorer: the query (needed by every planner but falcon), the
+        planner (default sage; sage-paper = the paper's method without the rules
+        docs/sage.md adds) and the task
         box in metres, world ENU (default: the explorer's configured box). --id names
         the mission (default mission-<unix time>). --wait then follows the status until
         the mission ends (exit 0 when FINISHED, 1 when STOPPED or FAILED).
@@ -140,19 +141,8 @@ int send(const transport::Participant& p, const Options& o) {
     return 1;
   }
   const auto& r = o.request;
-  sage_msgs_msg_dds__MissionCommand_ c;
-  std::memset(&c, 0, sizeof(c));
-  const std::string empty, planner(mission::to_string(r.planner));
-  c.header.stamp = transport::to_msg(common::WallClock().now());
-  c.header.frame_id = transport::borrow(empty);
-  c.command = static_cast<uint8_t>(r.command);
-  c.mission_id = transport::borrow(r.mission_id);
-  c.query = transport::borrow(r.query);
-  c.planner = transport::borrow(planner);
-  if (r.box) {
-    c.task_box_min = {r.box->min_m.x(), r.box->min_m.y(), r.box->min_m.z()};
-    c.task_box_max = {r.box->max_m.x(), r.box->max_m.y(), r.box->max_m.z()};
-  }
+  const transport::MissionCommandMsg msg(r, common::WallClock().now());
+  const auto& c = msg.get();
   if (w.write(c) != transport::WriteResult::kOk) {
     std::cerr << "sage-mission: the command could not be sent (writer timed out)\n";
     return 1;

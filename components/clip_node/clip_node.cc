@@ -16,6 +16,8 @@
 #include "components/codec/image_codec.h"
 #include "components/common/clock.h"
 #include "components/common/log.h"
+#include "components/common/stop_signal.h"
+#include "components/lockstep/client.h"
 #include "components/mapping/pose_buffer.h"
 #include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
@@ -36,8 +38,6 @@ const std::string kNode = "sage-clip-server";
 const std::string kComponent = "clip_encoder";
 const std::string kEmpty;
 
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop = true; }
 
 double ms_since(SteadyClock::time_point t0) {
   return std::chrono::duration<double, std::milli>(SteadyClock::now() - t0).count();
@@ -80,8 +80,7 @@ std::vector<sim::oracle::OracleObject> oracle_objects(const sage_msgs_msg_dds__S
 
 int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds) {
   auto log = common::logger(kNode);
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  common::install_stop_handlers();  // idempotent (node_main installs them too)
   const ClipServerConfig& cfg = o.config;
 
   const auto t_load = SteadyClock::now();
@@ -168,29 +167,27 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
   };
 
   auto answer_query = [&](const sage_msgs_msg_dds__TextQuery_& m) {
-    const std::string text(view_string(m.text));
+    auto query = transport::from_msg(m);
+    if (!query.ok()) {
+      query_rejects.reject(query.rejection.reason, query.rejection.detail);
+      return;
+    }
+    const std::string& text = query.value->text;
     std::lock_guard lk(mu);
     auto r = encoder->encode_text(text);
     if (!r.ok()) {
       query_rejects.reject("cannot embed", r.error().message);
       return;
     }
-    sage_msgs_msg_dds__QueryEmbedding_ q;
-    std::memset(&q, 0, sizeof(q));
-    q.header.stamp = m.header.stamp;
-    q.header.frame_id = borrow(kEmpty);
-    q.query_id = m.query_id;
-    q.text = borrow(text);
-    q.model_id = borrow(r->model_id);
-    transport::borrow(q.embedding, r->embedding.data(), r->embedding.size());
-    query_w.write(q);
-    log->info("query {} '{}' embedded ({} values, model {})", m.query_id, text,
-              r->embedding.size(), r->model_id);
+    transport::QueryAnswer a{query.value->query_id, query.value->stamp, std::move(*r)};
+    a.embedding.text = text;  // answered for the text as asked
+    query_w.write(transport::borrow_msg(a));
+    log->info("query {} '{}' embedded ({} values, model {})", a.query_id, text,
+              a.embedding.embedding.size(), a.embedding.model_id);
   };
 
   auto publish_health = [&](const std::string& state, const std::string& message) {
-    sage_msgs_msg_dds__ComponentHealth_ h;
-    std::memset(&h, 0, sizeof(h));
+    auto h = transport::zeroed<sage_msgs_msg_dds__ComponentHealth_>();
     const Time now = wall_time();
     h.header.stamp = transport::to_msg(now);
     h.header.frame_id = borrow(kEmpty);
@@ -213,8 +210,8 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
   if (!o.lockstep) {
     worker = std::thread([&] {
       std::unique_lock lk(mu);
-      while (!g_stop) {
-        cv.wait_for(lk, std::chrono::milliseconds(100), [&] { return !queue.empty() || g_stop; });
+      while (!common::stop_requested()) {
+        cv.wait_for(lk, std::chrono::milliseconds(100), [&] { return !queue.empty() || common::stop_requested(); });
         if (auto f = queue.pop()) encode_and_publish(*f);
       }
     });
@@ -224,11 +221,7 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
   auto pose_buffer = mapping::PoseBuffer::create({2.0, 0.2, 10000});
   std::map<int64_t, Frame> pending;                        // oracle: colour frames awaiting instance
   std::map<int64_t, std::optional<common::Image>> instances;  // oracle: by stamp
-  struct Announced {
-    uint64_t frame = 0;
-    bool has_color = false;  // the frame has colour (+ instance) images
-  };
-  std::map<int64_t, Announced> announced;                    // lockstep: sim frames by stamp
+  lockstep::LockstepClient lockstep_client;                 // lockstep: frames, registration
   std::map<int64_t, std::optional<Frame>> colour_q;          // lockstep: frames by stamp
   // Lockstep: the selection of a stamp, decided at its first sample (colour or instance).
   // Camera frames arrive in stamp order (the simulator sends a frame only after every Ack of
@@ -239,11 +232,8 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
   int64_t newest_odom_ns = std::numeric_limits<int64_t>::min();
   bool warned_no_pose = false;
   bool warned_no_gt = false;
-  uint64_t hb_seq = 0;
-  auto last_hb = SteadyClock::now() - std::chrono::hours(1);
   auto last_health = SteadyClock::now() - std::chrono::hours(1);
   std::string prev_state;
-  bool sim_seen = false;
 
   auto camera_position = [&](Time stamp) -> std::optional<Eigen::Vector3d> {
     auto T = pose_buffer->lookup(stamp);
@@ -288,30 +278,25 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
 
   log->info("{}; lockstep {}; input {}; waiting for colour frames on {}", dds.describe(),
             o.lockstep, cfg.input, compressed ? t::kColorCompressed.name : t::kColor.name);
-  while (!g_stop) {
+  while (!common::stop_requested()) {
     const bool colour_matched = color_r ? color_r->raw().matched_writers() > 0
                                         : jpeg_r->raw().matched_writers() > 0;
     const bool inputs_ready =
         colour_matched && hb_r.raw().matched_writers() > 0 &&
         (!oracle || (instance_r->raw().matched_writers() > 0 && have_gt &&
                      odom_r->raw().matched_writers() > 0));
-    if (o.lockstep && inputs_ready && SteadyClock::now() - last_hb > std::chrono::milliseconds(500)) {
-      sage_msgs_msg_dds__Heartbeat_ hb;
-      std::memset(&hb, 0, sizeof(hb));
-      hb.header.stamp = transport::to_msg(wall_time());
-      hb.node = borrow(kNode);
-      hb.header.frame_id = borrow(kEmpty);
-      hb.sequence = ++hb_seq;
-      hb.lockstep = true;
-      hb_w.write(hb);
-      last_hb = SteadyClock::now();
+    if (o.lockstep) {
+      if (auto seq = lockstep_client.heartbeat_due(common::WallClock::steady_now(), inputs_ready)) {
+        hb_w.write(transport::registration_msg(kNode, *seq, wall_time()));
+      }
     }
     ws.wait(std::chrono::milliseconds(50));
 
     hb_r.take([&](const sage_msgs_msg_dds__Heartbeat_& m, const dds_sample_info_t&) {
-      if (o.lockstep && view_string(m.node) == "sage-sim") {
-        announced[transport::from_msg(m.header.stamp).nanoseconds()] = {m.sequence, m.has_color};
-        sim_seen = true;
+      if (o.lockstep) {
+        lockstep_client.on_heartbeat(view_string(m.node), m.sequence,
+                                     transport::from_msg(m.header.stamp), m.has_camera,
+                                     m.has_color);
       }
     });
     query_r.take([&](const sage_msgs_msg_dds__TextQuery_& m, const dds_sample_info_t&) {
@@ -445,8 +430,11 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
 
     if (o.lockstep) {
       // Frames in stamp order, each once everything it needs is in.
-      while (!announced.empty() && !g_stop) {
-        const auto [ns, info] = *announced.begin();
+      while (!common::stop_requested()) {
+        const auto front = lockstep_client.front();
+        if (!front) break;
+        const int64_t ns = front->stamp.nanoseconds();
+        const auto& info = *front;
         uint32_t frame_outputs = 0;
         if (info.has_color) {
           auto c = colour_q.find(ns);
@@ -474,16 +462,8 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
           instances.erase(instances.begin(), instances.upper_bound(ns));
           selected.erase(selected.begin(), selected.upper_bound(ns));
         }
-        sage_msgs_msg_dds__Ack_ ack;
-        std::memset(&ack, 0, sizeof(ack));
-        ack.header.stamp = transport::to_msg(Time::from_nanoseconds(ns));
-        ack.header.frame_id = borrow(kEmpty);
-        ack.node = borrow(kNode);
-        ack.frame = info.frame;
-        ack.last_command_id = 0;  // no trajectories or setpoints from this node
-        ack.outputs = frame_outputs;
-        ack_w.write(ack);
-        announced.erase(announced.begin());
+        // No trajectories or setpoints from this node: last_command_id 0.
+        ack_w.write(transport::borrow_msg(lockstep_client.ack_front(0, frame_outputs), kNode));
       }
       // Inputs of frames never announced (a sim restarted, or frames before we registered).
       while (colour_q.size() > 64) colour_q.erase(colour_q.begin());
@@ -500,7 +480,7 @@ int run_clip_node(const ClipNodeOptions& o, const transport::DomainOptions& dds)
         message += ", " + std::to_string(failures) + " failed (last: " + last_error + ")";
       }
       if (oracle && !have_gt) message += "; waiting for ground truth";
-      if (o.lockstep && !sim_seen) message += "; waiting for the simulator";
+      if (o.lockstep && !lockstep_client.simulator_seen()) message += "; waiting for the simulator";
       publish_health(state, message);
       if (state != prev_state) log->info("health: {} ({})", state, message);
       prev_state = state;

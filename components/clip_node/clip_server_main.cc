@@ -5,9 +5,7 @@
 #include <vector>
 
 #include "components/clip_node/clip_node.h"
-#include "components/common/args.h"
-#include "components/common/config.h"
-#include "components/common/log.h"
+#include "components/transport/node_main.h"
 
 namespace {
 constexpr const char* kHelp = R"(usage: sage-clip-server [options]
@@ -37,80 +35,59 @@ A missing or corrupt model or vocabulary is an error at start-up (exit code 2).
 
 int main(int argc, char** argv) {
   using namespace sage;  // NOLINT: a short main
-  std::vector<std::string> args(argv + 1, argv + argc);
-  auto log = common::logger("sage-clip-server");
-  try {
-    auto dds = transport::DomainOptions::from_environment();
-    dds.consume_flags(args);
-    clip::ClipNodeOptions o;
-    std::string config_file, section;
-    bool print_config = false;
-    std::optional<std::string> backend, model, vocab, device, input, oracle_profile;
-    std::optional<double> rate_hz;
-    std::optional<uint32_t> every_n;
-    for (common::ArgCursor a(args); a.next();) {
-      if (a.is_help()) {
-        std::cout << kHelp;
-        return 0;
-      } else if (a.is("--config")) {
-        config_file = a.value();
-      } else if (a.is("--section")) {
-        section = a.value();
-      } else if (a.is("--print-config")) {
-        print_config = true;
-      } else if (a.is("--backend")) {
-        backend = a.value();
-      } else if (a.is("--model")) {
-        model = a.value();
-      } else if (a.is("--vocab")) {
-        vocab = a.value();
-      } else if (a.is("--device")) {
-        device = a.value();
-      } else if (a.is("--input")) {
-        input = a.value();
-      } else if (a.is("--rate-hz")) {
-        rate_hz = std::stod(a.value());
-      } else if (a.is("--every-n")) {
-        every_n = static_cast<uint32_t>(std::stoul(a.value()));
-      } else if (a.is("--oracle-profile")) {
-        oracle_profile = a.value();
-      } else if (a.is("--lockstep")) {
-        o.lockstep = true;
-      } else {
-        a.unknown();
-      }
-    }
-    if (!config_file.empty()) {
-      auto c = common::load_config_file<clip::ClipServerConfig>(config_file, section);
-      if (!c.ok()) throw std::invalid_argument(c.error().message);
-      o.config = *c;
-    }
-    // Flags override the file; the result is validated as a whole.
-    if (backend) o.config.backend = *backend;
-    if (model) o.config.libtorch.model_path = *model;
-    if (vocab) o.config.vocab_path = *vocab;
-    if (o.config.vocab_path.empty()) {
-      if (const char* env = std::getenv("SAGE_CLIP_VOCAB")) o.config.vocab_path = env;
-    }
-    if (device) o.config.libtorch.device = *device;
-    if (input) o.config.input = *input;
-    if (rate_hz) o.config.frames.rate_hz = *rate_hz;
-    if (every_n) o.config.frames.every_n_frames = *every_n;
-    if (oracle_profile) {
-      auto prof = sim::oracle::oracle_profile(*oracle_profile);
-      if (!prof.ok()) throw std::invalid_argument(prof.error().message);
-      o.config.oracle = *prof;
-    }
-    if (auto s = common::validate(o.config); !s.ok()) {
-      throw std::invalid_argument(s.error().message);
-    }
-    if (print_config) {
-      std::cout << common::describe_config(o.config) << "\n";
-      return 0;
-    }
-    return clip::run_clip_node(o, dds);
-  } catch (const std::exception& e) {
-    log->error("{}", e.what());
-    return 2;
-  }
+  clip::ClipNodeOptions o;
+  transport::ConfigFlags<clip::ClipServerConfig> config;
+  std::optional<std::string> backend, model, vocab, device, input, oracle_profile;
+  std::optional<double> rate_hz;
+  std::optional<uint32_t> every_n;
+  return transport::node_main(
+      argc, argv, {"sage-clip-server", kHelp},
+      [&](common::ArgCursor& a) {
+        if (a.is("--backend")) {
+          backend = a.value();
+        } else if (a.is("--model")) {
+          model = a.value();
+        } else if (a.is("--vocab")) {
+          vocab = a.value();
+        } else if (a.is("--device")) {
+          device = a.value();
+        } else if (a.is("--input")) {
+          input = a.value();
+        } else if (a.is("--rate-hz")) {
+          rate_hz = std::stod(a.value());
+        } else if (a.is("--every-n")) {
+          every_n = static_cast<uint32_t>(std::stoul(a.value()));
+        } else if (a.is("--oracle-profile")) {
+          oracle_profile = a.value();
+        } else if (a.is("--lockstep")) {
+          o.lockstep = true;
+        } else {
+          return config.parse(a);
+        }
+        return true;
+      },
+      [&](const transport::DomainOptions& dds) {
+        o.config = config.load(o.config);
+        // Flags override the file; the result is validated as a whole.
+        if (backend) o.config.backend = *backend;
+        if (model) o.config.libtorch.model_path = *model;
+        if (vocab) o.config.vocab_path = *vocab;
+        if (o.config.vocab_path.empty()) {
+          if (const char* env = std::getenv("SAGE_CLIP_VOCAB")) o.config.vocab_path = env;
+        }
+        if (device) o.config.libtorch.device = *device;
+        if (input) o.config.input = *input;
+        if (rate_hz) o.config.frames.rate_hz = *rate_hz;
+        if (every_n) o.config.frames.every_n_frames = *every_n;
+        if (oracle_profile) {
+          auto prof = sim::oracle::oracle_profile(*oracle_profile);
+          if (!prof.ok()) throw std::invalid_argument(prof.error().message);
+          o.config.oracle = *prof;
+        }
+        if (auto s = common::validate(o.config); !s.ok()) {
+          throw std::invalid_argument(s.error().message);
+        }
+        if (config.print(o.config)) return transport::kExitOk;
+        return clip::run_clip_node(o, dds);
+      });
 }

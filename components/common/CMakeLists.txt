@@ -8,6 +8,7 @@ sage_library(NAME sage_common CORE
     geometry.cc
     image.cc
     log.cc
+    stop_signal.cc
     time.cc
   DEPS
     Eigen3::Eigen
@@ -27,5 +28,6 @@ sage_test(NAME common_test
     image_test.cc
     log_test.cc
     result_test.cc
+    stop_signal_test.cc
     time_test.cc
   DEPS sage_common)

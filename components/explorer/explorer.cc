@@ -147,31 +147,34 @@ bool Explorer::running() const {
          status_.state == State::kPlanTraj || status_.state == State::kExecTraj;
 }
 
-Status Explorer::start(const Mission& mission, std::unique_ptr<planning::CostPolicy> policy) {
+Status Explorer::start(const mission::MissionRequest& request,
+                       std::unique_ptr<planning::CostPolicy> policy) {
   if (running()) return Error{"a mission is running ('" + status_.mission_id + "'); stop it first"};
-  if (!mission.box_min_m.allFinite() || !mission.box_max_m.allFinite() ||
-      !(mission.box_min_m.array() < mission.box_max_m.array()).all()) {
+  if (request.command != mission::Command::kStart) return Error{"not a START request"};
+  if (auto s = mission::validate(request); !s.ok()) return s;
+  const mission::TaskBox box =
+      request.box.value_or(mission::TaskBox{config_.map.box_min_m, config_.map.box_max_m});
+  if (!box.min_m.allFinite() || !box.max_m.allFinite() || box.empty()) {
     return Error{"task box must be finite with min < max on every axis"};
   }
   std::shared_ptr<semantics::SemanticPipeline> pipeline;
-  auto planner = mission::parse_planner(mission.planner);
-  if (!planner.ok()) return planner.error();
-  const bool paper = *planner == mission::Planner::kSagePaper;
-  if (mission::is_semantic(*planner)) {
+  const mission::Planner planner = request.planner;
+  const bool paper = planner == mission::Planner::kSagePaper;
+  if (mission::is_semantic(planner)) {
     auto p = semantics::SemanticPipeline::create(
         paper ? semantics::paper_faithful(config_.semantics) : config_.semantics);
     if (!p.ok()) return Error{"semantics: " + p.error().message};
     pipeline = std::move(*p);
   }
   if (!policy) {
-    auto made = semantics::make_cost_policy(mission.planner, pipeline, config_.semantics_policy,
+    auto made = semantics::make_cost_policy(planner, pipeline, config_.semantics_policy,
                                             config_.sage_policy);
     if (!made.ok()) return Error{"policy: " + made.error().message};
     policy = std::move(*made);
   }
   mapping::VoxelMapConfig mc = config_.map;
-  mc.box_min_m = mission.box_min_m;
-  mc.box_max_m = mission.box_max_m;
+  mc.box_min_m = box.min_m;
+  mc.box_max_m = box.max_m;
   auto map = mapping::VoxelMap::create(mc);
   if (!map.ok()) return Error{"map: " + map.error().message};
   auto integ = mapping::DepthIntegrator::create(config_.integrator);
@@ -210,9 +213,9 @@ Status Explorer::start(const Mission& mission, std::unique_ptr<planning::CostPol
   look_arounds_ = 0;
   blacklist_retried_ = false;
   status_ = ExplorerStatus{};
-  status_.mission_id = mission.id;
-  status_.planner = mission.planner;
-  status_.query = mission.query;
+  status_.mission_id = request.mission_id;
+  status_.planner = std::string(mission::to_string(planner));
+  status_.query = request.query;
   status_.state = State::kInit;
   status_.message = semantics_ ? "waiting for odometry, camera info, depth and the query embedding"
                                : "waiting for odometry, camera info and depth";

@@ -159,14 +159,6 @@ enum class State : uint8_t {
 };
 std::string_view to_string(State s);
 
-struct Mission {
-  std::string id = "mission";
-  std::string planner = "falcon";
-  std::string query;
-  Eigen::Vector3d box_min_m = Eigen::Vector3d::Zero();
-  Eigen::Vector3d box_max_m = Eigen::Vector3d::Zero();
-};
-
 struct ExplorerStatus {
   State state = State::kIdle;
   std::string mission_id, planner, query, message;
@@ -211,12 +203,14 @@ class Explorer {
   Explorer(Explorer&&) = default;
   Explorer& operator=(Explorer&&) = default;
 
-  // Errors: a mission while one runs, an empty / non-finite task box, an unknown planner.
-  // falcon: geometric costs; sage / semantics: a SemanticPipeline fed by on_patches() and
-  // the policy of that name (the mission waits in INIT for on_query_embedding()). `policy`
-  // overrides the planner's policy. The mission clock (elapsed_s) starts at the first
-  // step() after it.
-  common::Status start(const Mission& mission,
+  // A START request (mission::MissionRequest, the one mission type); its box unset = the
+  // configured map box. Errors: a mission while one runs, not a START, what
+  // mission::validate() refuses (an empty / non-finite box, a semantic planner without a
+  // query). falcon: geometric costs; sage / sage-paper / semantics: a SemanticPipeline fed by
+  // on_patches() and the planner's policy (the mission waits in INIT for
+  // on_query_embedding()). `policy` overrides the planner's policy. The mission clock
+  // (elapsed_s) starts at the first step() after it.
+  common::Status start(const mission::MissionRequest& mission,
                        std::unique_ptr<planning::CostPolicy> policy = nullptr);
   // Stops the running mission: returns a stop trajectory from the current command.
   std::optional<trajectory::PolyTrajectory> stop(common::Time now, const std::string& why);

@@ -48,16 +48,19 @@ TEST(Explorer, MissionLifeCycleAndBadInput) {
   auto e = Explorer::create(test_config(), clock);
   ASSERT_TRUE(e.ok()) << e.error().message;
   EXPECT_EQ(e->state(), State::kIdle);
-  Mission m;
-  m.box_min_m = Vector3d(0, 0, 0);
-  m.box_max_m = Vector3d(0, 5, 3);  // empty in x
+  mission::MissionRequest m;
+  m.planner = mission::Planner::kFalcon;
+  m.box = mission::TaskBox{Vector3d(0, 0, 0), Vector3d(0, 5, 3)};  // empty in x
   EXPECT_FALSE(e->start(m).ok());
-  m.box_max_m = Vector3d(5, 5, 3);
-  m.planner = "astar";
+  m.box->max_m = Vector3d(5, 5, 3);
+  m.planner = mission::Planner::kSage;  // a semantic planner without a query
   auto s = e->start(m);
   ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.error().message.find("astar"), std::string::npos);
-  m.planner = "falcon";
+  EXPECT_NE(s.error().message.find("needs a query"), std::string::npos) << s.error().message;
+  m.command = mission::Command::kStop;
+  m.planner = mission::Planner::kFalcon;
+  EXPECT_FALSE(e->start(m).ok());  // not a START
+  m.command = mission::Command::kStart;
   ASSERT_TRUE(e->start(m).ok());
   EXPECT_EQ(e->state(), State::kInit);
   EXPECT_FALSE(e->start(m).ok());  // already running
@@ -155,10 +158,10 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
   const auto K = small_camera();
   const Eigen::Isometry3d T_body_camera =
       std::move(mapping::DepthIntegrator::create(cfg.integrator)).value().T_body_camera();
-  Mission m;
-  m.box_min_m = box_min;
-  m.box_max_m = box_max;
-  m.planner = planner;
+  mission::MissionRequest m;
+  m.box = mission::TaskBox{box_min, box_max};
+  m.planner = mission::parse_planner(planner).value();
+  if (mission::is_semantic(m.planner)) m.query = "table";
   const Time t_start = Time::from_seconds(100);
   EXPECT_TRUE(e.start(m).ok());
   EXPECT_TRUE(e.on_camera_info(K, Time()).ok());
@@ -346,10 +349,9 @@ struct PatchFusionRig {
                        ? T_body_depth
                        : common::T_body_optical(cfg.color_camera_position_body_m,
                                                 cfg.color_camera_pitch_down_deg * M_PI / 180.0);
-    Mission m;
-    m.box_min_m = Vector3d(-0.2, -0.2, -0.2);
-    m.box_max_m = Vector3d(10.2, 5.2, 2.8);
-    m.planner = "sage";
+    mission::MissionRequest m;
+    m.box = mission::TaskBox{Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8)};
+    m.planner = mission::Planner::kSage;
     m.query = "table";
     EXPECT_TRUE(e.start(m).ok());
     EXPECT_TRUE(e.on_camera_info(K, Time()).ok());

@@ -3,11 +3,9 @@
 #include <string>
 #include <vector>
 
-#include "components/common/args.h"
-#include "components/common/config.h"
-#include "components/common/log.h"
 #include "components/explorer_node/explorer_node.h"
 #include "components/mission/mission.h"
+#include "components/transport/node_main.h"
 
 namespace {
 constexpr const char* kHelp = R"(usage: sage-explorer [options]
@@ -24,9 +22,9 @@ instances (rt/sage/semantics/objects). Missions start by a MissionCommand START
   --print-config     print the configuration with units and exit
   --start            start a mission at the first odometry, with:
     --box X0,Y0,Z0,X1,Y1,Z1   task box, m, world ENU (required with --start)
-    --planner P      sage | falcon | semantics (default falcon); sage and semantics need
-                     a running sage-clip-server (in lockstep: with --lockstep too)
-    --query Q        text query (required by sage / semantics; falcon ignores it)
+    --planner P      sage | sage-paper | falcon | semantics (default falcon); all but falcon
+                     need a running sage-clip-server (in lockstep: with --lockstep too)
+    --query Q        text query (required by all but falcon; falcon ignores it)
     --id NAME        mission id (default "mission")
   --lockstep         take part in the simulator's lockstep protocol
   --exit-when-done   exit when the mission has ended (in lockstep: once the sim has gone)
@@ -40,78 +38,58 @@ instances (rt/sage/semantics/objects). Missions start by a MissionCommand START
 
 int main(int argc, char** argv) {
   using namespace sage;  // NOLINT: a short main
-  std::vector<std::string> args(argv + 1, argv + argc);
-  auto log = common::logger("sage-explorer");
-  try {
-    auto dds = transport::DomainOptions::from_environment();
-    dds.consume_flags(args);
-    explorer::ExplorerNodeOptions o;
-    std::string config_file, section, box;
-    bool start = false, print_config = false;
-    explorer::Mission mission;
-    for (common::ArgCursor a(args); a.next();) {
-      if (a.is_help()) {
-        std::cout << kHelp;
-        return 0;
-      } else if (a.is("--config")) {
-        config_file = a.value();
-      } else if (a.is("--section")) {
-        section = a.value();
-      } else if (a.is("--print-config")) {
-        print_config = true;
-      } else if (a.is("--start")) {
-        start = true;
-      } else if (a.is("--box")) {
-        box = a.value();
-      } else if (a.is("--planner")) {
-        mission.planner = a.value();
-      } else if (a.is("--query")) {
-        mission.query = a.value();
-      } else if (a.is("--id")) {
-        mission.id = a.value();
-      } else if (a.is("--lockstep")) {
-        o.lockstep = true;
-      } else if (a.is("--exit-when-done")) {
-        o.exit_when_done = true;
-      } else if (a.is("--map-out")) {
-        o.map_out = a.value();
-      } else if (a.is("--setpoint-rate-hz")) {
-        o.setpoint_rate_hz = std::stod(a.value());
-        if (!(o.setpoint_rate_hz >= 0.0 && o.setpoint_rate_hz <= 1000.0)) {
-          throw std::invalid_argument("--setpoint-rate-hz must be in [0, 1000]");
+  explorer::ExplorerNodeOptions o;
+  transport::ConfigFlags<explorer::ExplorerConfig> config;
+  std::string box;
+  bool start = false;
+  mission::MissionRequest request;
+  request.planner = mission::Planner::kFalcon;  // the explorer's default planner
+  return transport::node_main(
+      argc, argv, {"sage-explorer", kHelp},
+      [&](common::ArgCursor& a) {
+        if (a.is("--start")) {
+          start = true;
+        } else if (a.is("--box")) {
+          box = a.value();
+        } else if (a.is("--planner")) {
+          auto p = mission::parse_planner(a.value());
+          if (!p.ok()) throw std::invalid_argument("--planner: " + p.error().message);
+          request.planner = *p;
+        } else if (a.is("--query")) {
+          request.query = a.value();
+        } else if (a.is("--id")) {
+          request.mission_id = a.value();
+        } else if (a.is("--lockstep")) {
+          o.lockstep = true;
+        } else if (a.is("--exit-when-done")) {
+          o.exit_when_done = true;
+        } else if (a.is("--map-out")) {
+          o.map_out = a.value();
+        } else if (a.is("--setpoint-rate-hz")) {
+          o.setpoint_rate_hz = std::stod(a.value());
+          if (!(o.setpoint_rate_hz >= 0.0 && o.setpoint_rate_hz <= 1000.0)) {
+            throw std::invalid_argument("--setpoint-rate-hz must be in [0, 1000]");
+          }
+        } else {
+          return config.parse(a);
         }
-      } else {
-        a.unknown();
-      }
-    }
-    if (!config_file.empty()) {
-      auto c = common::load_config_file<explorer::ExplorerConfig>(config_file, section);
-      if (!c.ok()) throw std::invalid_argument(c.error().message);
-      o.config = *c;
-    }
-    if (print_config) {
-      std::cout << common::describe_config(o.config) << "\n";
-      return 0;
-    }
-    if (start) {
-      if (box.empty()) throw std::invalid_argument("--start needs --box X0,Y0,Z0,X1,Y1,Z1");
-      auto b = mission::parse_task_box(box);
-      if (!b.ok()) throw std::invalid_argument("--box: " + b.error().message);
-      if (auto p = mission::parse_planner(mission.planner); !p.ok()) {
-        throw std::invalid_argument("--planner: " + p.error().message);
-      }
-      if (mission.planner != "falcon" && mission.query.empty()) {
-        throw std::invalid_argument("--planner " + mission.planner + " needs --query");
-      }
-      mission.box_min_m = b->min_m;
-      mission.box_max_m = b->max_m;
-      o.start = mission;
-    } else if (!box.empty()) {
-      throw std::invalid_argument("--box is only used with --start");
-    }
-    return explorer::run_explorer_node(o, dds);
-  } catch (const std::exception& e) {
-    log->error("{}", e.what());
-    return 2;
-  }
+        return true;
+      },
+      [&](const transport::DomainOptions& dds) {
+        o.config = config.load(o.config);
+        if (config.print(o.config)) return transport::kExitOk;
+        if (start) {
+          if (box.empty()) throw std::invalid_argument("--start needs --box X0,Y0,Z0,X1,Y1,Z1");
+          auto b = mission::parse_task_box(box);
+          if (!b.ok()) throw std::invalid_argument("--box: " + b.error().message);
+          request.box = *b;
+          if (auto s = mission::validate(request); !s.ok()) {
+            throw std::invalid_argument(s.error().message + " (--query)");
+          }
+          o.start = request;
+        } else if (!box.empty()) {
+          throw std::invalid_argument("--box is only used with --start");
+        }
+        return explorer::run_explorer_node(o, dds);
+      });
 }

@@ -46,8 +46,7 @@ Result<bool> OctomapPublisher::publish(const VoxelMap& map, common::Time now) {
   Result<OctomapBinary> bin = to_octomap_binary(map);
   if (!bin.ok()) return Error{"OctomapPublisher: " + bin.error().message};
   if (bin->data.empty()) return false;
-  octomap_msgs_msg_dds__Octomap_ m;
-  std::memset(&m, 0, sizeof(m));
+  auto m = transport::zeroed<octomap_msgs_msg_dds__Octomap_>();
   m.header.stamp = transport::to_msg(now);
   m.header.frame_id = transport::borrow(config_.frame_id);
   m.binary = true;

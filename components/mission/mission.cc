@@ -87,8 +87,18 @@ Status validate_query(const std::string& q) {
 Status validate(const MissionRequest& r) {
   switch (r.command) {
     case Command::kStart:
-      if (r.box && r.box->empty()) return Error("the task box is empty");
-      return validate_query(r.query);
+      if (r.box && (!r.box->min_m.allFinite() || !r.box->max_m.allFinite() || r.box->empty())) {
+        return Error("the task box must be finite with min < max on every axis");
+      }
+      // The one place the rule is written: every planner but falcon steers by the query;
+      // falcon ignores one (and flies without).
+      if (!is_semantic(r.planner) && r.query.empty()) return Status();
+      if (auto s = validate_query(r.query); !s.ok()) {
+        return Error(is_semantic(r.planner) ? "planner '" + std::string(to_string(r.planner)) +
+                                                  "' needs a query: " + s.error().message
+                                            : s.error().message);
+      }
+      return Status();
     case Command::kSetQuery:
       return validate_query(r.query);
     case Command::kStop:

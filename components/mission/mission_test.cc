@@ -1,5 +1,8 @@
 #include "components/mission/mission.h"
 
+#include <cmath>
+#include <limits>
+
 #include <gtest/gtest.h>
 
 namespace sage::mission {
@@ -46,6 +49,37 @@ TEST(Mission, ValidatesQueriesPerCommand) {
   EXPECT_TRUE(validate(r).ok());
   r.command = Command::kSetQuery;
   r.query = "";
+  EXPECT_FALSE(validate(r).ok());
+}
+
+TEST(Mission, OnlyTheSemanticPlannersNeedAQuery) {
+  MissionRequest r;
+  r.command = Command::kStart;
+  for (Planner p : {Planner::kSage, Planner::kSemantics, Planner::kSagePaper}) {
+    r.planner = p;
+    const auto s = validate(r);
+    ASSERT_FALSE(s.ok()) << to_string(p);
+    EXPECT_NE(s.error().message.find("needs a query"), std::string::npos) << s.error().message;
+  }
+  r.planner = Planner::kFalcon;
+  EXPECT_TRUE(validate(r).ok());  // geometric: no query
+  r.query = "chair";
+  EXPECT_TRUE(validate(r).ok());  // ignored by falcon, but well formed
+  r.query = "ch\nair";
+  EXPECT_FALSE(validate(r).ok());
+}
+
+TEST(Mission, ATaskBoxMustBeFiniteAndNonEmpty) {
+  MissionRequest r;
+  r.query = "chair";
+  r.box = TaskBox{Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 1, 1)};
+  EXPECT_TRUE(validate(r).ok());
+  r.box->max_m.z() = 0.0;
+  EXPECT_FALSE(validate(r).ok());
+  r.box->max_m.z() = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(validate(r).ok());
+  r.box->max_m.z() = 1.0;
+  r.box->min_m.x() = std::nan("");
   EXPECT_FALSE(validate(r).ok());
 }
 

@@ -30,7 +30,7 @@ sage_test(NAME semantics_cache_test
 
 sage_library(NAME sage_semantics_policy CORE
   SOURCES sage_cost.cc
-  DEPS sage_planning_exploration sage_common)
+  DEPS sage_planning_exploration sage_mission sage_common)
 sage_test(NAME semantics_policy_test
   SOURCES sage_cost_test.cc
   DEPS sage_semantics_policy)

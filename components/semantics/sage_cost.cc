@@ -205,25 +205,27 @@ std::vector<planning::ExtraViewpoint> SemanticsPolicy::extra_viewpoints(
 // ---- factory --------------------------------------------------------------------------------
 
 common::Result<std::unique_ptr<planning::CostPolicy>> make_cost_policy(
-    std::string_view planner, std::shared_ptr<SemanticField> field,
+    mission::Planner planner, std::shared_ptr<SemanticField> field,
     const SemanticsPolicyConfig& semantics_config, const SagePolicyConfig& sage_config) {
-  if (planner == "falcon") {
-    return std::unique_ptr<planning::CostPolicy>(new planning::GeometricCostPolicy());
+  switch (planner) {
+    case mission::Planner::kFalcon:
+      return std::unique_ptr<planning::CostPolicy>(new planning::GeometricCostPolicy());
+    case mission::Planner::kSage:
+    case mission::Planner::kSagePaper: {
+      // sage-paper: the paper's cost exactly (object viewpoints unscaled).
+      auto p = SagePolicy::create(std::move(field), planner == mission::Planner::kSagePaper
+                                                        ? paper_faithful(sage_config)
+                                                        : sage_config);
+      if (!p.ok()) return p.error();
+      return std::unique_ptr<planning::CostPolicy>(std::move(*p));
+    }
+    case mission::Planner::kSemantics: {
+      auto p = SemanticsPolicy::create(semantics_config, std::move(field));
+      if (!p.ok()) return p.error();
+      return std::unique_ptr<planning::CostPolicy>(std::move(*p));
+    }
   }
-  if (planner == "sage" || planner == "sage-paper") {
-    // sage-paper: the paper's cost exactly (object viewpoints unscaled).
-    auto p = SagePolicy::create(
-        std::move(field), planner == "sage-paper" ? paper_faithful(sage_config) : sage_config);
-    if (!p.ok()) return p.error();
-    return std::unique_ptr<planning::CostPolicy>(std::move(*p));
-  }
-  if (planner == "semantics") {
-    auto p = SemanticsPolicy::create(semantics_config, std::move(field));
-    if (!p.ok()) return p.error();
-    return std::unique_ptr<planning::CostPolicy>(std::move(*p));
-  }
-  return common::Error{"unknown planner '" + std::string(planner) +
-                       "' (expected sage, sage-paper, falcon or semantics)"};
+  return common::Error{"unknown planner"};
 }
 
 }  // namespace sage::semantics

@@ -53,6 +53,7 @@
 
 #include "components/common/config.h"
 #include "components/common/result.h"
+#include "components/mission/mission.h"
 #include "components/planning/cost_policy.h"
 #include "components/planning/frontiers.h"
 #include "components/planning/space_decomposition.h"
@@ -218,10 +219,10 @@ class SemanticsPolicy final : public planning::CostPolicy {
   std::vector<planning::ExtraViewpoint> extras_;  // of the current cycle
 };
 
-// "falcon" (planning::GeometricCostPolicy; field unused), "sage" or "semantics" (field
-// required); anything else is an error naming the accepted names.
+// falcon: planning::GeometricCostPolicy (field unused); sage, sage-paper (paper_faithful
+// costs), semantics: the field is required.
 common::Result<std::unique_ptr<planning::CostPolicy>> make_cost_policy(
-    std::string_view planner, std::shared_ptr<SemanticField> field,
+    mission::Planner planner, std::shared_ptr<SemanticField> field,
     const SemanticsPolicyConfig& semantics_config = {}, const SagePolicyConfig& sage_config = {});
 
 }  // namespace sage::semantics

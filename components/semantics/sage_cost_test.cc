@@ -491,11 +491,11 @@ TEST(SagePolicy, ObjectViewpointScalingIsMsopOfTheInstanceSimilarity) {
   EXPECT_DOUBLE_EQ(scaled->local_cost(local_node(LocalNode::Kind::kRobot), obj9, 10.0), 2.0);
   // An index outside this cycle's extras: unscaled.
   EXPECT_DOUBLE_EQ(scaled->local_factor(local_node(LocalNode::Kind::kExtra, 1, -1, 7)), 1.0);
-  auto paper = make_cost_policy("sage-paper", field, {}, cfg).value();
+  auto paper = make_cost_policy(mission::Planner::kSagePaper, field, {}, cfg).value();
   paper->begin_cycle(PolicyContext{});
   (void)paper->extra_viewpoints(PolicyContext{});
   EXPECT_DOUBLE_EQ(paper->local_cost(local_node(LocalNode::Kind::kRobot), obj9, 10.0), 10.0);
-  auto sage = make_cost_policy("sage", field, {}, cfg).value();
+  auto sage = make_cost_policy(mission::Planner::kSage, field, {}, cfg).value();
   sage->begin_cycle(PolicyContext{});
   (void)sage->extra_viewpoints(PolicyContext{});
   EXPECT_DOUBLE_EQ(sage->local_cost(local_node(LocalNode::Kind::kRobot), obj9, 10.0), 2.0);
@@ -509,17 +509,15 @@ TEST(SemanticsPolicy, CreateAndFactory) {
   auto p = SemanticsPolicy::create({}, field);
   ASSERT_TRUE(p.ok());
   EXPECT_EQ((*p)->name(), "semantics");
-  for (const char* name : {"falcon", "sage", "semantics"}) {
-    auto q = make_cost_policy(name, field);
-    ASSERT_TRUE(q.ok()) << name;
-    EXPECT_EQ((*q)->name(), name);
+  for (auto planner : {mission::Planner::kFalcon, mission::Planner::kSage,
+                       mission::Planner::kSemantics}) {
+    auto q = make_cost_policy(planner, field);
+    ASSERT_TRUE(q.ok()) << mission::to_string(planner);
+    EXPECT_EQ((*q)->name(), mission::to_string(planner));
   }
-  EXPECT_TRUE(make_cost_policy("falcon", nullptr).ok());  // FALCON needs no field
-  EXPECT_FALSE(make_cost_policy("sage", nullptr).ok());
-  auto bad = make_cost_policy("FALCON", field);
-  ASSERT_FALSE(bad.ok());
-  EXPECT_NE(bad.error().message.find("expected sage, sage-paper, falcon or semantics"),
-            std::string::npos);
+  EXPECT_TRUE(make_cost_policy(mission::Planner::kFalcon, nullptr).ok());  // no field needed
+  EXPECT_FALSE(make_cost_policy(mission::Planner::kSage, nullptr).ok());
+  EXPECT_FALSE(make_cost_policy(mission::Planner::kSemantics, nullptr).ok());
 }
 
 TEST(SemanticsPolicy, CostsAreOneMinusSimilarityAndIgnoreDistance) {

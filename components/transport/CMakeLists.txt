@@ -1,7 +1,8 @@
 # Transport: the only library (with component adapters) that sees DDS.
 sage_library(NAME sage_transport
   SOURCES dds.cc participant.cc qos.cc topics.cc endpoint.cc waitset.cc convert.cc clock_feed.cc
-  DEPS sage_msgs sage_common sage_trajectory sage_clip sage_mission CycloneDDS::ddsc)
+    node_main.cc
+  DEPS sage_msgs sage_common sage_lockstep sage_trajectory sage_clip sage_mission CycloneDDS::ddsc)
 
 sage_test(NAME transport_test
   SOURCES transport_test.cc convert_test.cc

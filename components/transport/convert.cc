@@ -364,4 +364,147 @@ Checked<mission::GoalDecision> from_msg(const sage_msgs_msg_dds__GoalDecision_& 
   return R{std::move(d), {}};
 }
 
+// ---- mission commands ----
+
+Checked<mission::MissionRequest> from_msg(const sage_msgs_msg_dds__MissionCommand_& m) {
+  using R = Checked<mission::MissionRequest>;
+  mission::MissionRequest r;
+  switch (m.command) {
+    case sage_msgs_msg_dds__MissionCommand_Constants_START:
+      r.command = mission::Command::kStart;
+      break;
+    case sage_msgs_msg_dds__MissionCommand_Constants_STOP:
+      r.command = mission::Command::kStop;
+      break;
+    case sage_msgs_msg_dds__MissionCommand_Constants_SET_QUERY:
+      r.command = mission::Command::kSetQuery;
+      break;
+    default:
+      return R::reject("unknown command", std::to_string(m.command));
+  }
+  r.mission_id = std::string(view_string(m.mission_id));
+  r.query = std::string(view_string(m.query));
+  if (r.command == mission::Command::kStart) {
+    auto p = mission::parse_planner(view_string(m.planner));
+    if (!p.ok()) return R::reject("unknown planner", p.error().message);
+    r.planner = *p;
+    const Eigen::Vector3d lo = vec(m.task_box_min), hi = vec(m.task_box_max);
+    if (!(lo.isZero() && hi.isZero())) r.box = mission::TaskBox{lo, hi};  // zeros: unset
+  }
+  if (auto s = mission::validate(r); !s.ok()) {
+    return R::reject(std::string(r.command == mission::Command::kStart ? "START" : "SET_QUERY") +
+                         " refused",
+                     s.error().message);
+  }
+  return R{std::move(r), {}};
+}
+
+MissionCommandMsg::MissionCommandMsg(const mission::MissionRequest& r, common::Time stamp)
+    : planner_(mission::to_string(r.planner)) {
+  std::memset(&msg_, 0, sizeof(msg_));
+  msg_.header.stamp = to_msg(stamp);
+  msg_.header.frame_id = borrow(empty_);
+  msg_.command = static_cast<uint8_t>(r.command);
+  msg_.mission_id = borrow(r.mission_id);
+  msg_.query = borrow(r.query);
+  msg_.planner = borrow(planner_);
+  if (r.box) {
+    msg_.task_box_min = point(r.box->min_m);
+    msg_.task_box_max = point(r.box->max_m);
+  }
+}
+
+// ---- text queries and their embeddings ----
+
+namespace {
+const std::string kNoFrame;
+}  // namespace
+
+Checked<TextQuery> from_msg(const sage_msgs_msg_dds__TextQuery_& m) {
+  using R = Checked<TextQuery>;
+  TextQuery q{m.query_id, from_msg(m.header.stamp), std::string(view_string(m.text))};
+  if (q.query_id == 0) return R::reject("query id", "query id 0 (ids start at 1)");
+  mission::MissionRequest r;
+  r.command = mission::Command::kSetQuery;
+  r.query = q.text;
+  if (auto s = mission::validate(r); !s.ok()) return R::reject("invalid query", s.error().message);
+  return R{std::move(q), {}};
+}
+
+sage_msgs_msg_dds__TextQuery_ borrow_msg(const TextQuery& q) {
+  sage_msgs_msg_dds__TextQuery_ m;
+  std::memset(&m, 0, sizeof(m));
+  m.header.stamp = to_msg(q.stamp);
+  m.header.frame_id = borrow(kNoFrame);
+  m.query_id = q.query_id;
+  m.text = borrow(q.text);
+  return m;
+}
+
+Checked<QueryAnswer> from_msg(const sage_msgs_msg_dds__QueryEmbedding_& m) {
+  using R = Checked<QueryAnswer>;
+  QueryAnswer a;
+  a.query_id = m.query_id;
+  a.stamp = from_msg(m.header.stamp);
+  a.embedding.model_id = std::string(view_string(m.model_id));
+  a.embedding.text = std::string(view_string(m.text));
+  const auto e = view(m.embedding);
+  a.embedding.embedding.assign(e.begin(), e.end());
+  double n2 = 0.0;
+  bool finite = true;
+  for (float x : a.embedding.embedding) {
+    finite = finite && std::isfinite(x);
+    n2 += static_cast<double>(x) * static_cast<double>(x);
+  }
+  if (a.embedding.embedding.empty()) {
+    return R::reject("invalid embedding", "query '" + a.embedding.text + "': empty embedding");
+  }
+  if (!finite) {
+    return R::reject("invalid embedding", "query '" + a.embedding.text + "': non-finite values");
+  }
+  if (std::abs(std::sqrt(n2) - 1.0) > 1e-3) {
+    return R::reject("invalid embedding", "query '" + a.embedding.text + "': norm " +
+                                              std::to_string(std::sqrt(n2)) + ", not unit length");
+  }
+  return R{std::move(a), {}};
+}
+
+sage_msgs_msg_dds__QueryEmbedding_ borrow_msg(const QueryAnswer& a) {
+  sage_msgs_msg_dds__QueryEmbedding_ m;
+  std::memset(&m, 0, sizeof(m));
+  m.header.stamp = to_msg(a.stamp);
+  m.header.frame_id = borrow(kNoFrame);
+  m.query_id = a.query_id;
+  m.text = borrow(a.embedding.text);
+  m.model_id = borrow(a.embedding.model_id);
+  borrow(m.embedding, a.embedding.embedding.data(), a.embedding.embedding.size());
+  return m;
+}
+
+// ---- lockstep ----
+
+sage_msgs_msg_dds__Heartbeat_ registration_msg(const std::string& node, uint64_t sequence,
+                                               common::Time stamp) {
+  sage_msgs_msg_dds__Heartbeat_ m;
+  std::memset(&m, 0, sizeof(m));
+  m.header.stamp = to_msg(stamp);
+  m.header.frame_id = borrow(kNoFrame);
+  m.node = borrow(node);
+  m.sequence = sequence;
+  m.lockstep = true;
+  return m;
+}
+
+sage_msgs_msg_dds__Ack_ borrow_msg(const lockstep::Ack& a, const std::string& node) {
+  sage_msgs_msg_dds__Ack_ m;
+  std::memset(&m, 0, sizeof(m));
+  m.header.stamp = to_msg(a.stamp);
+  m.header.frame_id = borrow(kNoFrame);
+  m.node = borrow(node);
+  m.frame = a.frame;
+  m.last_command_id = a.last_command_id;
+  m.outputs = a.outputs;
+  return m;
+}
+
 }  // namespace sage::transport

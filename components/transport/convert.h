@@ -18,7 +18,9 @@
 #include "components/common/image.h"
 #include "components/common/odometry.h"
 #include "components/common/time.h"
+#include "components/lockstep/client.h"
 #include "components/mission/goal_decision.h"
+#include "components/mission/mission.h"
 #include "components/trajectory/poly_trajectory.h"
 
 namespace sage::transport {
@@ -118,5 +120,52 @@ class GoalDecisionMsg {
   std::vector<sage_msgs_msg_dds__ObjectCandidate_> candidates_, withheld_;
   sage_msgs_msg_dds__GoalDecision_ msg_;
 };
+
+// ---- mission commands (the one mission model: mission::MissionRequest) ----
+// Rejects an unknown command, an unknown planner (START), a non-finite or inverted box and
+// what mission::validate() refuses (a semantic planner without a query, a malformed query).
+// A box of all zeros is "unset" (the explorer's configured box).
+Checked<mission::MissionRequest> from_msg(const sage_msgs_msg_dds__MissionCommand_& m);
+// A MissionCommand_ that BORROWS the strings of `r` (and owns the planner name).
+class MissionCommandMsg {
+ public:
+  MissionCommandMsg(const mission::MissionRequest& r, common::Time stamp);
+  MissionCommandMsg(const MissionCommandMsg&) = delete;
+  MissionCommandMsg& operator=(const MissionCommandMsg&) = delete;
+  const sage_msgs_msg_dds__MissionCommand_& get() const { return msg_; }
+
+ private:
+  std::string planner_;
+  const std::string empty_;
+  sage_msgs_msg_dds__MissionCommand_ msg_;
+};
+
+// ---- text queries (explorer -> CLIP server) and their embeddings (CLIP server -> explorer) ----
+struct TextQuery {
+  uint32_t query_id = 0;
+  common::Time stamp;
+  std::string text;
+};
+// Rejects query id 0 (ids start at 1) and what mission::validate() refuses of a query.
+Checked<TextQuery> from_msg(const sage_msgs_msg_dds__TextQuery_& m);
+// A TextQuery_ that BORROWS the text of `q`.
+sage_msgs_msg_dds__TextQuery_ borrow_msg(const TextQuery& q);
+
+struct QueryAnswer {
+  uint32_t query_id = 0;
+  common::Time stamp;
+  clip::TextEmbedding embedding;
+};
+// Rejects an empty embedding, non-finite values and a vector not of unit length (+-1e-3).
+Checked<QueryAnswer> from_msg(const sage_msgs_msg_dds__QueryEmbedding_& m);
+// A QueryEmbedding_ that BORROWS the strings and the vector of `a`.
+sage_msgs_msg_dds__QueryEmbedding_ borrow_msg(const QueryAnswer& a);
+
+// ---- lockstep (components/lockstep) ----
+// A consumer's registration heartbeat (lockstep = true); BORROWS `node`.
+sage_msgs_msg_dds__Heartbeat_ registration_msg(const std::string& node, uint64_t sequence,
+                                               common::Time stamp);
+// The Ack of a frame; BORROWS `node`.
+sage_msgs_msg_dds__Ack_ borrow_msg(const lockstep::Ack& a, const std::string& node);
 
 }  // namespace sage::transport

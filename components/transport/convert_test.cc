@@ -306,5 +306,109 @@ TEST(ConvertGoalDecision, RoundTripAndRejections) {
   EXPECT_EQ(from_msg(m).rejection.reason, "invalid decision");
 }
 
+TEST(ConvertMissionCommand, RoundTripOfTheMissionModel) {
+  mission::MissionRequest r;
+  r.command = mission::Command::kStart;
+  r.mission_id = "m1";
+  r.planner = mission::Planner::kSagePaper;
+  r.query = "fire extinguisher";
+  r.box = mission::TaskBox{Eigen::Vector3d(-1, -2, 0), Eigen::Vector3d(4, 5, 3)};
+  const MissionCommandMsg msg(r, common::Time::from_seconds(7));
+  EXPECT_EQ(msg.get().command, sage_msgs_msg_dds__MissionCommand_Constants_START);
+  EXPECT_EQ(view_string(msg.get().planner), "sage-paper");
+  auto back = from_msg(msg.get());
+  ASSERT_TRUE(back.ok()) << back.rejection.detail;
+  EXPECT_EQ(back.value->command, mission::Command::kStart);
+  EXPECT_EQ(back.value->mission_id, "m1");
+  EXPECT_EQ(back.value->planner, mission::Planner::kSagePaper);
+  EXPECT_EQ(back.value->query, "fire extinguisher");
+  ASSERT_TRUE(back.value->box);
+  EXPECT_EQ(back.value->box->min_m, Eigen::Vector3d(-1, -2, 0));
+  EXPECT_EQ(back.value->box->max_m, Eigen::Vector3d(4, 5, 3));
+  // No box: all zeros on the wire, unset after.
+  r.box.reset();
+  const MissionCommandMsg nobox(r, common::Time());
+  EXPECT_FALSE(from_msg(nobox.get()).value->box);
+  // STOP carries no planner; SET_QUERY a query.
+  r = {};
+  r.command = mission::Command::kStop;
+  const MissionCommandMsg stop(r, common::Time());
+  EXPECT_EQ(from_msg(stop.get()).value->command, mission::Command::kStop);
+}
+
+TEST(ConvertMissionCommand, RejectsWhatTheMissionModelRefuses) {
+  auto m = zeroed<sage_msgs_msg_dds__MissionCommand_>();
+  std::string planner = "sage", query, id = "x", bad = "astar";
+  m.command = sage_msgs_msg_dds__MissionCommand_Constants_START;
+  m.planner = borrow(planner);
+  m.query = borrow(query);
+  m.mission_id = borrow(id);
+  auto r = from_msg(m);  // sage without a query
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.rejection.reason, "START refused");
+  EXPECT_NE(r.rejection.detail.find("needs a query"), std::string::npos);
+  planner = "falcon";  // falcon flies without one
+  m.planner = borrow(planner);
+  EXPECT_TRUE(from_msg(m).ok());
+  m.planner = borrow(bad);
+  EXPECT_EQ(from_msg(m).rejection.reason, "unknown planner");
+  m.planner = borrow(planner);
+  m.task_box_min = {0, 0, 0};
+  m.task_box_max = {1, 0, 1};  // empty in y
+  EXPECT_EQ(from_msg(m).rejection.reason, "START refused");
+  m.task_box_max = {1, 1, std::numeric_limits<double>::quiet_NaN()};
+  EXPECT_FALSE(from_msg(m).ok());
+  m.command = 9;
+  EXPECT_EQ(from_msg(m).rejection.reason, "unknown command");
+  m.command = sage_msgs_msg_dds__MissionCommand_Constants_SET_QUERY;  // an empty query
+  EXPECT_EQ(from_msg(m).rejection.reason, "SET_QUERY refused");
+}
+
+TEST(ConvertQuery, TextQueryRoundTripAndRejections) {
+  const TextQuery q{3, common::Time::from_seconds(2), "chair"};
+  auto back = from_msg(borrow_msg(q));
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back.value->query_id, 3u);
+  EXPECT_EQ(back.value->stamp, common::Time::from_seconds(2));
+  EXPECT_EQ(back.value->text, "chair");
+  EXPECT_EQ(from_msg(borrow_msg(TextQuery{0, {}, "chair"})).rejection.reason, "query id");
+  EXPECT_EQ(from_msg(borrow_msg(TextQuery{4, {}, ""})).rejection.reason, "invalid query");
+  EXPECT_EQ(from_msg(borrow_msg(TextQuery{4, {}, "a\x01"})).rejection.reason, "invalid query");
+}
+
+TEST(ConvertQuery, EmbeddingsMustBeFiniteAndOfUnitLength) {
+  QueryAnswer a{5, common::Time::from_seconds(1), {"clip-vit-b32", "chair", {0.6f, 0.8f}}};
+  auto back = from_msg(borrow_msg(a));
+  ASSERT_TRUE(back.ok()) << back.rejection.detail;
+  EXPECT_EQ(back.value->query_id, 5u);
+  EXPECT_EQ(back.value->embedding.model_id, "clip-vit-b32");
+  EXPECT_EQ(back.value->embedding.text, "chair");
+  EXPECT_EQ(back.value->embedding.embedding, (std::vector<float>{0.6f, 0.8f}));
+  a.embedding.embedding = {0.6f, 0.9f};
+  auto r = from_msg(borrow_msg(a));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.rejection.detail.find("not unit length"), std::string::npos);
+  a.embedding.embedding = {std::numeric_limits<float>::quiet_NaN(), 1.0f};
+  EXPECT_NE(from_msg(borrow_msg(a)).rejection.detail.find("non-finite"), std::string::npos);
+  a.embedding.embedding.clear();
+  EXPECT_NE(from_msg(borrow_msg(a)).rejection.detail.find("empty"), std::string::npos);
+}
+
+TEST(ConvertLockstep, RegistrationAndAckCarryTheProtocolFields) {
+  const std::string node = "sage-explorer";
+  const auto hb = registration_msg(node, 4, common::Time::from_seconds(1));
+  EXPECT_EQ(view_string(hb.node), node);
+  EXPECT_EQ(hb.sequence, 4u);
+  EXPECT_TRUE(hb.lockstep);
+  EXPECT_FALSE(hb.has_camera);
+  const lockstep::Ack ack{12, common::Time::from_seconds(0.4), 7, 1};
+  const auto m = borrow_msg(ack, node);
+  EXPECT_EQ(view_string(m.node), node);
+  EXPECT_EQ(m.frame, 12u);
+  EXPECT_EQ(from_msg(m.header.stamp), common::Time::from_seconds(0.4));
+  EXPECT_EQ(m.last_command_id, 7u);
+  EXPECT_EQ(m.outputs, 1u);
+}
+
 }  // namespace
 }  // namespace sage::transport

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <cstddef>
+#include <cstring>
+#include <type_traits>
 #include <span>
 #include <string>
 
@@ -26,6 +28,16 @@ auto view(const Seq& seq) {
 
 // A string field for writing: points at the std::string's buffer (no copy).
 inline char* borrow(const std::string& s) { return const_cast<char*>(s.c_str()); }
+
+// A message (an idlc C struct) with every field zero and every pointer null: the state the
+// C API expects before an adapter fills it. The one place messages are zeroed.
+template <class T>
+T zeroed() {
+  static_assert(std::is_trivially_copyable_v<T>, "an idlc C message type");
+  T m;
+  std::memset(&m, 0, sizeof(m));
+  return m;
+}
 
 // A received string field (nullptr-safe).
 inline std::string_view view_string(const char* s) { return s ? std::string_view(s) : ""; }

@@ -72,8 +72,7 @@ struct Tagged {
 // Per message type: build a probe sample (pointing into `text`) and decode one.
 nav_msgs_msg_dds__Odometry_ make_sample(nav_msgs_msg_dds__Odometry_*, const std::string& origin,
                                         uint64_t seq, common::Time stamp) {
-  nav_msgs_msg_dds__Odometry_ m;
-  std::memset(&m, 0, sizeof(m));
+  auto m = transport::zeroed<nav_msgs_msg_dds__Odometry_>();
   m.header.stamp = transport::to_msg(stamp);
   m.header.frame_id = transport::borrow(origin);
   static const std::string kChild = "body";
@@ -91,8 +90,7 @@ Tagged decode(const nav_msgs_msg_dds__Odometry_& m) {
 sage_msgs_msg_dds__MissionCommand_ make_sample(sage_msgs_msg_dds__MissionCommand_*,
                                                const std::string& origin, uint64_t seq,
                                                common::Time stamp) {
-  sage_msgs_msg_dds__MissionCommand_ m;
-  std::memset(&m, 0, sizeof(m));
+  auto m = transport::zeroed<sage_msgs_msg_dds__MissionCommand_>();
   m.header.stamp = transport::to_msg(stamp);
   m.header.frame_id = transport::borrow(origin);
   m.command = sage_msgs_msg_dds__MissionCommand_Constants_STOP;
@@ -109,8 +107,7 @@ Tagged decode(const sage_msgs_msg_dds__MissionCommand_& m) {
 
 sage_msgs_msg_dds__Setpoint_ make_sample(sage_msgs_msg_dds__Setpoint_*, const std::string& origin,
                                          uint64_t seq, common::Time stamp) {
-  sage_msgs_msg_dds__Setpoint_ m;
-  std::memset(&m, 0, sizeof(m));
+  auto m = transport::zeroed<sage_msgs_msg_dds__Setpoint_>();
   m.header.stamp = transport::to_msg(stamp);
   m.header.frame_id = transport::borrow(origin);
   m.trajectory_id = static_cast<uint32_t>(seq);

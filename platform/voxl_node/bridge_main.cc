@@ -3,9 +3,7 @@
 #include <string>
 #include <vector>
 
-#include "components/common/args.h"
-#include "components/common/config.h"
-#include "components/common/log.h"
+#include "components/transport/node_main.h"
 #include "platform/voxl_node/bridge_node.h"
 
 namespace {
@@ -34,56 +32,31 @@ extrinsics, a pipe of the wrong type, plan_msgs already served).
 
 int main(int argc, char** argv) {
   using namespace sage;  // NOLINT: a short main
-  std::vector<std::string> args(argv + 1, argv + argc);
-  auto log = common::logger("sage-voxl-bridge");
-  try {
-    auto dds = transport::DomainOptions::from_environment();
-    dds.consume_flags(args);
-    voxl::BridgeNodeOptions o;
-    std::string config_file, section, extrinsics;
-    bool print_config = false;
-    for (common::ArgCursor a(args); a.next();) {
-      if (a.is_help()) {
-        std::cout << kHelp;
-        return 0;
-      } else if (a.is("--mpa-root")) {
-        o.mpa_root = a.value();
-      } else if (a.is("--config")) {
-        config_file = a.value();
-      } else if (a.is("--section")) {
-        section = a.value();
-      } else if (a.is("--extrinsics")) {
-        extrinsics = a.value();
-      } else if (a.is("--print-config")) {
-        print_config = true;
-      } else if (a.is("--run-for-s")) {
-        o.run_for_s = std::stod(a.value());
-        if (!(o.run_for_s > 0)) throw std::invalid_argument("--run-for-s must be > 0");
-      } else {
-        a.unknown();
-      }
-    }
-    if (!config_file.empty()) {
-      auto c = common::load_config_file<voxl::BridgeConfig>(config_file, section);
-      if (!c.ok()) {
-        log->critical("{}", c.error().message);
-        return 1;
-      }
-      o.config = c.value();
-    }
-    if (!extrinsics.empty()) o.config.extrinsics_file = extrinsics;
-    if (auto s = common::validate(o.config); !s.ok()) {
-      log->critical("{}", s.error().message);
-      return 1;
-    }
-    if (print_config) {
-      std::cout << common::describe_config(o.config) << "\n";
-      return 0;
-    }
-    return voxl::run_bridge_node(o, dds);
-  } catch (const std::exception& e) {
-    log->critical("{}", e.what());
-    std::cerr << "see sage-voxl-bridge --help\n";
-    return 1;
-  }
+  voxl::BridgeNodeOptions o;
+  transport::ConfigFlags<voxl::BridgeConfig> config;
+  std::string extrinsics;
+  return transport::node_main(
+      argc, argv, {"sage-voxl-bridge", kHelp, /*usage_exit=*/1},
+      [&](common::ArgCursor& a) {
+        if (a.is("--mpa-root")) {
+          o.mpa_root = a.value();
+        } else if (a.is("--extrinsics")) {
+          extrinsics = a.value();
+        } else if (a.is("--run-for-s")) {
+          o.run_for_s = std::stod(a.value());
+          if (!(o.run_for_s > 0)) throw std::invalid_argument("--run-for-s must be > 0");
+        } else {
+          return config.parse(a);
+        }
+        return true;
+      },
+      [&](const transport::DomainOptions& dds) {
+        o.config = config.load(o.config);
+        if (!extrinsics.empty()) o.config.extrinsics_file = extrinsics;
+        if (auto s = common::validate(o.config); !s.ok()) {
+          throw std::invalid_argument(s.error().message);
+        }
+        if (config.print(o.config)) return transport::kExitOk;
+        return voxl::run_bridge_node(o, dds);
+      });
 }

@@ -13,6 +13,7 @@
 #include "components/codec/image_codec.h"
 #include "components/common/clock.h"
 #include "components/common/log.h"
+#include "components/common/stop_signal.h"
 #include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
 #include "components/transport/sequence.h"
@@ -33,8 +34,6 @@ const std::string kColorFrame = "color_optical";
 const std::string kPlumbBob = "plumb_bob";
 constexpr double kHealthPeriodS = 1.0;
 
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop = true; }
 
 // The info "type" each input must have (libmodal_pipe type strings).
 std::string expected_type(const std::string& format) {
@@ -68,8 +67,7 @@ void report_stream_errors(const PacketStreamStats& st, Input& in, common::Reject
 
 int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& dds) {
   auto log = common::logger(kNode);
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  common::install_stop_handlers();  // idempotent (node_main installs them too)
   const BridgeConfig& c = o.config;
   log->info("configuration:\n{}", common::describe_config(c));
   log->info("MPA root {}", o.mpa_root);
@@ -254,7 +252,7 @@ int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& 
     if (bytes.ok()) send(bytes.value(), why);
   };
 
-  while (!g_stop) {
+  while (!common::stop_requested()) {
     Time now = wall.now();
     if (o.run_for_s > 0 && (now - started).seconds() >= o.run_for_s) break;
 
@@ -347,8 +345,7 @@ int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& 
               color_rejects.reject("jpeg", jpg.error().message);
               continue;
             }
-            sensor_msgs_msg_dds__CompressedImage_ m;
-            std::memset(&m, 0, sizeof(m));
+            auto m = transport::zeroed<sensor_msgs_msg_dds__CompressedImage_>();
             m.header.stamp = transport::to_msg(stamp);
             m.header.frame_id = borrow(kColorFrame);
             m.format = borrow(jpeg_format);
@@ -498,8 +495,7 @@ int run_bridge_node(const BridgeNodeOptions& o, const transport::DomainOptions& 
       const std::string state = forwarder.estopped() || !safety.status().starts_with("ok") ? "error"
                                 : all_connected                                            ? "ok"
                                                 : "degraded";
-      sage_msgs_msg_dds__ComponentHealth_ h;
-      std::memset(&h, 0, sizeof(h));
+      auto h = transport::zeroed<sage_msgs_msg_dds__ComponentHealth_>();
       h.header.stamp = transport::to_msg(now);
       const std::string component = "voxl_bridge", backend = "mpa", model;
       h.component = borrow(component);

@@ -573,4 +573,35 @@ std::string pairwise_table(const std::vector<SummaryRow>& rows, const std::strin
   return os.str();
 }
 
+std::string file_name_safe(std::string s) {
+  for (char& ch : s) {
+    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+  }
+  return s;
+}
+
+std::map<std::string, std::string> scene_file_names(const std::vector<std::string>& scenes) {
+  std::map<std::string, std::string> names;
+  std::map<std::string, int> uses;
+  for (const auto& s : scenes) {
+    if (names.count(s)) continue;
+    const size_t colon = s.find(':');
+    std::string name = s;
+    if (colon != std::string::npos) {
+      const std::string kind = s.substr(0, colon);
+      std::string rest = s.substr(colon + 1);
+      if (kind == "procthor" || kind == "mesh") {
+        rest = std::filesystem::path(rest.substr(0, rest.find(','))).stem().string();
+      }
+      name = kind + "_" + rest;
+    }
+    names[s] = file_name_safe(name);
+    ++uses[names[s]];
+  }
+  for (auto& [spec, name] : names) {
+    if (uses[name] > 1) name = file_name_safe(spec);
+  }
+  return names;
+}
+
 }  // namespace sage::sim::eval

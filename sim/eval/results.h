@@ -25,6 +25,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -151,5 +152,13 @@ std::string coverage_table(const std::vector<SummaryRow>& rows);
 // empty string when the planner or every baseline has no rows.
 std::string pairwise_table(const std::vector<SummaryRow>& rows,
                            const std::string& planner = "sage");
+
+// The names of scenes in result and picture file names: the kind and the house file's stem
+// ("procthor:/data/houses/zg_houses20_house_2.json,assets=..." -> "procthor_zg_houses20_house_2",
+// "builtin:apartment" -> "builtin_apartment", "gen:7" -> "gen_7"), letters, digits and '_'
+// only; the whole spec (sanitised) for scenes that would otherwise share a name. By spec.
+std::map<std::string, std::string> scene_file_names(const std::vector<std::string>& scenes);
+// `s` with every character that is not a letter or digit replaced by '_'.
+std::string file_name_safe(std::string s);
 
 }  // namespace sage::sim::eval

@@ -258,5 +258,18 @@ TEST(EvalSummary, AtStartTrialsAreLeftOutPerTrial) {
   EXPECT_NE(md.find("| 9.00 | 40.50 | 0.7/2 | 0 |"), std::string::npos) << md;
 }
 
+TEST(EvalFileNames, ScenesAreNamedByTheirHouseAndCollisionsKeepTheWholeSpec) {
+  const std::string a = "procthor:/data/houses/zg_houses20_house_2.json,assets=/data/db.json";
+  const std::string b = "procthor:/other/zg_houses20_house_2.json";
+  const auto one = scene_file_names({a, "builtin:apartment", "gen:7"});
+  EXPECT_EQ(one.at(a), "procthor_zg_houses20_house_2");
+  EXPECT_EQ(one.at("builtin:apartment"), "builtin_apartment");
+  EXPECT_EQ(one.at("gen:7"), "gen_7");
+  const auto two = scene_file_names({a, b});  // the same stem twice
+  EXPECT_EQ(two.at(a), file_name_safe(a));
+  EXPECT_EQ(two.at(b), "procthor__other_zg_houses20_house_2_json");
+  EXPECT_NE(two.at(a), two.at(b));
+}
+
 }  // namespace
 }  // namespace sage::sim::eval

@@ -239,6 +239,27 @@ int main(int argc, char** argv) {
                                     "' (sage, sage-paper, falcon, semantics, scripted)");
       }
     }
+    // Everything is checked before anything flies: a scene that does not load, a query a
+    // planner would refuse (the mission model's one rule, mission::validate).
+    for (const auto& s : scenes) {
+      if (auto l = sage::sim::load_scene(s); !l.ok()) {
+        throw std::invalid_argument("--scene " + s + ": " + l.error().message);
+      }
+    }
+    for (const auto& [label, ps] : specs) {
+      if (ps.name == "scripted") continue;
+      auto planner = sage::mission::parse_planner(ps.name);
+      if (!planner.ok()) throw std::invalid_argument("--planner " + label + ": " + planner.error().message);
+      for (const auto& q : queries) {
+        sage::mission::MissionRequest r;
+        r.planner = *planner;
+        r.query = q;
+        if (auto s = sage::mission::validate(r); !s.ok()) {
+          throw std::invalid_argument("--query '" + q + "' (planner " + label + "): " +
+                                      s.error().message);
+        }
+      }
+    }
     const std::string bin = self_bin_dir();
     const std::filesystem::path out_path(out);
     const std::filesystem::path pictures =
@@ -272,6 +293,7 @@ int main(int argc, char** argv) {
     };
     // Trial-major order: an interrupted run has every combination at its first trials.
     std::vector<Job> jobs;
+    const auto scene_names = sage::sim::eval::scene_file_names(scenes);
     for (int trial = 0; trial < trials; ++trial) {
       for (const auto& scene : scenes) {
         for (const auto& planner : planners) {
@@ -280,7 +302,7 @@ int main(int argc, char** argv) {
             if (agnostic && qi > 0) continue;
             Job j{scene, planner, queries[qi], {}, trial, ""};
             if (agnostic) j.score_queries.assign(queries.begin() + 1, queries.end());
-            j.name = sanitize(scene + "_" + (agnostic ? std::string("any") : queries[qi]) + "_" +
+            j.name = sanitize(scene_names.at(scene) + "_" + (agnostic ? std::string("any") : queries[qi]) + "_" +
                               planner + "_" + std::to_string(trial));
             jobs.push_back(std::move(j));
           }

@@ -15,7 +15,9 @@
 #include "components/transport/sequence.h"
 #include "components/transport/waitset.h"
 #include "sim/core/scripted_tour.h"
-#include "sim/lockstep/lockstep.h"
+#include "components/lockstep/client.h"
+#include "components/common/stop_signal.h"
+#include "components/transport/node_main.h"
 
 namespace {
 constexpr const char* kHelp = R"(usage: sage-scripted-planner --scene SPEC [--seed N] [--lockstep]
@@ -25,32 +27,38 @@ last waypoint. With --lockstep it registers with the simulator and acks each fra
   --domain/--tag/--dds-config   DDS settings (else SAGE_DDS_* environment)
 )";
 const std::string kNode = "sage-scripted-planner";
+int run(const sage::transport::DomainOptions& dds, const std::string& spec, uint64_t seed,
+        bool lockstep);
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace sage;  // NOLINT: a short main
-  std::vector<std::string> args(argv + 1, argv + argc);
-  auto log = common::logger(kNode);
   std::string spec = "builtin:apartment";
   uint64_t seed = 0;
   bool lockstep = false;
-  try {
-    auto dds = transport::DomainOptions::from_environment();
-    dds.consume_flags(args);
-    for (common::ArgCursor a(args); a.next();) {
-      if (a.is_help()) {
-        std::cout << kHelp;
-        return 0;
-      } else if (a.is("--scene")) {
-        spec = a.value();
-      } else if (a.is("--seed")) {
-        seed = std::stoull(a.value());
-      } else if (a.is("--lockstep")) {
-        lockstep = true;
-      } else {
-        a.unknown();
-      }
-    }
+  return transport::node_main(
+      argc, argv, {kNode, kHelp, /*usage_exit=*/1},
+      [&](common::ArgCursor& a) {
+        if (a.is("--scene")) {
+          spec = a.value();
+        } else if (a.is("--seed")) {
+          seed = std::stoull(a.value());
+        } else if (a.is("--lockstep")) {
+          lockstep = true;
+        } else {
+          return false;
+        }
+        return true;
+      },
+      [&](const transport::DomainOptions& dds) { return run(dds, spec, seed, lockstep); });
+}
+
+namespace {
+int run(const sage::transport::DomainOptions& dds, const std::string& spec, uint64_t seed,
+        bool lockstep) {
+  using namespace sage;  // NOLINT
+  auto log = common::logger(kNode);
+  {
     auto scene = sim::load_scene(spec);
     if (!scene.ok()) throw std::invalid_argument(scene.error().message);
 
@@ -66,20 +74,18 @@ int main(int argc, char** argv) {
     ws.attach(odom_r.raw(), 1);
     ws.attach(hb_r.raw(), 2);
     common::RejectCounter odom_rejects(log, "odometry");
-    sim::LockstepClient client;
+    lockstep::LockstepClient client;
+    std::optional<common::Time> processed;  // the newest odometry stamp consumed
 
     sim::TourConfig tour_config;
     std::vector<sim::PolyTrajectory> chunks;
     size_t next_chunk = 0;
     uint32_t last_id = 0;
     bool finished = false;
-    common::Time last_hb_wall = common::Time::from_nanoseconds(0);
-    uint64_t hb_seq = 0;
     const auto wall0 = std::chrono::steady_clock::now();
 
     auto publish_status = [&](uint8_t state, common::Time stamp, const std::string& message) {
-      sage_msgs_msg_dds__MissionStatus_ st;
-      std::memset(&st, 0, sizeof(st));
+      auto st = transport::zeroed<sage_msgs_msg_dds__MissionStatus_>();
       const std::string id = "scripted", planner = "scripted", query = "";
       st.header.stamp = transport::to_msg(stamp);
       st.header.frame_id = transport::borrow(id);
@@ -97,7 +103,7 @@ int main(int argc, char** argv) {
     };
 
     log->info("scene {}, seed {}, lockstep {}", spec, seed, lockstep);
-    while (!finished || lockstep) {
+    while ((!finished || lockstep) && !common::stop_requested()) {
       const auto wall_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
           std::chrono::steady_clock::now() - wall0).count();
       const auto wall = common::Time::from_nanoseconds(wall_ns);
@@ -105,21 +111,14 @@ int main(int argc, char** argv) {
       // matching would be lost and never acknowledged.
       const bool inputs_matched =
           odom_r.raw().matched_writers() > 0 && hb_r.raw().matched_writers() > 0;
-      if (lockstep && inputs_matched && (wall - last_hb_wall).seconds() > 0.5) {
-        sage_msgs_msg_dds__Heartbeat_ hb;
-        std::memset(&hb, 0, sizeof(hb));
-        hb.node = transport::borrow(kNode);
-        hb.sequence = ++hb_seq;
-        hb.lockstep = true;
-        hb_w.write(hb);
-        last_hb_wall = wall;
+      if (auto seq = client.heartbeat_due(wall, lockstep && inputs_matched)) {
+        hb_w.write(transport::registration_msg(kNode, *seq, common::Time::from_nanoseconds(0)));
       }
       ws.wait(std::chrono::milliseconds(100));
       bool sim_gone = false;
       hb_r.take([&](const sage_msgs_msg_dds__Heartbeat_& m, const dds_sample_info_t&) {
-        if (transport::view_string(m.node) == "sage-sim") {
-          client.on_frame(m.sequence, transport::from_msg(m.header.stamp));
-        }
+        client.on_heartbeat(transport::view_string(m.node), m.sequence,
+                            transport::from_msg(m.header.stamp), m.has_camera, m.has_color);
       });
       odom_r.take([&](const nav_msgs_msg_dds__Odometry_& m, const dds_sample_info_t&) {
         auto c = transport::from_msg(m);
@@ -155,16 +154,13 @@ int main(int argc, char** argv) {
           finished = true;
           log->info("tour complete at sim t = {:.2f} s", o.stamp.seconds());
         }
-        client.on_processed(o.stamp);
+        if (!processed || o.stamp > *processed) processed = o.stamp;
       });
       if (lockstep) {
-        if (auto frame = client.frame_to_ack()) {
-          sage_msgs_msg_dds__Ack_ ack;
-          std::memset(&ack, 0, sizeof(ack));
-          ack.node = transport::borrow(kNode);
-          ack.frame = *frame;
-          ack.last_command_id = last_id;
-          ack_w.write(ack);
+        if (processed) {
+          for (const auto& ack : client.ack_processed(*processed, last_id)) {
+            ack_w.write(transport::borrow_msg(ack, kNode));
+          }
         }
         // The simulator ends the mission after FINISHED; stop when it is gone.
         if (finished && hb_w.raw().matched_readers() == 0) sim_gone = true;
@@ -173,8 +169,6 @@ int main(int argc, char** argv) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     return 0;
-  } catch (const std::exception& e) {
-    log->error("{}", e.what());
-    return 1;
   }
 }
+}  // namespace

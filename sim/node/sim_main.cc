@@ -5,9 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "components/common/args.h"
-#include "components/common/config.h"
-#include "components/common/log.h"
+#include "components/transport/node_main.h"
 #include "sim/node/sim_node.h"
 
 namespace {
@@ -30,7 +28,8 @@ FINISHED/STOPPED/FAILED or at the time limit; then scores the mission.
   --require NODE        a lockstep consumer that must register (repeatable)
   --realtime-factor F   real-time mode: sim seconds per wall second (1)
   --max-mission-s S     time limit (600)
-  --config FILE.yaml    SimConfig (keys: see the start-up printout)
+  --config FILE.yaml    SimConfig (unknown keys are errors); --section S: the YAML key holding
+                        it; --print-config: print the configuration with units and exit
   --result-out FILE     write the run result JSON
   --picture FILE.png    write the top-down picture (with the explorer's object instances
                         at >= 0.5 of the running max, when it publishes them)
@@ -48,85 +47,78 @@ FINISHED/STOPPED/FAILED or at the time limit; then scores the mission.
 
 int main(int argc, char** argv) {
   using namespace sage;  // NOLINT: a short main
-  std::vector<std::string> args(argv + 1, argv + argc);
-  auto log = common::logger("sage-sim");
-  try {
-    auto dds = transport::DomainOptions::from_environment();
-    dds.consume_flags(args);
-    sim::SimNodeOptions o;
-    std::optional<double> max_mission_s;
-    std::optional<int> color_every_n;
-    bool list_objects = false;
-    for (common::ArgCursor a(args); a.next();) {
-      if (a.is_help()) {
-        std::cout << kHelp;
-        return 0;
-      } else if (a.is("--scene")) {
-        o.scene_spec = a.value();
-      } else if (a.is("--seed")) {
-        o.seed = std::stoull(a.value());
-      } else if (a.is("--trial")) {
-        o.trial = std::stoi(a.value());
-      } else if (a.is("--query")) {
-        o.query = a.value();
-      } else if (a.is("--score-query")) {
-        o.score_queries.push_back(a.value());
-      } else if (a.is("--targets")) {
-        std::stringstream ss(a.value());
-        for (std::string t; std::getline(ss, t, ',');) {
-          if (!t.empty()) o.targets.push_back(t);
+  sim::SimNodeOptions o;
+  transport::ConfigFlags<sim::SimConfig> config;
+  std::optional<double> max_mission_s;
+  std::optional<int> color_every_n;
+  bool list_objects = false;
+  return transport::node_main(
+      argc, argv, {"sage-sim", kHelp, /*usage_exit=*/1},
+      [&](common::ArgCursor& a) {
+        if (a.is("--scene")) {
+          o.scene_spec = a.value();
+        } else if (a.is("--seed")) {
+          o.seed = std::stoull(a.value());
+        } else if (a.is("--trial")) {
+          o.trial = std::stoi(a.value());
+        } else if (a.is("--query")) {
+          o.query = a.value();
+        } else if (a.is("--score-query")) {
+          o.score_queries.push_back(a.value());
+        } else if (a.is("--targets")) {
+          std::stringstream ss(a.value());
+          for (std::string t; std::getline(ss, t, ',');) {
+            if (!t.empty()) o.targets.push_back(t);
+          }
+        } else if (a.is("--planner")) {
+          o.planner = a.value();
+        } else if (a.is("--lockstep")) {
+          o.lockstep = true;
+        } else if (a.is("--require")) {
+          o.lockstep_config.required_consumers.push_back(a.value());
+        } else if (a.is("--realtime-factor")) {
+          o.realtime_factor = std::stod(a.value());
+          if (!(o.realtime_factor > 0)) throw std::invalid_argument("--realtime-factor must be > 0");
+        } else if (a.is("--max-mission-s")) {
+          max_mission_s = std::stod(a.value());
+        } else if (a.is("--result-out")) {
+          o.result_out = a.value();
+        } else if (a.is("--objects-out")) {
+          o.objects_out = a.value();
+        } else if (a.is("--list-objects")) {
+          list_objects = true;
+        } else if (a.is("--trace-out")) {
+          o.trace_out = a.value();
+        } else if (a.is("--picture")) {
+          o.picture_out = a.value();
+        } else if (a.is("--color-every-n")) {
+          color_every_n = std::stoi(a.value());
+        } else if (a.is("--color-jpeg")) {
+          o.color_jpeg_quality = std::stoi(a.value());
+          if (o.color_jpeg_quality < 1 || o.color_jpeg_quality > 100) {
+            throw std::invalid_argument("--color-jpeg: quality must be in 1..100");
+          }
+        } else {
+          return config.parse(a);
         }
-      } else if (a.is("--planner")) {
-        o.planner = a.value();
-      } else if (a.is("--lockstep")) {
-        o.lockstep = true;
-      } else if (a.is("--require")) {
-        o.lockstep_config.required_consumers.push_back(a.value());
-      } else if (a.is("--realtime-factor")) {
-        o.realtime_factor = std::stod(a.value());
-        if (!(o.realtime_factor > 0)) throw std::invalid_argument("--realtime-factor must be > 0");
-      } else if (a.is("--max-mission-s")) {
-        max_mission_s = std::stod(a.value());
-      } else if (a.is("--config")) {
-        auto c = common::load_config_file<sim::SimConfig>(a.value());
-        if (!c.ok()) throw std::invalid_argument(c.error().message);
-        o.sim = c.value();
-      } else if (a.is("--result-out")) {
-        o.result_out = a.value();
-      } else if (a.is("--objects-out")) {
-        o.objects_out = a.value();
-      } else if (a.is("--list-objects")) {
-        list_objects = true;
-      } else if (a.is("--trace-out")) {
-        o.trace_out = a.value();
-      } else if (a.is("--picture")) {
-        o.picture_out = a.value();
-      } else if (a.is("--color-every-n")) {
-        color_every_n = std::stoi(a.value());
-      } else if (a.is("--color-jpeg")) {
-        o.color_jpeg_quality = std::stoi(a.value());
-        if (o.color_jpeg_quality < 1 || o.color_jpeg_quality > 100) {
-          throw std::invalid_argument("--color-jpeg: quality must be in 1..100");
+        return true;
+      },
+      [&](const transport::DomainOptions& dds) {
+        if (list_objects) {
+          // The scene's objects by category (what a query can target), then exit.
+          auto scene = sim::load_scene(o.scene_spec);
+          if (!scene.ok()) throw std::invalid_argument(scene.error().message);
+          std::map<std::string, int> counts;
+          for (const auto& obj : scene->objects) ++counts[obj.category];
+          std::cout << o.scene_spec << ": " << scene->objects.size() << " objects\n";
+          for (const auto& [category, n] : counts) std::cout << "  " << category << " " << n << "\n";
+          return 0;
         }
-      } else {
-        a.unknown();
-      }
-    }
-    if (list_objects) {
-      // The scene's objects by category (what a query can target), then exit.
-      auto scene = sim::load_scene(o.scene_spec);
-      if (!scene.ok()) throw std::invalid_argument(scene.error().message);
-      std::map<std::string, int> counts;
-      for (const auto& obj : scene->objects) ++counts[obj.category];
-      std::cout << o.scene_spec << ": " << scene->objects.size() << " objects\n";
-      for (const auto& [category, n] : counts) std::cout << "  " << category << " " << n << "\n";
-      return 0;
-    }
-    if (max_mission_s) o.sim.max_mission_s = *max_mission_s;
-    if (color_every_n) o.sim.color_every_n_frames = *color_every_n;
-    return sim::run_sim_node(o, dds);
-  } catch (const std::exception& e) {
-    log->error("{}", e.what());
-    return 1;
-  }
+        o.sim = config.load(o.sim);
+        if (max_mission_s) o.sim.max_mission_s = *max_mission_s;
+        if (color_every_n) o.sim.color_every_n_frames = *color_every_n;
+        if (auto s = common::validate(o.sim); !s.ok()) throw std::invalid_argument(s.error().message);
+        if (config.print(o.sim)) return transport::kExitOk;
+        return sim::run_sim_node(o, dds);
+      });
 }

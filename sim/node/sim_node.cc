@@ -11,6 +11,7 @@
 #include "components/codec/image_codec.h"
 #include "components/common/clock.h"
 #include "components/common/log.h"
+#include "components/common/stop_signal.h"
 #include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
 #include "components/transport/sequence.h"
@@ -33,8 +34,7 @@ const std::string kColorFrame = "sage_color_optical";
 // A message borrowing a rendered image's buffers (valid while `img` lives).
 sensor_msgs_msg_dds__Image_ image_msg(const render::Image& img, common::Time stamp,
                                       const std::string& frame_id) {
-  sensor_msgs_msg_dds__Image_ m;
-  std::memset(&m, 0, sizeof(m));
+  auto m = transport::zeroed<sensor_msgs_msg_dds__Image_>();
   m.header.stamp = transport::to_msg(stamp);
   m.header.frame_id = borrow(frame_id);
   m.width = static_cast<uint32_t>(img.width);
@@ -117,6 +117,11 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
       "scene {}: {} objects, {} relevant to '{}'; start ({:.2f}, {:.2f}, {:.2f}) yaw {:.1f} deg",
       o.scene_spec, scene->objects.size(), targets.size(), o.query, start->position.x(),
       start->position.y(), start->position.z(), start->yaw * 180.0 / common::kPi);
+  {
+    const auto& b = scene->task_box;
+    log->info("task box of the scene (for ./sage mission start): --box {:.2f},{:.2f},{:.2f},{:.2f},{:.2f},{:.2f}",
+              b.min.x(), b.min.y(), b.min.z(), b.max.x(), b.max.y(), b.max.z());
+  }
   log->info("config:\n{}", common::describe_config(o.sim));
   auto created = Simulator::create(scene.value(), start.value(), o.sim, o.seed);
   if (!created.ok()) {
@@ -197,8 +202,7 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
   depth_info_w.write(transport::camera_info_msg(intrinsics(sim.rig().depth), kDepthFrame, model));
   color_info_w.write(transport::camera_info_msg(intrinsics(sim.rig().color), kColorFrame, model));
   {
-    sage_msgs_msg_dds__SimGroundTruth_ gt;
-    std::memset(&gt, 0, sizeof(gt));
+    auto gt = transport::zeroed<sage_msgs_msg_dds__SimGroundTruth_>();
     const std::string world = "world";
     gt.header.frame_id = borrow(world);
     gt.header.stamp = transport::to_msg(Simulator::epoch());
@@ -210,7 +214,7 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
     for (size_t i = 0; i < objs.size(); ++i) {
       const auto& so = scene->objects[i];
       auto& m = objs[i];
-      std::memset(&m, 0, sizeof(m));
+      m = transport::zeroed<sage_msgs_msg_dds__SimObject_>();
       m.instance_id = so.instance_id;
       m.category = borrow(so.category);
       m.asset_id = borrow(so.asset_id);
@@ -224,7 +228,7 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
     gt_w.write(gt);
   }
 
-  LockstepCoordinator coordinator(o.lockstep_config);
+  lockstep::LockstepCoordinator coordinator(o.lockstep_config);
   std::map<std::string, uint32_t> acked_command_id;
   uint32_t newest_command_id = 0;
   MissionEnd end;
@@ -299,6 +303,7 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
               o.lockstep_config.required_consumers.size());
     try {
       while (!coordinator.consumers_ready(wall_now())) {
+        if (common::stop_requested()) return 0;
         ws.wait(std::chrono::milliseconds(50));
         drain();
       }
@@ -346,8 +351,7 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
         if (!bytes.ok()) {
           log->warn("JPEG: {}", bytes.error().message);
         } else {
-          sensor_msgs_msg_dds__CompressedImage_ m;
-          std::memset(&m, 0, sizeof(m));
+          auto m = transport::zeroed<sensor_msgs_msg_dds__CompressedImage_>();
           m.header.stamp = transport::to_msg(f.stamp);
           m.header.frame_id = borrow(kColorFrame);
           m.format = borrow(jpeg_format);
@@ -362,8 +366,7 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
                          static_cast<size_t>(inst.step), f.odometry.T_world_body.position);
       }
     }
-    sage_msgs_msg_dds__Heartbeat_ hb;
-    std::memset(&hb, 0, sizeof(hb));
+    auto hb = transport::zeroed<sage_msgs_msg_dds__Heartbeat_>();
     const std::string me = "sage-sim";
     hb.header.stamp = transport::to_msg(f.stamp);
     hb.node = borrow(me);
@@ -383,6 +386,7 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
           if (id > newest_command_id) commands_in = false;
         }
         if (coordinator.may_advance(wall_now()) && commands_in) break;
+        if (common::stop_requested()) break;  // ends below, after this frame
         ws.wait(std::chrono::milliseconds(20));
       }
       if (coordinator.dropped().size() > dropped_reported) {
@@ -406,6 +410,10 @@ int run_sim_node(const SimNodeOptions& o, const transport::DomainOptions& dds) {
       drain();
     }
     if (end.ended) break;
+    if (common::stop_requested()) {  // SIGINT / SIGTERM: end here, and score what was flown
+      end = {true, false, sim.now(), "stopped by a signal"};
+      break;
+    }
     if (sim.timed_out()) {
       end = {true, false, sim.now(), "time limit " + std::to_string(o.sim.max_mission_s) + " s"};
       break;

@@ -10,7 +10,7 @@
 
 #include "components/transport/participant.h"
 #include "sim/core/simulator.h"
-#include "sim/lockstep/lockstep.h"
+#include "components/lockstep/coordinator.h"
 
 namespace sage::sim {
 
@@ -36,7 +36,7 @@ struct SimNodeOptions {
   // quality (1..100); 0 = off. (The link a real drone uses for its colour stream.)
   int color_jpeg_quality = 0;
   SimConfig sim;
-  LockstepConfig lockstep_config;
+  lockstep::LockstepConfig lockstep_config;
 };
 
 // Runs one mission to its end. Returns the process exit code.

@@ -156,8 +156,7 @@ int main(int argc, char** argv) {
       if (!query_w.raw().wait_for_readers(1, std::chrono::seconds(20))) {
         throw std::runtime_error("no query reader matched within 20 s");
       }
-      sage_msgs_msg_dds__TextQuery_ q;
-      std::memset(&q, 0, sizeof(q));
+      auto q = transport::zeroed<sage_msgs_msg_dds__TextQuery_>();
       q.header.frame_id = transport::borrow(empty);
       q.query_id = 7;
       q.text = transport::borrow(query);
@@ -171,8 +170,7 @@ int main(int argc, char** argv) {
       m.data._length = 1000;  // truncated
       raw_w.write(m);
       std::vector<uint8_t> junk{0xFF, 0xD8, 0xFF, 0x00, 0x01, 0x02};
-      sensor_msgs_msg_dds__CompressedImage_ c;
-      std::memset(&c, 0, sizeof(c));
+      auto c = transport::zeroed<sensor_msgs_msg_dds__CompressedImage_>();
       c.header.frame_id = transport::borrow(frame_id);
       c.format = transport::borrow(jpeg_format);
       transport::borrow(c.data, junk.data(), junk.size());
@@ -185,8 +183,7 @@ int main(int argc, char** argv) {
       if (jpeg) {
         auto bytes = codec::encode(img, codec::ImageFormat::kJpeg, 90);
         if (!bytes.ok()) throw std::runtime_error(bytes.error().message);
-        sensor_msgs_msg_dds__CompressedImage_ c;
-        std::memset(&c, 0, sizeof(c));
+        auto c = transport::zeroed<sensor_msgs_msg_dds__CompressedImage_>();
         c.header.stamp = transport::to_msg(stamp);
         c.header.frame_id = transport::borrow(frame_id);
         c.format = transport::borrow(jpeg_format);

@@ -59,8 +59,7 @@ void publish_malformed(transport::Participant& p, transport::Writer<sensor_msgs_
   // 5. empty embedding grid.
   transport::Writer<sage_msgs_msg_dds__PatchEmbeddings_> patches(p, transport::topics::kPatches);
   patches.wait_for_readers(1, std::chrono::seconds(2));
-  sage_msgs_msg_dds__PatchEmbeddings_ pe;
-  std::memset(&pe, 0, sizeof(pe));
+  auto pe = transport::zeroed<sage_msgs_msg_dds__PatchEmbeddings_>();
   std::string model = "none", kind = "test", frame = "sage_color_optical";
   pe.model_id = transport::borrow(model);
   pe.feature_type = transport::borrow(kind);
@@ -123,8 +122,7 @@ int main(int argc, char** argv) {
       return 2;
     }
     // Camera info: EPEE default intrinsics, latched.
-    sensor_msgs_msg_dds__CameraInfo_ ci;
-    std::memset(&ci, 0, sizeof(ci));
+    auto ci = transport::zeroed<sensor_msgs_msg_dds__CameraInfo_>();
     std::string model = "plumb_bob";
     ci.header.frame_id = transport::borrow(frame_id);
     ci.width = width;

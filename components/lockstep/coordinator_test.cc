@@ -1,8 +1,8 @@
-#include "sim/lockstep/lockstep.h"
+#include "components/lockstep/coordinator.h"
 
 #include <gtest/gtest.h>
 
-namespace sage::sim {
+namespace sage::lockstep {
 namespace {
 
 common::Time wall(double s) { return common::Time::from_seconds(s); }
@@ -95,20 +95,5 @@ TEST(LockstepCoordinator, AConsumerThatHeartbeatsIsWaitedForHoweverLong) {
   EXPECT_EQ(l.consumers().count("slow"), 1u);
 }
 
-TEST(LockstepClient, AcksTheNewestFrameWhoseInputsWereProcessed) {
-  LockstepClient c;
-  EXPECT_FALSE(c.frame_to_ack());
-  c.on_frame(1, wall(0.1));
-  EXPECT_FALSE(c.frame_to_ack());  // announcement arrived before the data
-  c.on_frame(2, wall(0.2));
-  c.on_processed(wall(0.1));
-  EXPECT_EQ(c.frame_to_ack(), 1u);
-  EXPECT_FALSE(c.frame_to_ack());  // no double ack
-  c.on_processed(wall(0.3));
-  EXPECT_EQ(c.frame_to_ack(), 2u);
-  c.on_frame(3, wall(0.3));
-  EXPECT_EQ(c.frame_to_ack(), 3u);
-}
-
 }  // namespace
-}  // namespace sage::sim
+}  // namespace sage::lockstep

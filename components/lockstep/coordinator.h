@@ -1,4 +1,5 @@
-// Lockstep simulation protocol (no DDS): the simulator owns time and advances only
+// Lockstep simulation protocol, the simulator's side (no DDS; the consumers' side is
+// components/lockstep/client.h): the simulator owns time and advances only
 // after every registered consumer acknowledged the current frame, so a mission is
 // deterministic for a seed and runs as fast as the slowest consumer allows.
 //
@@ -25,7 +26,7 @@
 #include "components/common/config.h"
 #include "components/common/time.h"
 
-namespace sage::sim {
+namespace sage::lockstep {
 
 struct LockstepConfig {
   // Consumers that must register before the first frame (e.g. "sage-explorer").
@@ -76,20 +77,4 @@ class LockstepCoordinator {
   common::Time frame_started_{};
 };
 
-// The consumer's side: ack frame N once the inputs it needs for N were consumed.
-class LockstepClient {
- public:
-  // The simulator announced frame `frame` at sim time `stamp`.
-  void on_frame(uint64_t frame, common::Time stamp);
-  // The consumer finished processing inputs stamped up to `stamp`.
-  void on_processed(common::Time stamp);
-  // The newest announced frame whose inputs are all processed and not acked yet.
-  std::optional<uint64_t> frame_to_ack();
-
- private:
-  std::map<uint64_t, common::Time> announced_;
-  std::optional<common::Time> processed_;
-  std::optional<uint64_t> acked_;
-};
-
-}  // namespace sage::sim
+}  // namespace sage::lockstep

@@ -1,9 +1,9 @@
-#include "sim/lockstep/lockstep.h"
+#include "components/lockstep/coordinator.h"
 
 #include <algorithm>
 #include <stdexcept>
 
-namespace sage::sim {
+namespace sage::lockstep {
 
 void declare_config(LockstepConfig& c, common::ConfigDeclarer& d) {
   d.name("LockstepConfig");
@@ -93,25 +93,4 @@ bool LockstepCoordinator::may_advance(common::Time wall_now) {
   return all_silent;
 }
 
-void LockstepClient::on_frame(uint64_t frame, common::Time stamp) { announced_[frame] = stamp; }
-
-void LockstepClient::on_processed(common::Time stamp) {
-  if (!processed_ || stamp > *processed_) processed_ = stamp;
-}
-
-std::optional<uint64_t> LockstepClient::frame_to_ack() {
-  std::optional<uint64_t> best;
-  for (auto it = announced_.begin(); it != announced_.end();) {
-    if (processed_ && it->second <= *processed_) {
-      best = it->first;
-      it = announced_.erase(it);
-    } else {
-      ++it;
-    }
-  }
-  if (!best || (acked_ && *best <= *acked_)) return std::nullopt;
-  acked_ = best;
-  return best;
-}
-
-}  // namespace sage::sim
+}  // namespace sage::lockstep

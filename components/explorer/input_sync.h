@@ -1,0 +1,109 @@
+// The explorer's input streams put in order (core, no DDS): odometry, depth frames and patch
+// embeddings arrive on separate topics in whatever order DDS delivers them; the explorer must
+// see them in stamp order, each depth frame after the poses up to its stamp, and, in
+// lockstep, each simulator frame exactly once its inputs are in (like Cartographer's ordered
+// multi-queue). The node queues what it receives here and takes ticks out.
+//
+// Lockstep: a frame (lockstep::Frame) is complete once its odometry, its depth frame when it
+// has camera images, and - while a semantic mission runs - the query embedding and, when the
+// CLIP server takes part in lockstep, its Ack for the frame and the patches the Ack counts are
+// in. A CLIP server that has been silent (no heartbeat) for clip_timeout is given up on for
+// that frame (reported through TickInputs::clip_timed_out); a slow one is waited for, so that
+// load never changes a mission.
+// Real time: everything received is taken at once: the poses, then every depth frame up to
+// the newest pose (newer ones wait for their pose), then the patches up to the explorer's
+// time line.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "components/clip/encoder.h"
+#include "components/common/image.h"
+#include "components/common/odometry.h"
+#include "components/common/time.h"
+#include "components/lockstep/client.h"
+
+namespace sage::explorer {
+
+using PatchesPtr = std::shared_ptr<const clip::PatchEmbeddings>;
+
+struct TickInputs {
+  common::Time stamp;
+  // The tick's pose; nullopt when none (real time) or its message failed conversion
+  // (lockstep: the tick is still processed, without a pose update).
+  std::optional<common::Odometry> odometry;
+  // Set when the tick has a depth frame; the inner value is nullopt when that frame failed
+  // conversion (the tick still counts as delivered).
+  std::optional<std::optional<common::Image>> depth;
+  // Lockstep: the patches of the tick's stamp, when any arrived (nullptr = failed conversion).
+  std::optional<PatchesPtr> patches;
+  // Lockstep: the CLIP server was given up on for this tick (silent for clip_timeout).
+  bool clip_timed_out = false;
+};
+
+// What the explorer's state says about a lockstep tick's semantic inputs.
+struct SemanticGate {
+  bool semantic_mission_running = false;  // a sage / sage-paper / semantics mission runs
+  bool waiting_for_query = false;         // ... and its query embedding has not arrived
+};
+
+struct RealtimeInputs {
+  std::vector<common::Odometry> odometry;  // every valid pose received, in stamp order
+  std::optional<common::Time> newest;      // the newest odometry stamp received (valid or not)
+  // With a newest pose: one tick per depth frame up to it (stamp order), or one tick at the
+  // newest pose when there is none.
+  std::vector<TickInputs> ticks;
+};
+
+class InputSync {
+ public:
+  explicit InputSync(common::Duration clip_timeout = common::Duration::from_seconds(5.0));
+
+  // Queued by stamp; a message that failed conversion is queued empty (nullopt / nullptr).
+  void add_odometry(common::Time stamp, std::optional<common::Odometry> odometry);
+  void add_depth(common::Time stamp, std::optional<common::Image> depth);
+  void add_patches(common::Time stamp, PatchesPtr patches);
+  // A new mission starts: patches of the previous one are dropped.
+  void clear_patches() { patches_.clear(); }
+
+  // The CLIP server was heard (any heartbeat) at wall time `wall_now`.
+  void on_clip_heartbeat(common::Time wall_now) { clip_heard_ = wall_now; }
+  // The CLIP server registered for lockstep: semantic ticks now wait for its Acks. Returns
+  // true the first time.
+  bool on_clip_lockstep();
+  bool clip_lockstep() const { return clip_lockstep_; }
+  // The CLIP server's Ack for the frame stamped `stamp`: how many patch messages it wrote.
+  void on_clip_ack(common::Time stamp, uint32_t outputs) { clip_acks_[stamp.nanoseconds()] = outputs; }
+
+  // Lockstep: the inputs of `frame`, taken out of the queues (with everything older), once
+  // complete; nullopt while the frame must wait.
+  std::optional<TickInputs> take_lockstep(const lockstep::Frame& frame, const SemanticGate& gate,
+                                          common::Time wall_now);
+
+  // Real time: the poses and depth ticks received (see RealtimeInputs); depth frames newer
+  // than the newest pose stay queued.
+  RealtimeInputs take_realtime();
+  // Real time: the patches stamped at or before `limit`, in stamp order, taken out.
+  std::vector<std::pair<common::Time, PatchesPtr>> take_patches_until(common::Time limit);
+
+  size_t queued_odometry() const { return odometry_.size(); }
+  size_t queued_depth() const { return depth_.size(); }
+  size_t queued_patches() const { return patches_.size(); }
+
+ private:
+  common::Duration clip_timeout_;
+  std::map<int64_t, std::optional<common::Odometry>> odometry_;  // by stamp (ns)
+  std::map<int64_t, std::optional<common::Image>> depth_;
+  std::map<int64_t, PatchesPtr> patches_;
+  std::map<int64_t, uint32_t> clip_acks_;  // lockstep: the CLIP server's Ack_.outputs
+  bool clip_lockstep_ = false;
+  std::optional<common::Time> clip_wait_since_;  // the current tick waits for the CLIP server
+  std::optional<common::Time> clip_heard_;       // its last heartbeat
+};
+
+}  // namespace sage::explorer
