@@ -1,5 +1,6 @@
 add_subdirectory(common)
 add_subdirectory(lockstep)
+add_subdirectory(process)
 add_subdirectory(codec)
 add_subdirectory(clip)
 add_subdirectory(transport)

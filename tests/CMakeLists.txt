@@ -1,7 +1,7 @@
 # Multi-process tests, their tools and repository checks.
-sage_library(NAME sage_testing SOURCES harness/process_group.cc DEPS Threads::Threads)
-target_compile_definitions(sage_testing PRIVATE
-  SAGE_SOURCE_DIR="${SAGE_ROOT_DIR}" SAGE_BINARY_DIR="${PROJECT_BINARY_DIR}")
+# The harness: components/process under the tests' names (tests/harness/process_group.h).
+add_library(sage_testing INTERFACE)
+target_link_libraries(sage_testing INTERFACE sage_process)
 
 sage_executable(NAME sage-test-publisher SOURCES tools/test_publisher_main.cc DEPS sage_transport)
 sage_executable(NAME sage-test-subscriber SOURCES tools/test_subscriber_main.cc

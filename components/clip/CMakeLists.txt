@@ -4,11 +4,11 @@
 #   sage_clip_preprocess  frame -> CLIP input (crop, antialiased bicubic, normalisation)
 #   sage_clip_libtorch    LibTorchEncoder: TorchScript CLIP ViT with the MaskCLIP dense head
 sage_library(NAME sage_clip CORE
-  SOURCES encoder.cc serving.cc
+  SOURCES encoder.cc serving.cc frame_sync.cc
   DEPS sage_common Eigen3::Eigen)
 
 sage_test(NAME clip_test
-  SOURCES serving_test.cc
+  SOURCES serving_test.cc frame_sync_test.cc
   DEPS sage_clip)
 
 find_package(ZLIB REQUIRED)

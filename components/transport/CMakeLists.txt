@@ -9,4 +9,4 @@ sage_test(NAME transport_test
   DEPS sage_transport)
 
 sage_executable(NAME sage-bench-transport SOURCES bench/bench_transport_main.cc
-  DEPS sage_transport sage_testing nlohmann_json::nlohmann_json)
+  DEPS sage_transport sage_process nlohmann_json::nlohmann_json)

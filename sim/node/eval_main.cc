@@ -24,7 +24,7 @@
 #include "sim/eval/paired.h"
 #include "sim/eval/results.h"
 #include "sim/scene/scene.h"
-#include "tests/harness/process_group.h"
+#include "components/process/process_group.h"
 
 namespace {
 
@@ -346,7 +346,7 @@ int main(int argc, char** argv) {
       const auto picture = pictures / (j.name + ".png");
       const PlannerSpec& spec = specs.at(j.planner);
       const auto pp = *planner_process(spec.name);
-      testing::ProcessGroup group(testing::DdsTestEnv::make_private("eval_" + j.name));
+      process::ProcessGroup group(process::PrivateDdsEnv::make_private("eval_" + j.name));
       std::vector<std::string> sim_args{
           "--scene",         j.scene,
           "--query",         j.query,
@@ -371,7 +371,7 @@ int main(int argc, char** argv) {
         sim_args.push_back("--targets");
         sim_args.push_back(targets);
       }
-      testing::Process* clip_proc = nullptr;
+      process::Process* clip_proc = nullptr;
       if (pp.semantic) {
         sim_args.push_back("--objects-out");
         sim_args.push_back((pictures / (j.name + "_objects.md")).string());
@@ -393,7 +393,7 @@ int main(int argc, char** argv) {
       }
       // Real time: the planner (and the CLIP server) first, so that the simulator's clock
       // does not run while they start; lockstep waits for them anyway.
-      testing::Process* planp = nullptr;
+      process::Process* planp = nullptr;
       if (realtime) {
         planp = &group.start(bin + "/" + pp.binary, pargs);
         std::this_thread::sleep_for(std::chrono::seconds(3));

@@ -25,7 +25,7 @@
 #include "components/common/log.h"
 #include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
-#include "tests/harness/process_group.h"
+#include "components/process/process_group.h"
 
 namespace {
 
@@ -108,7 +108,7 @@ struct Latency {
   size_t samples = 0;
 };
 
-Latency sage_latency(testing::ProcessGroup& g, const transport::DomainOptions& dds,
+Latency sage_latency(process::ProcessGroup& g, const transport::DomainOptions& dds,
                      const Payload& payload, double seconds) {
   auto& pong = g.start("sage-bench-transport", {"--role", "pong", "--seconds",
                                                 std::to_string(seconds + 15)});
@@ -158,7 +158,7 @@ struct Throughput {
   uint64_t dropped = 0, written = 0;
 };
 
-Throughput sage_throughput(testing::ProcessGroup& g, const transport::DomainOptions& dds,
+Throughput sage_throughput(process::ProcessGroup& g, const transport::DomainOptions& dds,
                        const Payload& payload, double seconds) {
   auto& sink = g.start("sage-bench-transport", {"--role", "sink", "--seconds",
                                                 std::to_string(seconds + 2)});
@@ -192,12 +192,12 @@ std::string run_capture(const std::string& cmd) {
   return out;
 }
 
-std::string ddsperf_env(const testing::DdsTestEnv& env) {
+std::string ddsperf_env(const process::PrivateDdsEnv& env) {
   return "CYCLONEDDS_URI='" + env.config_uri + "' SAGE_DDS_TAG='" + env.tag + "' ";
 }
 
 // ddsperf ping/pong: per-second lines "... size S mean Xus min Xus 50% Xus 90% Xus 99% Xus ...".
-std::optional<Latency> ddsperf_latency(const testing::DdsTestEnv& env, uint32_t bytes,
+std::optional<Latency> ddsperf_latency(const process::PrivateDdsEnv& env, uint32_t bytes,
                                        double seconds) {
   const int dur = static_cast<int>(seconds) + 2;
   const std::string e = ddsperf_env(env), d = " -i " + std::to_string(env.domain_id);
@@ -225,7 +225,7 @@ std::optional<Latency> ddsperf_latency(const testing::DdsTestEnv& env, uint32_t 
 }
 
 // ddsperf pub/sub: per-second lines "... rate X kS/s ...".
-std::optional<double> ddsperf_throughput(const testing::DdsTestEnv& env, uint32_t bytes,
+std::optional<double> ddsperf_throughput(const process::PrivateDdsEnv& env, uint32_t bytes,
                                          double seconds) {
   const int dur = static_cast<int>(seconds) + 1;
   const std::string e = ddsperf_env(env), d = " -i " + std::to_string(env.domain_id);
@@ -277,7 +277,7 @@ int main(int argc, char** argv) {
     if (role == "sink") return run_sink(dds, seconds);
     if (!role.empty()) throw std::invalid_argument("unknown role '" + role + "'");
 
-    auto env = testing::DdsTestEnv::make_private("bench_transport");
+    auto env = process::PrivateDdsEnv::make_private("bench_transport");
     env.apply_to_this_process();
     auto private_dds = transport::DomainOptions::from_environment();
     log->info("transport bench on {}; {} s per measurement", private_dds.describe(), seconds);
@@ -286,7 +286,7 @@ int main(int argc, char** argv) {
     for (const Payload& payload : {Payload{"depth_640x480_16UC1", common::Encoding::kDepth16UC1},
                                    Payload{"rgb_640x480_rgb8", common::Encoding::kRgb8}}) {
       log->info("{}: SAGE latency", payload.name);
-      testing::ProcessGroup g(env);
+      process::ProcessGroup g(env);
       Latency lat = sage_latency(g, private_dds, payload, seconds);
       log->info("{}: SAGE throughput", payload.name);
       const Throughput thr = sage_throughput(g, private_dds, payload, seconds);

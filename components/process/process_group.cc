@@ -1,4 +1,4 @@
-#include "tests/harness/process_group.h"
+#include "components/process/process_group.h"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -20,7 +20,7 @@
 
 extern char** environ;
 
-namespace sage::testing {
+namespace sage::process {
 namespace {
 
 // Every live child, so a fatal signal to the test process still cleans up.
@@ -49,10 +49,10 @@ std::string read_file(const std::string& path) {
 
 }  // namespace
 
-DdsTestEnv DdsTestEnv::make_private(const std::string& test_name) {
+PrivateDdsEnv PrivateDdsEnv::make_private(const std::string& test_name) {
   const pid_t pid = getpid();
   const size_t h = std::hash<std::string>{}(test_name) ^ (static_cast<size_t>(pid) * 2654435761u);
-  DdsTestEnv e;
+  PrivateDdsEnv e;
   e.domain_id = 1 + static_cast<uint32_t>(h % 230);
   std::string clean;
   for (char c : test_name) clean += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
@@ -66,14 +66,14 @@ DdsTestEnv DdsTestEnv::make_private(const std::string& test_name) {
   return e;
 }
 
-std::map<std::string, std::string> DdsTestEnv::env() const {
+std::map<std::string, std::string> PrivateDdsEnv::env() const {
   return {{"SAGE_DDS_DOMAIN", std::to_string(domain_id)},
           {"SAGE_DDS_TAG", tag},
           {"SAGE_DDS_CONFIG", config_uri},
           {"CYCLONEDDS_URI", config_uri}};
 }
 
-void DdsTestEnv::apply_to_this_process() const {
+void PrivateDdsEnv::apply_to_this_process() const {
   for (const auto& [k, v] : env()) setenv(k.c_str(), v.c_str(), 1);
 }
 
@@ -139,7 +139,7 @@ bool Process::wait_for_output(const std::string& needle, std::chrono::millisecon
   return false;
 }
 
-ProcessGroup::ProcessGroup(DdsTestEnv env) : env_(std::move(env)) {
+ProcessGroup::ProcessGroup(PrivateDdsEnv env) : env_(std::move(env)) {
   install_handlers_once();
   char tmpl[] = "/tmp/sage-test-XXXXXX";
   if (!mkdtemp(tmpl)) throw std::runtime_error("mkdtemp failed");
@@ -213,4 +213,4 @@ Process& ProcessGroup::start(const std::string& binary, const std::vector<std::s
   return *procs_.back();
 }
 
-}  // namespace sage::testing
+}  // namespace sage::process
