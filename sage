@@ -311,85 +311,57 @@ cmd_eval() {
   "$BIN/sage-eval" "$@"
 }
 
+# The bench suites, one table: suite | binary | arguments before the user's | what it measures
+# (the help below is printed from it; 'ratio' > 1 means SAGE beats the named baseline).
+BENCH_SUITES=(
+  "transport|sage-bench-transport||640x480 depth and RGB latency/throughput through SAGE's transport vs ddsperf (cyclonedds-tools) on the same machine"
+  "render|sage-bench-render||Embree RGB-D rendering frames/s vs a brute-force caster"
+  "mapping|sage-bench-mapping||640x480 depth integration ms/frame (stride 1 and 4) and ESDF update vs OctoMap's insertPointCloud on the same frames and poses"
+  "planning|sage-bench-planning||frontier, decomposition, graph update and activation times per frame along a scripted tour (p50/p95/max) vs from-scratch recomputation, then the replanning latency per stage over a whole FALCON mission (in-process lockstep) vs the 30 ms budget"
+  "tsp|sage-bench-tsp|--suite tsp|ATSP solver on TSPLIB instances (gap to the optimum, time) and exploration-size instances vs the exact solver"
+  "sop|sage-bench-tsp|--suite sop|SOP solver on TSPLIB instances vs best-known costs"
+  "clip|sage-bench-clip||CLIP ViT-B/32 (random weights, full size) images/s and texts/s of the server's LibTorch encoder vs PyTorch running the same module"
+)
+
 cmd_bench() {
-  local suite="${1:-}"
+  local suite="${1:-}" row name bin pre what
   case "$suite" in
     ""|-h|--help)
-      cat <<EOF
-usage: ./sage bench <suite> [options]
-Suites (each writes build/bench/<suite>.json and prints a table; 'ratio' > 1 means
-SAGE beats the baseline measured in the same run):
-  transport   640x480 depth and RGB latency/throughput through SAGE's transport
-              vs ddsperf (cyclonedds-tools) on the same machine
-  render      Embree RGB-D rendering frames/s vs a brute-force caster
-  mapping     640x480 depth integration ms/frame (stride 1 and 4) and ESDF update vs
-              OctoMap's insertPointCloud on the same frames and poses
-  planning    frontier, decomposition, graph update and activation times per frame
-              along a scripted tour (p50/p95/max) vs from-scratch recomputation, then
-              the replanning latency per stage over a whole FALCON mission
-              (in-process lockstep) vs the 30 ms budget
-  tsp         ATSP solver on TSPLIB instances (gap to the optimum, time) and
-              exploration-size instances vs the exact solver
-  sop         SOP solver on TSPLIB instances vs best-known costs
-  clip        CLIP ViT-B/32 (random weights, full size) images/s and texts/s of the
-              server's LibTorch encoder vs PyTorch running the same module
-EOF
+      echo "usage: ./sage bench <suite> [options]     (./sage bench <suite> --help: its options)"
+      echo "Suites (each writes build/bench/<suite>.json and prints a table; 'ratio' > 1 means"
+      echo "SAGE beats the baseline measured in the same run):"
+      for row in "${BENCH_SUITES[@]}"; do
+        IFS='|' read -r name bin pre what <<<"$row"
+        echo "$what" | fold -s -w 76 | sed -e "1s/^/$(printf '  %-11s ' "$name")/" -e '2,$s/^/              /'
+      done
       return;;
   esac
   shift
-  case "$suite" in
-    transport)
-      need_bin sage-bench-transport
-      command -v ddsperf >/dev/null || install_packages
-      "$BIN/sage-bench-transport" --out "$BUILD/bench/transport.json" "$@";;
-    render)
-      need_bin sage-bench-render
-      "$BIN/sage-bench-render" --out "$BUILD/bench/render.json" "$@";;
-    mapping)
-      need_bin sage-bench-mapping
-      "$BIN/sage-bench-mapping" --out "$BUILD/bench/mapping.json" "$@";;
-    planning)
-      need_bin sage-bench-planning
-      "$BIN/sage-bench-planning" --out "$BUILD/bench/planning.json" "$@";;
-    tsp|sop)
-      need_bin sage-bench-tsp
-      "$BIN/sage-bench-tsp" --suite "$suite" --out "$BUILD/bench/$suite.json" "$@";;
-    clip)
-      need_bin sage-bench-clip
-      "$BIN/sage-bench-clip" --out "$BUILD/bench/clip.json" "$@";;
-    *) die "bench: unknown suite '$suite' (see ./sage bench --help)";;
-  esac
+  for row in "${BENCH_SUITES[@]}"; do
+    IFS='|' read -r name bin pre what <<<"$row"
+    [ "$name" = "$suite" ] || continue
+    need_bin "$bin"
+    if [ "$name" = transport ]; then command -v ddsperf >/dev/null || install_packages; fi
+    # shellcheck disable=SC2086  # $pre is a fixed word list from the table
+    "$BIN/$bin" $pre --out "$BUILD/bench/$name.json" "$@"
+    return
+  done
+  die "bench: unknown suite '$suite' (see ./sage bench --help)"
 }
 
 cmd_topic() {
-  case "${1:-}" in ""|-h|--help)
-    cat <<EOF
-usage: ./sage topic list [--markdown]
-       ./sage topic echo <topic> [--count N] [--json] [--timeout-s S] [--max-array N]
-'list' prints every SAGE topic with its type, QoS, rate, producers and consumers.
-'echo' subscribes and prints samples type-aware (like 'ros2 topic echo'); large
-arrays (image data, embeddings) print as a summary with their size, not bytes.
-Uses SAGE_DDS_DOMAIN / SAGE_DDS_TAG / SAGE_DDS_CONFIG, or --domain/--tag/--dds-config.
-EOF
-    return;;
-  esac
   need_bin sage-topic
-  exec "$BIN/sage-topic" "$@"
+  exec "$BIN/sage-topic" "${@:---help}"
 }
 
 cmd_clip() {
   local sub="${1:-}"
   case "$sub" in ""|-h|--help)
-    cat <<EOF
-usage: ./sage clip tokenize TEXT [--vocab FILE] [--truncate]
-       ./sage clip embed TEXT --model FILE.pt [--vocab FILE]
-       ./sage clip server [sage-clip-server options]
-'tokenize' prints the 77 CLIP token ids of TEXT as JSON; 'embed' the text embedding of a
-TorchScript model (tools/clip/convert_openai.py makes one from openai's ViT-B-32.pt);
-'server' runs sage-clip-server on the current DDS domain (--help lists its options).
-Vocabulary: --vocab, else \$SAGE_CLIP_VOCAB, else ../shared/data/clip/ when present.
-See docs/clip.md.
-EOF
+    need_bin sage-clip
+    "$BIN/sage-clip" --help
+    echo "  server [options]"
+    echo "        run sage-clip-server on the current DDS domain (./sage clip server --help)"
+    echo "Without --vocab or \$SAGE_CLIP_VOCAB, ../shared/data/clip/ is used when present. See docs/clip.md."
     return;;
   esac
   shift
