@@ -32,7 +32,7 @@
 #include "components/common/bench_report.h"
 #include "components/common/frames.h"
 #include "components/common/image.h"
-#include "components/mapping/reference_voxel_map.h"
+#include "components/mapping/testing/reference_voxel_map.h"
 #include "components/mapping/voxel_map.h"
 
 #ifdef SAGE_BENCH_MAPPING_WITH_SIM

@@ -16,6 +16,7 @@
 #include <torch/version.h>
 
 #include "components/clip/preprocess.h"
+#include "components/common/config.h"
 
 namespace sage::clip {
 

@@ -36,7 +36,7 @@
 #include <vector>
 
 #include "components/clip/encoder.h"
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/image.h"
 #include "components/common/result.h"
 

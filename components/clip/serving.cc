@@ -1,5 +1,7 @@
 #include "components/clip/serving.h"
 
+#include "components/common/config.h"
+
 namespace sage::clip {
 
 void declare_config(FrameSelectionConfig& c, common::ConfigDeclarer& d) {

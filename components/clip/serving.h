@@ -16,7 +16,7 @@
 #include <optional>
 #include <utility>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/time.h"
 
 namespace sage::clip {

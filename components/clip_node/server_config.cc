@@ -4,6 +4,7 @@
 
 #include "components/clip/tokenizer.h"
 #ifdef SAGE_HAVE_ORACLE
+#include "components/common/config.h"
 #include "sim/scene/categories.h"
 #endif
 

@@ -16,7 +16,7 @@
 #include "components/clip/encoder.h"
 #include "components/clip/libtorch_encoder.h"
 #include "components/clip/serving.h"
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/result.h"
 #ifdef SAGE_HAVE_ORACLE
 #include "sim/oracle/oracle_encoder.h"

@@ -1,5 +1,7 @@
 #include "components/clip_node/server_config.h"
 
+#include "components/common/config.h"
+
 #include <string>
 
 #include <gtest/gtest.h>

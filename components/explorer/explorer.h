@@ -41,7 +41,7 @@
 #include <vector>
 
 #include "components/common/clock.h"
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/frames.h"
 #include "components/common/image.h"
 #include "components/common/odometry.h"

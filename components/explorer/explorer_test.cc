@@ -10,7 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "components/common/geometry.h"
-#include "components/mapping/reference_voxel_map.h"
+#include "components/mapping/testing/reference_voxel_map.h"
 
 namespace sage::explorer {
 namespace {

@@ -7,6 +7,7 @@
 #include <thread>
 #include <vector>
 
+#include "components/common/config.h"
 #include "components/common/geometry.h"
 #include "components/common/log.h"
 #include "components/common/stop_signal.h"

@@ -1,5 +1,7 @@
 #include "components/lockstep/coordinator.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <stdexcept>
 

@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/time.h"
 
 namespace sage::lockstep {

@@ -1,5 +1,7 @@
 #include "components/mapping/depth_integrator.h"
 
+#include "components/common/config.h"
+
 #include <cmath>
 #include <string>
 

@@ -23,7 +23,7 @@
 
 #include <Eigen/Geometry>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/frames.h"
 #include "components/common/image.h"
 #include "components/common/result.h"

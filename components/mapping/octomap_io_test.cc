@@ -19,7 +19,7 @@
 #include <octomap/OcTree.h>
 
 #include "components/common/frames.h"
-#include "components/mapping/reference_voxel_map.h"
+#include "components/mapping/testing/reference_voxel_map.h"
 
 namespace sage::mapping {
 namespace {

@@ -1,5 +1,7 @@
 #include "components/mapping/pose_buffer.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <cmath>
 #include <string>

@@ -28,7 +28,7 @@
 
 #include <Eigen/Geometry>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/geometry.h"
 #include "components/common/result.h"
 #include "components/common/time.h"

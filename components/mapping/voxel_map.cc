@@ -1,5 +1,7 @@
 #include "components/mapping/voxel_map.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>

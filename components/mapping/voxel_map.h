@@ -57,7 +57,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/frames.h"
 #include "components/common/geometry.h"
 #include "components/common/image.h"

@@ -8,8 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include "components/common/config.h"
 #include "components/common/frames.h"
-#include "components/mapping/reference_voxel_map.h"
+#include "components/mapping/testing/reference_voxel_map.h"
 
 namespace sage::mapping {
 namespace {

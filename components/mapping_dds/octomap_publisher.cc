@@ -3,6 +3,7 @@
 #include <cstring>
 #include <exception>
 
+#include "components/common/config.h"
 #include "components/mapping/octomap_io.h"
 #include "components/transport/convert.h"
 #include "components/transport/sequence.h"

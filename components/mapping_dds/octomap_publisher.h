@@ -15,7 +15,7 @@
 #include <memory>
 #include <string>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/result.h"
 #include "components/common/time.h"
 #include "components/mapping/voxel_map.h"

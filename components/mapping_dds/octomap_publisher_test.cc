@@ -12,7 +12,7 @@
 
 #include "components/common/frames.h"
 #include "components/mapping/octomap_io.h"
-#include "components/mapping/reference_voxel_map.h"
+#include "components/mapping/testing/reference_voxel_map.h"
 #include "components/transport/convert.h"
 #include "components/transport/sequence.h"
 #include "tests/harness/process_group.h"

@@ -43,7 +43,7 @@
 #include <vector>
 
 #include "components/common/clock.h"
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/result.h"
 
 namespace sage::planning {

@@ -1,5 +1,7 @@
 #include "components/planning/connectivity_graph.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <functional>
 #include <limits>

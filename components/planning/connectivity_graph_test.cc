@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "components/planning/hand_built_maps_reference.h"
+#include "components/planning/testing/hand_built_maps.h"
 
 namespace sage::planning {
 namespace {

@@ -1,5 +1,7 @@
 #include "components/planning/exploration_manager.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>

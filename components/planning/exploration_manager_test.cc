@@ -8,8 +8,8 @@
 
 #include "components/common/clock.h"
 #include "components/common/frames.h"
-#include "components/mapping/reference_voxel_map.h"
-#include "components/planning/hand_built_maps_reference.h"
+#include "components/mapping/testing/reference_voxel_map.h"
+#include "components/planning/testing/hand_built_maps.h"
 
 namespace sage::planning {
 namespace {

@@ -1,5 +1,7 @@
 #include "components/planning/frontiers.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>

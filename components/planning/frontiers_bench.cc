@@ -9,7 +9,7 @@
 #include <benchmark/benchmark.h>
 
 #include "components/common/frames.h"
-#include "components/mapping/reference_voxel_map.h"
+#include "components/mapping/testing/reference_voxel_map.h"
 #include "components/mapping/voxel_map.h"
 #include "components/planning/frontiers.h"
 

@@ -9,8 +9,9 @@
 
 #include <gtest/gtest.h>
 
+#include "components/common/config.h"
 #include "components/common/frames.h"
-#include "components/mapping/reference_voxel_map.h"
+#include "components/mapping/testing/reference_voxel_map.h"
 #include "components/planning/frontiers_reference.h"
 
 namespace sage::planning {

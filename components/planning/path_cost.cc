@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "components/common/config.h"
 #include "components/common/geometry.h"
 
 namespace sage::planning {

@@ -30,7 +30,7 @@
 
 #include <Eigen/Core>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/result.h"
 
 namespace sage::planning {

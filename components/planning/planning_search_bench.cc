@@ -12,7 +12,7 @@
 
 #include "components/mapping/voxel_map.h"
 #include "components/planning/connectivity_graph.h"
-#include "components/planning/hand_built_maps_reference.h"
+#include "components/planning/testing/hand_built_maps.h"
 #include "components/planning/space_decomposition.h"
 #include "components/planning/voxel_astar.h"
 #include "components/planning/voxel_astar_reference.h"

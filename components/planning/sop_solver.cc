@@ -1,5 +1,7 @@
 #include "components/planning/sop_solver.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>

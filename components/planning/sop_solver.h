@@ -38,7 +38,7 @@
 #include <vector>
 
 #include "components/common/clock.h"
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/result.h"
 #include "components/planning/atsp_solver.h"
 #include "components/planning/tsplib.h"

@@ -1,5 +1,7 @@
 #include "components/planning/space_decomposition.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>

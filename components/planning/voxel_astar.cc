@@ -1,5 +1,7 @@
 #include "components/planning/voxel_astar.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>

@@ -57,7 +57,7 @@
 #include <Eigen/Core>
 
 #include "components/common/clock.h"
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/result.h"
 #include "components/mapping/voxel_map.h"
 

@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "components/common/clock.h"
-#include "components/planning/hand_built_maps_reference.h"
+#include "components/planning/testing/hand_built_maps.h"
 #include "components/planning/voxel_astar_reference.h"
 
 namespace sage::planning {

@@ -1,5 +1,7 @@
 #include "components/semantics/object_frontiers.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>

@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include "components/planning/hand_built_maps_reference.h"
-#include "components/semantics/semantic_memory_reference.h"
+#include "components/planning/testing/hand_built_maps.h"
+#include "components/semantics/testing/reference_semantic_memory.h"
 
 namespace sage::semantics {
 namespace {

@@ -1,5 +1,7 @@
 #include "components/semantics/sage_cost.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <cmath>
 #include <string>

@@ -51,7 +51,7 @@
 #include <string_view>
 #include <vector>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/result.h"
 #include "components/mission/mission.h"
 #include "components/planning/cost_policy.h"

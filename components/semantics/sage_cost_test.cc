@@ -18,7 +18,7 @@
 #include "components/common/clock.h"
 #include "components/planning/atsp_solver.h"
 #include "components/planning/exploration_manager.h"
-#include "components/planning/hand_built_maps_reference.h"
+#include "components/planning/testing/hand_built_maps.h"
 #include "components/planning/sop_solver.h"
 
 namespace sage::semantics {

@@ -1,5 +1,7 @@
 #include "components/semantics/semantic_memory.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>

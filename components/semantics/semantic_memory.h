@@ -62,7 +62,7 @@
 #include <Eigen/Geometry>
 
 #include "components/clip/encoder.h"
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/frames.h"
 #include "components/common/geometry.h"
 #include "components/common/image.h"

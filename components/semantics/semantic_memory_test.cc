@@ -8,9 +8,10 @@
 
 #include <gtest/gtest.h>
 
+#include "components/common/config.h"
 #include "components/common/frames.h"
-#include "components/mapping/reference_voxel_map.h"
-#include "components/semantics/semantic_memory_reference.h"
+#include "components/mapping/testing/reference_voxel_map.h"
+#include "components/semantics/testing/reference_semantic_memory.h"
 
 namespace sage::semantics {
 namespace {

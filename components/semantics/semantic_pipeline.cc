@@ -1,5 +1,7 @@
 #include "components/semantics/semantic_pipeline.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <span>
 #include <utility>

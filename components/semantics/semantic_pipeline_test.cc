@@ -11,9 +11,9 @@
 #include <gtest/gtest.h>
 
 #include "components/common/frames.h"
-#include "components/mapping/reference_voxel_map.h"
+#include "components/mapping/testing/reference_voxel_map.h"
 #include "components/planning/space_decomposition.h"
-#include "components/semantics/semantic_memory_reference.h"
+#include "components/semantics/testing/reference_semantic_memory.h"
 
 namespace sage::semantics {
 namespace {

@@ -1,5 +1,7 @@
 #include "components/semantics/temporal_cache.h"
 
+#include "components/common/config.h"
+
 #include <bit>
 #include <cstring>
 #include <utility>

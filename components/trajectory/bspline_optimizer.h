@@ -23,7 +23,7 @@
 #include <optional>
 #include <string>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/result.h"
 #include "components/mapping/voxel_map.h"
 #include "components/trajectory/dynamic_limits.h"

@@ -10,7 +10,7 @@
 
 #include "components/trajectory/bspline_cost_terms.h"
 #include "components/trajectory/feasibility.h"
-#include "components/trajectory/reference_maps.h"
+#include "components/trajectory/testing/reference_maps.h"
 
 namespace sage::trajectory {
 namespace {

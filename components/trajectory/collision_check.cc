@@ -1,5 +1,7 @@
 #include "components/trajectory/collision_check.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>

@@ -18,7 +18,7 @@
 #include <string>
 #include <string_view>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/geometry.h"
 #include "components/mapping/voxel_map.h"
 #include "components/trajectory/poly_trajectory.h"

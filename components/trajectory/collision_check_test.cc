@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include "components/mapping/reference_voxel_map.h"
-#include "components/trajectory/reference_maps.h"
+#include "components/mapping/testing/reference_voxel_map.h"
+#include "components/trajectory/testing/reference_maps.h"
 
 namespace sage::trajectory {
 namespace {

@@ -1,5 +1,6 @@
 #include "components/trajectory/dynamic_limits.h"
 
+#include "components/common/config.h"
 #include "components/common/geometry.h"
 
 namespace sage::trajectory {

@@ -4,7 +4,7 @@
 // (components/trajectory/config/real_vehicle.yaml).
 #pragma once
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 
 namespace sage::trajectory {
 

@@ -1,5 +1,7 @@
 #include "components/trajectory/initial_spline.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>

@@ -24,7 +24,7 @@
 
 #include <vector>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/geometry.h"
 #include "components/common/result.h"
 #include "components/trajectory/dynamic_limits.h"

@@ -11,7 +11,7 @@
 #include <benchmark/benchmark.h>
 
 #include "components/common/clock.h"
-#include "components/trajectory/reference_maps.h"
+#include "components/trajectory/testing/reference_maps.h"
 #include "components/trajectory/trajectory_planner.h"
 
 namespace sage::trajectory {

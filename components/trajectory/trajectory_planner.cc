@@ -1,5 +1,7 @@
 #include "components/trajectory/trajectory_planner.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

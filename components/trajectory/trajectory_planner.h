@@ -30,7 +30,7 @@
 #include <string_view>
 #include <vector>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/result.h"
 #include "components/common/time.h"
 #include "components/mapping/voxel_map.h"

@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "components/common/config.h"
-#include "components/trajectory/reference_maps.h"
+#include "components/trajectory/testing/reference_maps.h"
 
 namespace sage::trajectory {
 namespace {

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "components/trajectory/reference_trajectory.h"
+#include "components/trajectory/testing/reference_trajectory.h"
 
 namespace sage::trajectory {
 namespace {

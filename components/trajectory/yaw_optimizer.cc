@@ -7,6 +7,7 @@
 
 #include <ceres/ceres.h>
 
+#include "components/common/config.h"
 #include "components/common/geometry.h"
 #include "components/trajectory/bspline_cost_terms.h"
 

@@ -16,7 +16,7 @@
 #include <optional>
 #include <vector>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/result.h"
 #include "components/trajectory/dynamic_limits.h"
 #include "components/trajectory/uniform_bspline.h"

@@ -1,5 +1,7 @@
 #include "platform/voxl/bridge_core.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>

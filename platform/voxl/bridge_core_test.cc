@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "components/codec/image_codec.h"
+#include "components/common/config.h"
 #include "platform/voxl/voxl_frames.h"
 
 namespace sage::voxl {

@@ -12,6 +12,7 @@
 
 #include "components/codec/image_codec.h"
 #include "components/common/clock.h"
+#include "components/common/config.h"
 #include "components/common/log.h"
 #include "components/common/stop_signal.h"
 #include "components/transport/convert.h"

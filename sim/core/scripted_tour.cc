@@ -5,6 +5,7 @@
 #include <queue>
 #include <random>
 
+#include "components/common/config.h"
 #include "sim/vehicle/scene_collider.h"
 
 namespace sage::sim {

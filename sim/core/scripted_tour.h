@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/geometry.h"
 #include "components/common/result.h"
 #include "sim/scene/scene.h"

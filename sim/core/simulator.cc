@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 
+#include "components/common/config.h"
 #include "sim/scene/categories.h"
 
 namespace sage::sim {

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/odometry.h"
 #include "components/common/result.h"
 #include "sim/eval/coverage_grid.h"

@@ -5,6 +5,7 @@
 #include <deque>
 #include <string>
 
+#include "components/common/config.h"
 #include "sim/scene/geometry.h"
 
 namespace sage::sim::eval {

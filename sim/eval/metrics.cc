@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "components/common/config.h"
 #include "sim/scene/geometry.h"
 
 namespace sage::sim::eval {

@@ -18,7 +18,7 @@
 
 #include <Eigen/Core>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/time.h"
 #include "sim/scene/scene.h"
 

@@ -1,5 +1,7 @@
 #include "sim/eval/topdown.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <cmath>
 

@@ -20,7 +20,7 @@
 
 #include <Eigen/Core>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/result.h"
 #include "sim/eval/found.h"
 #include "sim/eval/metrics.h"

@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 
+#include "components/common/config.h"
 #include "sim/scene/geometry.h"
 
 namespace sage::sim::oracle {

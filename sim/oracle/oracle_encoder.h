@@ -57,7 +57,7 @@
 #include <Eigen/Core>
 
 #include "components/clip/encoder.h"
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/image.h"
 #include "components/common/result.h"
 #include "sim/scene/categories.h"

@@ -4,6 +4,8 @@
 // against a brute-force per-pixel reference.
 #include "sim/oracle/oracle_encoder.h"
 
+#include "components/common/config.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

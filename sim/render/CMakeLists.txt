@@ -13,16 +13,16 @@ sage_library(NAME sage_sim_render CORE
     camera.cc
     image.cc
     png_writer.cc
-    reference_caster.cc
     render_config.cc
     render_kernels.cc
     renderer.cc
     triangle_scene.cc
   DEPS embree Eigen3::Eigen Threads::Threads PNG::PNG)
 
-# Synthetic box scenes (the 12-room benchmark house, random box fields) for tests and benches.
+# Test oracles and fixtures (testing/): the brute-force reference caster; synthetic box scenes
+# (the 12-room benchmark house, random box fields) for tests and benches.
 sage_library(NAME sage_sim_render_testing CORE
-  SOURCES synthetic_scenes.cc
+  SOURCES synthetic_scenes.cc testing/reference_caster.cc
   DEPS sage_sim_render)
 
 sage_test(NAME sim_render_test

@@ -13,7 +13,7 @@
 
 #include "components/common/bench_report.h"
 #include "sim/render/png_writer.h"
-#include "sim/render/reference_caster.h"
+#include "sim/render/testing/reference_caster.h"
 #include "sim/render/renderer.h"
 #include "sim/render/synthetic_scenes.h"
 

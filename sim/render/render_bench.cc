@@ -3,7 +3,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "sim/render/reference_caster.h"
+#include "sim/render/testing/reference_caster.h"
 #include "sim/render/renderer.h"
 #include "sim/render/synthetic_scenes.h"
 

@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "sim/render/reference_caster.h"
+#include "sim/render/testing/reference_caster.h"
 #include "sim/render/render_kernels.h"
 #include "sim/render/synthetic_scenes.h"
 

@@ -7,6 +7,7 @@
 
 #include <spdlog/fmt/fmt.h>
 
+#include "components/common/config.h"
 #include "components/common/log.h"
 #include "sim/vehicle/flatness.h"
 

@@ -59,7 +59,7 @@
 #include <string>
 #include <vector>
 
-#include "components/common/config.h"
+#include "components/common/config_fwd.h"
 #include "components/common/geometry.h"
 #include "components/common/odometry.h"
 #include "components/common/result.h"

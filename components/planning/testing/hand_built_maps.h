@@ -15,7 +15,7 @@
 
 #include "components/common/frames.h"
 #include "components/common/image.h"
-#include "components/mapping/reference_voxel_map.h"
+#include "components/mapping/testing/reference_voxel_map.h"
 #include "components/mapping/voxel_map.h"
 
 namespace sage::planning::testing {

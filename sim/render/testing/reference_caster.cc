@@ -1,4 +1,4 @@
-#include "sim/render/reference_caster.h"
+#include "sim/render/testing/reference_caster.h"
 
 #include <cmath>
 #include <limits>
