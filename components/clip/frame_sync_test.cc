@@ -44,7 +44,7 @@ TEST(FrameSync, LockstepFramesWaitForTheirColourAndAreTakenOnce) {
   auto none = s.take_lockstep(t(0.1), /*has_color=*/false);  // a depth-only frame
   ASSERT_TRUE(none);
   EXPECT_FALSE(none->encode);
-  EXPECT_FALSE(s.take_lockstep(t(0.2), true));  // colour not here yet
+  EXPECT_FALSE(s.take_lockstep(t(0.2), true));    // colour not here yet
   EXPECT_FALSE(s.on_colour(t(0.2), frame(0.2)));  // lockstep: kept, not handed out
   auto f = s.take_lockstep(t(0.2), true);
   ASSERT_TRUE(f);

@@ -40,7 +40,6 @@ const std::string kNode = "sage-clip-server";
 const std::string kComponent = "clip_encoder";
 const std::string kEmpty;
 
-
 double ms_since(SteadyClock::time_point t0) {
   return std::chrono::duration<double, std::milli>(SteadyClock::now() - t0).count();
 }
@@ -57,8 +56,8 @@ std::vector<sim::oracle::OracleObject> oracle_objects(const sage_msgs_msg_dds__S
     x.category = std::string(view_string(o.category));
     const Eigen::Quaterniond q(o.pose.orientation.w, o.pose.orientation.x, o.pose.orientation.y,
                                o.pose.orientation.z);
-    const Eigen::Matrix3d R = q.norm() > 0.5 ? q.normalized().toRotationMatrix()
-                                             : Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d R =
+        q.norm() > 0.5 ? q.normalized().toRotationMatrix() : Eigen::Matrix3d::Identity();
     const Eigen::Vector3d half(o.size.x / 2, o.size.y / 2, o.size.z / 2);
     x.box_center_m = {o.pose.position.x, o.pose.position.y, o.pose.position.z};
     x.box_size_m = 2.0 * (R.cwiseAbs() * half);
@@ -302,8 +301,12 @@ void ClipNode::on_color(const sensor_msgs_msg_dds__Image_& m) {
                                             std::string(common::to_string(c.value->encoding)));
       return std::nullopt;
     }
-    return CameraFrame{stamp, std::string(view_string(m.header.frame_id)), std::move(*c.value),
-                       std::nullopt, std::nullopt, SteadyClock::now()};
+    return CameraFrame{stamp,
+                       std::string(view_string(m.header.frame_id)),
+                       std::move(*c.value),
+                       std::nullopt,
+                       std::nullopt,
+                       SteadyClock::now()};
   });
   if (f) queue_for_encoder(std::move(*f));
 }
@@ -321,8 +324,8 @@ void ClipNode::on_compressed_color(const sensor_msgs_msg_dds__CompressedImage_& 
     img->stamp = stamp;
     img->frame_id = std::string(view_string(m.header.frame_id));
     std::string frame_id = img->frame_id;
-    return CameraFrame{stamp, std::move(frame_id), std::move(*img), std::nullopt, std::nullopt,
-                       SteadyClock::now()};
+    return CameraFrame{stamp,        std::move(frame_id), std::move(*img),
+                       std::nullopt, std::nullopt,        SteadyClock::now()};
   });
   if (f) queue_for_encoder(std::move(*f));
 }
@@ -379,8 +382,8 @@ void ClipNode::health_timer() {
   }
   std::lock_guard lk(mu_);
   std::string state = meter_.total() == 0 ? "starting" : "ok";
-  std::string message = std::to_string(meter_.total()) + " frames encoded, " +
-                        std::to_string(dropped_) + " dropped";
+  std::string message =
+      std::to_string(meter_.total()) + " frames encoded, " + std::to_string(dropped_) + " dropped";
   if (failures_ > 0) {
     state = "degraded";
     message += ", " + std::to_string(failures_) + " failed (last: " + last_error_ + ")";
@@ -395,12 +398,11 @@ void ClipNode::health_timer() {
 
 void ClipNode::spin_once(std::chrono::milliseconds wait) {
   if (o_.lockstep) {
-    const bool colour_matched = color_r_ ? color_r_->raw().matched_writers() > 0
-                                         : jpeg_r_->raw().matched_writers() > 0;
-    const bool inputs_ready =
-        colour_matched && hb_r_.raw().matched_writers() > 0 &&
-        (!oracle_ || (instance_r_->raw().matched_writers() > 0 && have_gt_ &&
-                      odom_r_->raw().matched_writers() > 0));
+    const bool colour_matched =
+        color_r_ ? color_r_->raw().matched_writers() > 0 : jpeg_r_->raw().matched_writers() > 0;
+    const bool inputs_ready = colour_matched && hb_r_.raw().matched_writers() > 0 &&
+                              (!oracle_ || (instance_r_->raw().matched_writers() > 0 && have_gt_ &&
+                                            odom_r_->raw().matched_writers() > 0));
     if (auto seq = lockstep_.heartbeat_due(common::WallClock::steady_now(), inputs_ready)) {
       hb_w_.write(transport::registration_msg(kNode, *seq, wall_time()));
     }

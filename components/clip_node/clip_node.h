@@ -50,7 +50,7 @@ class ClipNode {
  public:
   // Errors: the encoder cannot be created (e.g. a missing model file).
   static common::Result<std::unique_ptr<ClipNode>> create(const ClipNodeOptions& options,
-                                                           const transport::Participant& p);
+                                                          const transport::Participant& p);
   ~ClipNode();  // stops the encoder thread
   ClipNode(const ClipNode&) = delete;
   ClipNode& operator=(const ClipNode&) = delete;
@@ -59,8 +59,8 @@ class ClipNode {
   void on_heartbeat(const sage_msgs_msg_dds__Heartbeat_& m);
   void on_query(const sage_msgs_msg_dds__TextQuery_& m);
   void on_ground_truth(const sage_msgs_msg_dds__SimGroundTruth_& m);  // oracle
-  void on_odometry(const nav_msgs_msg_dds__Odometry_& m);              // oracle
-  void on_instance(const sensor_msgs_msg_dds__Image_& m);              // oracle
+  void on_odometry(const nav_msgs_msg_dds__Odometry_& m);             // oracle
+  void on_instance(const sensor_msgs_msg_dds__Image_& m);             // oracle
   void on_color(const sensor_msgs_msg_dds__Image_& m);
   void on_compressed_color(const sensor_msgs_msg_dds__CompressedImage_& m);
 

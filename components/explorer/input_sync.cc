@@ -91,8 +91,7 @@ RealtimeInputs InputSync::take_realtime() {
   return in;
 }
 
-std::vector<std::pair<common::Time, PatchesPtr>> InputSync::take_patches_until(
-    common::Time limit) {
+std::vector<std::pair<common::Time, PatchesPtr>> InputSync::take_patches_until(common::Time limit) {
   std::vector<std::pair<common::Time, PatchesPtr>> out;
   for (auto it = patches_.begin(); it != patches_.end() && it->first <= limit.nanoseconds();) {
     out.emplace_back(common::Time::from_nanoseconds(it->first), std::move(it->second));

@@ -78,7 +78,9 @@ class InputSync {
   bool on_clip_lockstep();
   bool clip_lockstep() const { return clip_lockstep_; }
   // The CLIP server's Ack for the frame stamped `stamp`: how many patch messages it wrote.
-  void on_clip_ack(common::Time stamp, uint32_t outputs) { clip_acks_[stamp.nanoseconds()] = outputs; }
+  void on_clip_ack(common::Time stamp, uint32_t outputs) {
+    clip_acks_[stamp.nanoseconds()] = outputs;
+  }
 
   // Lockstep: the inputs of `frame`, taken out of the queues (with everything older), once
   // complete; nullopt while the frame must wait.

@@ -88,7 +88,7 @@ TEST(InputSync, WithALockstepClipServerATickWaitsForItsAckAndThePatchesItCounts)
   s.add_depth(t(0.1), depth());
   s.on_clip_heartbeat(t(100));
   EXPECT_FALSE(s.take_lockstep(f, kSemantic, t(100)));  // no Ack yet
-  s.on_clip_ack(t(0.1), 1);                              // one patch message, not here yet
+  s.on_clip_ack(t(0.1), 1);                             // one patch message, not here yet
   EXPECT_FALSE(s.take_lockstep(f, kSemantic, t(100.1)));
   const auto p = patches();
   s.add_patches(t(0.1), p);
@@ -115,7 +115,7 @@ TEST(InputSync, ASilentClipServerIsGivenUpOnAfterTheTimeoutAndAHeartbeatingOneIs
   const auto f = frame(1, 0.1, false);
   EXPECT_FALSE(s.take_lockstep(f, kSemantic, t(10)));  // starts waiting at 10 s
   EXPECT_FALSE(s.take_lockstep(f, kSemantic, t(14)));
-  s.on_clip_heartbeat(t(14));                          // alive: wait on
+  s.on_clip_heartbeat(t(14));  // alive: wait on
   EXPECT_FALSE(s.take_lockstep(f, kSemantic, t(18.9)));
   auto tick = s.take_lockstep(f, kSemantic, t(19.1));  // silent for 5.1 s
   ASSERT_TRUE(tick);

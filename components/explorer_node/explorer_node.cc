@@ -33,7 +33,6 @@ const std::string kWorld = "world";
 constexpr std::chrono::seconds kClipLockstepTimeout{5};
 namespace t = transport::topics;
 
-
 // CameraInfo -> intrinsics (k = [fx 0 cx; 0 fy cy; 0 0 1]); validated by the explorer.
 common::PinholeIntrinsics intrinsics(const sensor_msgs_msg_dds__CameraInfo_& m) {
   common::PinholeIntrinsics K;
@@ -104,8 +103,8 @@ class MarkerBuilder {
 
 }  // namespace
 
-common::Result<std::unique_ptr<ExplorerNode>> ExplorerNode::create(const ExplorerNodeOptions& o,
-                                                                   const transport::Participant& p) {
+common::Result<std::unique_ptr<ExplorerNode>> ExplorerNode::create(
+    const ExplorerNodeOptions& o, const transport::Participant& p) {
   // Lockstep: no wall-clock caps in the optimisers, so that a mission repeats exactly
   // whatever the machine's load (real time keeps them: a plan must not take too long).
   const ExplorerConfig config = o.lockstep ? without_wall_clock_caps(o.config) : o.config;
@@ -256,23 +255,23 @@ void ExplorerNode::publish_markers(Time stamp) {
           1.0f - hue, 0.5f, f->downsampled_m);
     if (!f->viewpoints.empty()) vps.push_back(f->viewpoints.front().position_m);
   }
-  b.add("viewpoints", 0, visualization_msgs_msg_dds__Marker_Constants_SPHERE_LIST, 0.2, 0.1f,
-        0.4f, 1.0f, vps);
+  b.add("viewpoints", 0, visualization_msgs_msg_dds__Marker_Constants_SPHERE_LIST, 0.2, 0.1f, 0.4f,
+        1.0f, vps);
   if (const auto& c = ex_->last_cycle()) {
     std::vector<Eigen::Vector3d> cov;
     for (const auto& n : c->coverage_path) cov.push_back(n.position_m);
     b.add("coverage_path", 0, visualization_msgs_msg_dds__Marker_Constants_LINE_STRIP, 0.05, 1.0f,
           0.6f, 0.0f, cov);
-    b.add("goal_path", 0, visualization_msgs_msg_dds__Marker_Constants_LINE_STRIP, 0.05, 0.0f,
-          0.9f, 0.2f, c->path);
+    b.add("goal_path", 0, visualization_msgs_msg_dds__Marker_Constants_LINE_STRIP, 0.05, 0.0f, 0.9f,
+          0.2f, c->path);
   }
   if (const auto* sem = ex_->semantics()) {
     // Object boxes coloured by normalised similarity (blue 0 -> red 1); opaque from half
     // the running max (the instances SAGE steers to), translucent below.
     for (const auto& inst : sem->memory().instances()) {
       const float s = std::clamp(inst.normalized_similarity, 0.0f, 1.0f);
-      b.add_box("objects", static_cast<int32_t>(inst.id), inst.box_m.center(), inst.box_m.size(),
-                s, 0.1f, 1.0f - s, s >= 0.5f ? 0.8f : 0.25f);
+      b.add_box("objects", static_cast<int32_t>(inst.id), inst.box_m.center(), inst.box_m.size(), s,
+                0.1f, 1.0f - s, s >= 0.5f ? 0.8f : 0.25f);
     }
   }
   markers_w_.write(b.message());
@@ -632,7 +631,8 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
   log->info("{}; lockstep {}; {}", dds.describe(), o.lockstep,
             o.start ? "mission '" + o.start->mission_id + "' starts at the first odometry"
                     : std::string("waiting for a START command"));
-  while (!common::stop_requested() && !(*node)->done()) (*node)->spin_once(std::chrono::milliseconds(50));
+  while (!common::stop_requested() && !(*node)->done())
+    (*node)->spin_once(std::chrono::milliseconds(50));
   if ((*node)->exit_code() != 0) return (*node)->exit_code();
   (*node)->log_summaries();
   std::this_thread::sleep_for(std::chrono::milliseconds(200));

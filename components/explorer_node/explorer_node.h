@@ -51,7 +51,7 @@ class ExplorerNode {
  public:
   // Errors: a configuration the explorer refuses, an OctoMap publisher that cannot be made.
   static common::Result<std::unique_ptr<ExplorerNode>> create(const ExplorerNodeOptions& options,
-                                                               const transport::Participant& p);
+                                                              const transport::Participant& p);
   ExplorerNode(const ExplorerNode&) = delete;
   ExplorerNode& operator=(const ExplorerNode&) = delete;
 
@@ -125,12 +125,12 @@ class ExplorerNode {
   std::unique_ptr<mapping::OctomapPublisher> octomap_;
   transport::WaitSet ws_;
 
-  common::RejectCounter depth_rejects_, info_rejects_, odom_rejects_, cmd_rejects_,
-      patch_rejects_, query_rejects_, clip_waits_;
+  common::RejectCounter depth_rejects_, info_rejects_, odom_rejects_, cmd_rejects_, patch_rejects_,
+      query_rejects_, clip_waits_;
 
   InputSync inputs_;
   lockstep::LockstepClient lockstep_;
-  uint32_t query_id_ = 0;  // TextQuery_.query_id of the query the explorer waits for / uses
+  uint32_t query_id_ = 0;      // TextQuery_.query_id of the query the explorer waits for / uses
   bool start_failed_ = false;  // a --start mission could not start
   bool stop_ = false;          // ... so the node stops
   bool ended_ = false;

@@ -26,10 +26,10 @@ namespace sage::lockstep {
 inline constexpr std::string_view kSimulatorNode = "sage-sim";
 
 struct Frame {
-  uint64_t frame = 0;        // the simulator's frame number (Heartbeat_.sequence)
-  common::Time stamp;        // its simulated time (Heartbeat_.header.stamp)
-  bool has_camera = false;   // the frame carries depth images (Heartbeat_.has_camera)
-  bool has_color = false;    // the frame carries colour images (Heartbeat_.has_color)
+  uint64_t frame = 0;       // the simulator's frame number (Heartbeat_.sequence)
+  common::Time stamp;       // its simulated time (Heartbeat_.header.stamp)
+  bool has_camera = false;  // the frame carries depth images (Heartbeat_.has_camera)
+  bool has_color = false;   // the frame carries colour images (Heartbeat_.has_color)
 };
 
 // What goes into the Ack of a frame.
@@ -46,8 +46,8 @@ class LockstepClient {
 
   // A heartbeat from `node` (any node: only the simulator's announce frames). Returns
   // true when it was the simulator's.
-  bool on_heartbeat(std::string_view node, uint64_t sequence, common::Time stamp,
-                    bool has_camera, bool has_color);
+  bool on_heartbeat(std::string_view node, uint64_t sequence, common::Time stamp, bool has_camera,
+                    bool has_color);
 
   // Registration: the sequence number of the heartbeat to send now, or nullopt when none is
   // due (inputs not matched yet, the last one less than a period ago, or the node left).

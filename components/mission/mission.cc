@@ -13,10 +13,14 @@ using common::Status;
 
 std::string_view to_string(Planner p) {
   switch (p) {
-    case Planner::kSage: return "sage";
-    case Planner::kFalcon: return "falcon";
-    case Planner::kSemantics: return "semantics";
-    case Planner::kSagePaper: return "sage-paper";
+    case Planner::kSage:
+      return "sage";
+    case Planner::kFalcon:
+      return "falcon";
+    case Planner::kSemantics:
+      return "semantics";
+    case Planner::kSagePaper:
+      return "sage-paper";
   }
   return "?";
 }
@@ -36,9 +40,7 @@ bool is_semantic_planner(std::string_view name) {
   return p.ok() && is_semantic(*p);
 }
 
-double TaskBox::volume_m3() const {
-  return empty() ? 0.0 : (max_m - min_m).prod();
-}
+double TaskBox::volume_m3() const { return empty() ? 0.0 : (max_m - min_m).prod(); }
 
 Result<TaskBox> parse_task_box(std::string_view text) {
   std::vector<double> v;
@@ -46,7 +48,8 @@ Result<TaskBox> parse_task_box(std::string_view text) {
   size_t pos = 0;
   while (pos <= s.size()) {
     const size_t comma = s.find(',', pos);
-    const std::string item = s.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    const std::string item =
+        s.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
     char* end = nullptr;
     const double x = std::strtod(item.c_str(), &end);
     if (item.empty() || end != item.c_str() + item.size() || !std::isfinite(x)) {

@@ -30,8 +30,8 @@ struct PrivateDdsEnv {
 };
 
 struct ProcessResult {
-  int exit_code = -1;    // valid when exited
-  int term_signal = 0;   // non-zero when killed by a signal
+  int exit_code = -1;   // valid when exited
+  int term_signal = 0;  // non-zero when killed by a signal
   bool exited() const { return term_signal == 0 && exit_code >= 0; }
 };
 

@@ -37,8 +37,8 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitUsage = 2;
 
 struct NodeMainSpec {
-  std::string name;       // the process's logger name, e.g. "sage-explorer"
-  std::string_view help;  // printed by --help / -h, verbatim
+  std::string name;             // the process's logger name, e.g. "sage-explorer"
+  std::string_view help;        // printed by --help / -h, verbatim
   int usage_exit = kExitUsage;  // the exit code of bad arguments / configuration
 };
 

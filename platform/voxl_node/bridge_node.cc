@@ -36,7 +36,6 @@ const std::string kColorFrame = "color_optical";
 const std::string kPlumbBob = "plumb_bob";
 constexpr double kHealthPeriodS = 1.0;
 
-
 // The info "type" each input must have (libmodal_pipe type strings).
 std::string expected_type(const std::string& format) {
   if (format == "point_cloud") return "point_cloud_metadata_t";
@@ -208,8 +207,7 @@ BridgeNode::BridgeNode(const BridgeNodeOptions& o, const transport::Participant&
   } else {
     color_w_.emplace(p, t::kColor);
   }
-  depth_info_w_.write(
-      transport::camera_info_msg(projector_.intrinsics(), kDepthFrame, kPlumbBob));
+  depth_info_w_.write(transport::camera_info_msg(projector_.intrinsics(), kDepthFrame, kPlumbBob));
   // VOXL stamps are CLOCK_MONOTONIC (steady_clock on Linux); SAGE's are wall time.
   stamp_offset_ = wall_.now() - common::WallClock::steady_now();
   vio_conv_.stamp_offset = stamp_offset_;
@@ -333,7 +331,8 @@ void BridgeNode::on_odometry_bytes(BridgeInput& in, Time now) {
       odoms.push_back(odometry_from_pose_vel_6dof(pk, stamp_offset_));
     }
   } else {
-    for (const auto& v : vio_stream_.push(in.bytes)) odoms.push_back(odometry_from_vio(v, vio_conv_));
+    for (const auto& v : vio_stream_.push(in.bytes))
+      odoms.push_back(odometry_from_vio(v, vio_conv_));
   }
   report_stream_errors(
       c_.odometry_pipe_format == "pose_vel_6dof" ? pose_stream_.stats() : vio_stream_.stats(), in,
@@ -486,17 +485,16 @@ void BridgeNode::health_timer(Time now) {
     const double rate =
         static_cast<double>(in.packets - in.packets_at_last_health) / kHealthPeriodS;
     in.packets_at_last_health = in.packets;
-    msg += "; " + in.client->options().pipe +
-           (in.client->connected() ? " " : " DISCONNECTED ") +
+    msg += "; " + in.client->options().pipe + (in.client->connected() ? " " : " DISCONNECTED ") +
            std::to_string(static_cast<int>(rate + 0.5)) + " Hz";
     all_connected = all_connected && in.client->connected();
   }
   msg += "; vehicle clients " + std::to_string(server_->client_count()) + "; trajectories " +
-         std::to_string(trajectories_) + " (" + std::to_string(forwarder_.stats().acks) +
-         " ACK, " + std::to_string(forwarder_.stats().nacks) + " NACK)";
+         std::to_string(trajectories_) + " (" + std::to_string(forwarder_.stats().acks) + " ACK, " +
+         std::to_string(forwarder_.stats().nacks) + " NACK)";
   const std::string state = forwarder_.estopped() || !safety_.status().starts_with("ok") ? "error"
                             : all_connected                                              ? "ok"
-                                                                                         : "degraded";
+                                            : "degraded";
   auto h = transport::zeroed<sage_msgs_msg_dds__ComponentHealth_>();
   h.header.stamp = transport::to_msg(now);
   const std::string component = "voxl_bridge", backend = "mpa", model;

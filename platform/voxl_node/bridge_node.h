@@ -49,7 +49,7 @@ class BridgeNode {
   // Errors (a configuration that cannot work): extrinsics missing, a pipe of the wrong type,
   // the vehicle-side pipe already served.
   static common::Result<std::unique_ptr<BridgeNode>> create(const BridgeNodeOptions& options,
-                                                             const transport::Participant& p);
+                                                            const transport::Participant& p);
   BridgeNode(const BridgeNode&) = delete;
   BridgeNode& operator=(const BridgeNode&) = delete;
 

@@ -59,7 +59,7 @@ TEST(MissionMonitor, LockstepAdvancesOnlyOnceEveryAckAndEveryCommandAnAckNamesAr
   ASSERT_TRUE(m.coordinator().consumers_ready(t(0)));
   m.coordinator().begin_frame(1, t(0));
   EXPECT_FALSE(m.may_advance(t(0.1)));  // no Ack
-  m.on_ack("sage-explorer", 1, 3);       // acked, naming trajectory 3 ...
+  m.on_ack("sage-explorer", 1, 3);      // acked, naming trajectory 3 ...
   EXPECT_FALSE(m.may_advance(t(0.1)));  // ... which has not arrived
   m.on_command(3);
   EXPECT_TRUE(m.may_advance(t(0.1)));

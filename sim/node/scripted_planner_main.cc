@@ -10,14 +10,14 @@
 
 #include "components/common/args.h"
 #include "components/common/log.h"
+#include "components/common/stop_signal.h"
+#include "components/lockstep/client.h"
 #include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
+#include "components/transport/node_main.h"
 #include "components/transport/sequence.h"
 #include "components/transport/waitset.h"
 #include "sim/core/scripted_tour.h"
-#include "components/lockstep/client.h"
-#include "components/common/stop_signal.h"
-#include "components/transport/node_main.h"
 
 namespace {
 constexpr const char* kHelp = R"(usage: sage-scripted-planner --scene SPEC [--seed N] [--lockstep]
@@ -105,7 +105,8 @@ int run(const sage::transport::DomainOptions& dds, const std::string& spec, uint
     log->info("scene {}, seed {}, lockstep {}", spec, seed, lockstep);
     while ((!finished || lockstep) && !common::stop_requested()) {
       const auto wall_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-          std::chrono::steady_clock::now() - wall0).count();
+                               std::chrono::steady_clock::now() - wall0)
+                               .count();
       const auto wall = common::Time::from_nanoseconds(wall_ns);
       // Register only once the inputs are matched: a volatile frame published before
       // matching would be lost and never acknowledged.

@@ -78,7 +78,8 @@ int main(int argc, char** argv) {
           o.lockstep_config.required_consumers.push_back(a.value());
         } else if (a.is("--realtime-factor")) {
           o.realtime_factor = std::stod(a.value());
-          if (!(o.realtime_factor > 0)) throw std::invalid_argument("--realtime-factor must be > 0");
+          if (!(o.realtime_factor > 0))
+            throw std::invalid_argument("--realtime-factor must be > 0");
         } else if (a.is("--max-mission-s")) {
           max_mission_s = std::stod(a.value());
         } else if (a.is("--result-out")) {
@@ -111,13 +112,15 @@ int main(int argc, char** argv) {
           std::map<std::string, int> counts;
           for (const auto& obj : scene->objects) ++counts[obj.category];
           std::cout << o.scene_spec << ": " << scene->objects.size() << " objects\n";
-          for (const auto& [category, n] : counts) std::cout << "  " << category << " " << n << "\n";
+          for (const auto& [category, n] : counts)
+            std::cout << "  " << category << " " << n << "\n";
           return 0;
         }
         o.sim = config.load(o.sim);
         if (max_mission_s) o.sim.max_mission_s = *max_mission_s;
         if (color_every_n) o.sim.color_every_n_frames = *color_every_n;
-        if (auto s = common::validate(o.sim); !s.ok()) throw std::invalid_argument(s.error().message);
+        if (auto s = common::validate(o.sim); !s.ok())
+          throw std::invalid_argument(s.error().message);
         if (config.print(o.sim)) return transport::kExitOk;
         return sim::run_sim_node(o, dds);
       });

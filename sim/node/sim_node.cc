@@ -145,8 +145,8 @@ SimNode::SimNode(const SimNodeOptions& o, const transport::Participant& p, Scene
   if (o.color_jpeg_quality > 0) jpeg_w_.emplace(p, t::kColorCompressed);
   recorders_.emplace_back(scene_, targets_, Simulator::epoch());
   for (const auto& st : score_targets_) recorders_.emplace_back(scene_, st, Simulator::epoch());
-  for (auto* r : {&traj_r_.raw(), &setpoint_r_.raw(), &status_r_.raw(), &hb_r_.raw(),
-                  &ack_r_.raw(), &decision_r_.raw(), &objects_r_.raw()}) {
+  for (auto* r : {&traj_r_.raw(), &setpoint_r_.raw(), &status_r_.raw(), &hb_r_.raw(), &ack_r_.raw(),
+                  &decision_r_.raw(), &objects_r_.raw()}) {
     ws_.attach(*r, 0);
   }
 }
@@ -317,8 +317,8 @@ void SimNode::publish_frame(const SimFrame& f) {
     if (jpeg_w_) {
       const render::Image& rgb = f.images.color.rgb;
       common::Image img =
-          common::Image::create(static_cast<uint32_t>(rgb.width),
-                                static_cast<uint32_t>(rgb.height), common::Encoding::kRgb8);
+          common::Image::create(static_cast<uint32_t>(rgb.width), static_cast<uint32_t>(rgb.height),
+                                common::Encoding::kRgb8);
       for (int v = 0; v < rgb.height; ++v) {
         std::memcpy(img.data.data() + static_cast<size_t>(v) * img.step,
                     rgb.data.data() + static_cast<size_t>(v) * rgb.step, img.step);
@@ -374,9 +374,9 @@ void SimNode::wait_for_frame(const SimFrame& f) {
     return;
   }
   const auto target =
-      wall_start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                        std::chrono::duration<double>(static_cast<double>(f.tick + 1) *
-                                                      sim_->tick_s() / o_.realtime_factor));
+      wall_start_ +
+      std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(
+          static_cast<double>(f.tick + 1) * sim_->tick_s() / o_.realtime_factor));
   while (std::chrono::steady_clock::now() < target) {
     ws_.wait(std::min<std::chrono::nanoseconds>(
         std::chrono::milliseconds(5), std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -433,8 +433,8 @@ int SimNode::finish() {
         report.targets);
     if (!o_.objects_out.empty()) {
       std::ofstream f(o_.objects_out);
-      f << "Object instances reported by the explorer for '" << o_.query << "' on "
-        << o_.scene_spec << " (normalised similarity >= 0.5), matched to the ground truth:\n\n"
+      f << "Object instances reported by the explorer for '" << o_.query << "' on " << o_.scene_spec
+        << " (normalised similarity >= 0.5), matched to the ground truth:\n\n"
         << eval::found_table(found_, report);
       if (!f) {
         log_->error("cannot write {}", o_.objects_out);
@@ -490,8 +490,8 @@ int SimNode::finish() {
       log_->error("metrics ('{}'): {}", o_.score_queries[i], m.error().message);
       return 4;
     }
-    runs.push_back(eval::make_run_result(o_.scene_spec, o_.score_queries[i], o_.planner,
-                                         o_.trial, o_.seed, m.value()));
+    runs.push_back(eval::make_run_result(o_.scene_spec, o_.score_queries[i], o_.planner, o_.trial,
+                                         o_.seed, m.value()));
   }
   if (!o_.result_out.empty()) {
     if (auto s = eval::write_results_json(o_.result_out, runs); !s.ok()) {

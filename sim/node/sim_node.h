@@ -40,10 +40,10 @@ struct SimNodeOptions {
   std::vector<std::string> targets;  // explicit target categories (override the query)
   std::string planner = "scripted";  // recorded in the result
   bool lockstep = false;
-  double realtime_factor = 1.0;      // real-time mode: sim seconds per wall second
-  std::string result_out;            // run JSON (empty = none)
-  std::string picture_out;           // top-down PNG (empty = none)
-  std::string objects_out;           // the explorer's object instances vs ground truth (Markdown)
+  double realtime_factor = 1.0;  // real-time mode: sim seconds per wall second
+  std::string result_out;        // run JSON (empty = none)
+  std::string picture_out;       // top-down PNG (empty = none)
+  std::string objects_out;       // the explorer's object instances vs ground truth (Markdown)
   // Goal trace (sim/eval/goal_trace.h): the explorer's decisions matched to the ground truth
   // and each target's timeline, one trace per scored query (JSON; empty = none).
   std::string trace_out;
@@ -59,7 +59,7 @@ class SimNode {
   // Loads the scene, its targets for every scored query, the start pose and the simulator.
   // Errors: an unknown scene, query or target category, no start pose.
   static common::Result<std::unique_ptr<SimNode>> create(const SimNodeOptions& options,
-                                                          const transport::Participant& p);
+                                                         const transport::Participant& p);
   SimNode(const SimNode&) = delete;
   SimNode& operator=(const SimNode&) = delete;
 
@@ -82,12 +82,12 @@ class SimNode {
           std::vector<std::vector<eval::TargetObject>> score_targets,
           std::unique_ptr<Simulator> sim);
 
-  void drain();                   // every input received so far
-  void publish_latched();         // camera info and ground truth
-  int wait_for_consumers();       // lockstep registration; 0, or the exit code
+  void drain();              // every input received so far
+  void publish_latched();    // camera info and ground truth
+  int wait_for_consumers();  // lockstep registration; 0, or the exit code
   void publish_frame(const SimFrame& f);
   void wait_for_frame(const SimFrame& f);  // lockstep Acks, or real-time pacing
-  int finish();                   // the score and the files; the exit code
+  int finish();                            // the score and the files; the exit code
   common::Time wall_now() const;
 
   SimNodeOptions o_;
