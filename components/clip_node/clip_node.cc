@@ -140,7 +140,9 @@ ClipNode::ClipNode(const ClipNodeOptions& o, const transport::Participant& p,
   }
 }
 
-ClipNode::~ClipNode() {
+ClipNode::~ClipNode() { stop_worker(); }
+
+void ClipNode::stop_worker() {
   {
     std::lock_guard lk(mu_);
     stopping_ = true;
@@ -425,12 +427,7 @@ void ClipNode::spin_once(std::chrono::milliseconds wait) {
 }
 
 void ClipNode::shut_down() {
-  {
-    std::lock_guard lk(mu_);
-    stopping_ = true;
-  }
-  cv_.notify_all();
-  if (worker_.joinable()) worker_.join();
+  stop_worker();
   {
     std::lock_guard lk(mu_);
     publish_health("stopped", std::to_string(meter_.total()) + " frames encoded, " +

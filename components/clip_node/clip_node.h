@@ -77,6 +77,7 @@ class ClipNode {
            std::unique_ptr<Encoder> encoder);
 
   bool encode_and_publish(CameraFrame& f);  // caller holds mu_
+  void stop_worker();                        // idempotent
   void queue_for_encoder(CameraFrame f);
   std::optional<Eigen::Vector3d> camera_position(common::Time stamp);
   void process_lockstep();

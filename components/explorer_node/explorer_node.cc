@@ -479,7 +479,6 @@ void ExplorerNode::process_tick(TickInputs tick) {
     pending_start_ = false;
     if (auto s = ex_->start(*o_.start); !s.ok()) {
       log_->error("cannot start the mission: {}", s.error().message);
-      stop_ = true;
       start_failed_ = true;
       return;
     }
@@ -551,7 +550,7 @@ void ExplorerNode::process_lockstep() {
   // Ticks in order, each once its announcement, its odometry and (when it has camera images)
   // its depth frame are in - whatever order DDS delivered them in - so a mission does not
   // depend on delivery timing.
-  while (!stop_) {
+  while (!start_failed_) {
     const auto frame = lockstep_.front();
     if (!frame) return;
     const SemanticGate gate{ex_->semantic() && ex_->running(), ex_->waiting_for_query()};
@@ -603,7 +602,7 @@ void ExplorerNode::spin_once(std::chrono::milliseconds wait) {
 }
 
 bool ExplorerNode::done() const {
-  if (stop_) return true;
+  if (start_failed_) return true;
   if (!o_.exit_when_done || !ended_) return false;
   // Lockstep: keep acking until the simulator has gone (it ends after our status).
   return !o_.lockstep || odom_r_.raw_const().matched_writers() == 0;

@@ -76,8 +76,7 @@ Result<TaskBox> parse_task_box(std::string_view text) {
   return b;
 }
 
-namespace {
-Status validate_query(const std::string& q) {
+Status validate_query(std::string_view q) {
   if (q.empty()) return Error("the query is empty (e.g. --query chair)");
   if (q.size() > 256) return Error("the query is longer than 256 bytes");
   for (unsigned char c : q) {
@@ -85,7 +84,6 @@ Status validate_query(const std::string& q) {
   }
   return Status();
 }
-}  // namespace
 
 Status validate(const MissionRequest& r) {
   switch (r.command) {

@@ -53,6 +53,8 @@ struct MissionRequest {
 // query given to it must have the same form; falcon ignores it); SET_QUERY: a query; STOP:
 // nothing. The error says what to fix.
 common::Status validate(const MissionRequest& r);
+// A query's form alone: non-empty, <= 256 bytes, no control characters.
+common::Status validate_query(std::string_view query);
 
 // MissionStatus_.state values (IDL MissionStatus_Constants) as words; "unknown(N)" else.
 std::string state_name(uint8_t state);

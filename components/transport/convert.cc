@@ -424,10 +424,9 @@ Checked<TextQuery> from_msg(const sage_msgs_msg_dds__TextQuery_& m) {
   using R = Checked<TextQuery>;
   TextQuery q{m.query_id, from_msg(m.header.stamp), std::string(view_string(m.text))};
   if (q.query_id == 0) return R::reject("query id", "query id 0 (ids start at 1)");
-  mission::MissionRequest r;
-  r.command = mission::Command::kSetQuery;
-  r.query = q.text;
-  if (auto s = mission::validate(r); !s.ok()) return R::reject("invalid query", s.error().message);
+  if (auto s = mission::validate_query(q.text); !s.ok()) {
+    return R::reject("invalid query", s.error().message);
+  }
   return R{std::move(q), {}};
 }
 

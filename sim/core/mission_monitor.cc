@@ -4,6 +4,8 @@
 #include <iterator>
 #include <utility>
 
+#include "components/mission/mission.h"
+
 namespace sage::sim {
 
 MissionMonitor::MissionMonitor(lockstep::LockstepConfig lockstep_config)
@@ -18,9 +20,9 @@ void MissionMonitor::on_status(const PlannerStatus& s) {
     replan_ms_.push_back(s.last_replan_ms);
   }
   if (end_.ended) return;
-  if (s.state == 5 || s.state == 6 || s.state == 7) {  // FINISHED, STOPPED, FAILED
+  if (mission::is_terminal_state(s.state)) {
     end_.ended = true;
-    end_.completed = s.state == 5;
+    end_.completed = mission::state_name(s.state) == "FINISHED";
     end_.at = s.stamp;
     end_.why = "planner reported state " + std::to_string(s.state) + ": " + s.message;
   }

@@ -20,7 +20,7 @@ namespace sage::sim {
 
 struct PlannerStatus {
   common::Time stamp;
-  uint8_t state = 0;  // MissionStatus_ state (5 FINISHED, 6 STOPPED, 7 FAILED are terminal)
+  uint8_t state = 0;  // MissionStatus_ state (mission::is_terminal_state, mission::state_name)
   std::string message;
   double explored_m3 = 0.0;
   uint32_t replan_count = 0;

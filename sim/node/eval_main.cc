@@ -105,34 +105,32 @@ std::optional<PlannerProcess> planner_process(const std::string& p) {
   return std::nullopt;
 }
 
+// A task box as --box takes it: "xmin,ymin,zmin,xmax,ymax,zmax" in metres.
+std::string box_arg(const sage::sim::Scene& scene) {
+  const auto& b = scene.task_box;
+  char box[256];
+  std::snprintf(box, sizeof(box), "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f", b.min.x(), b.min.y(), b.min.z(),
+                b.max.x(), b.max.y(), b.max.z());
+  return box;
+}
+
 // Arguments of the planner process for one mission. The explorer gets what an operator gives
 // it (the task box, planner, query), never the scene.
+// `box`: the scene's task box as --box takes it (scene_box()).
 std::vector<std::string> planner_args(const std::string& planner, const std::string& scene,
-                                      const std::string& query, const std::string& name,
-                                      uint64_t seed, bool lockstep) {
+                                      const std::string& box, const std::string& query,
+                                      const std::string& name, uint64_t seed, bool lockstep) {
   if (planner == "scripted") {
     std::vector<std::string> a{"--scene", scene, "--seed", std::to_string(seed)};
     if (lockstep) a.push_back("--lockstep");
     return a;
   }
-  auto loaded = sage::sim::load_scene(scene);
-  if (!loaded.ok()) throw std::invalid_argument(loaded.error().message);
-  const auto& b = loaded->task_box;
-  char box[256];
-  std::snprintf(box, sizeof(box), "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f", b.min.x(), b.min.y(), b.min.z(),
-                b.max.x(), b.max.y(), b.max.z());
   std::vector<std::string> a{"--start", "--box", box,    "--planner", planner,
                              "--query", query,   "--id", name,        "--exit-when-done"};
   if (lockstep) a.push_back("--lockstep");
   return a;
 }
 
-std::string sanitize(std::string s) {
-  for (char& c : s) {
-    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-  }
-  return s;
-}
 
 // The runs of one mission's result file (the simulator writes one run per scored query).
 sage::common::Result<std::vector<sage::sim::eval::RunResult>> read_runs(
@@ -241,10 +239,11 @@ int main(int argc, char** argv) {
     }
     // Everything is checked before anything flies: a scene that does not load, a query a
     // planner would refuse (the mission model's one rule, mission::validate).
+    std::map<std::string, std::string> scene_boxes;  // each scene loaded once: its task box
     for (const auto& s : scenes) {
-      if (auto l = sage::sim::load_scene(s); !l.ok()) {
-        throw std::invalid_argument("--scene " + s + ": " + l.error().message);
-      }
+      auto l = sage::sim::load_scene(s);
+      if (!l.ok()) throw std::invalid_argument("--scene " + s + ": " + l.error().message);
+      scene_boxes[s] = box_arg(*l);
     }
     for (const auto& [label, ps] : specs) {
       if (ps.name == "scripted") continue;
@@ -302,7 +301,7 @@ int main(int argc, char** argv) {
             if (agnostic && qi > 0) continue;
             Job j{scene, planner, queries[qi], {}, trial, ""};
             if (agnostic) j.score_queries.assign(queries.begin() + 1, queries.end());
-            j.name = sanitize(scene_names.at(scene) + "_" + (agnostic ? std::string("any") : queries[qi]) + "_" +
+            j.name = sage::sim::eval::file_name_safe(scene_names.at(scene) + "_" + (agnostic ? std::string("any") : queries[qi]) + "_" +
                               planner + "_" + std::to_string(trial));
             jobs.push_back(std::move(j));
           }
@@ -385,7 +384,7 @@ int main(int argc, char** argv) {
         }
         clip_proc = &group.start(bin + "/sage-clip-server", clip_args);
       }
-      auto pargs = planner_args(spec.name, j.scene, j.query, j.name, s, !realtime);
+      auto pargs = planner_args(spec.name, j.scene, scene_boxes.at(j.scene), j.query, j.name, s, !realtime);
       const std::string& config = spec.config.empty() ? explorer_config : spec.config;
       if (!config.empty() && pp.binary == "sage-explorer") {
         pargs.push_back("--config");

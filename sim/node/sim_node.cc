@@ -327,7 +327,7 @@ void SimNode::publish_frame(const SimFrame& f) {
       if (!bytes.ok()) {
         log_->warn("JPEG: {}", bytes.error().message);
       } else {
-        const std::string jpeg_format(codec::format_string(codec::ImageFormat::kJpeg));
+        static const std::string jpeg_format(codec::format_string(codec::ImageFormat::kJpeg));
         auto m = transport::zeroed<sensor_msgs_msg_dds__CompressedImage_>();
         m.header.stamp = transport::to_msg(f.stamp);
         m.header.frame_id = borrow(kColorFrame);
