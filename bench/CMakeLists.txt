@@ -1,22 +1,44 @@
-# The benches that drive core libraries with the simulator's workloads: they include sim/,
-# which no core directory may, so they live here.
+# The benchmark suites of `./sage bench <suite>`, one scheme: bench/bench_<suite>_main.cc
+# builds sage-bench-<suite>, which measures the project's code against a named baseline in
+# the same run and writes build/bench/<suite>.json (components/common/bench_report.h).
+# They live here, above the layers, because they compose several (the simulator's
+# workloads, the test oracles, the process supervisor); no core directory includes sim/.
+# Google Benchmark micro cases stay beside their library: <name>_bench.cc builds
+# <library>_microbench, like <name>_test.cc builds its unit test.
 
-# ./sage bench planning: per-frame preprocessing during a simulated tour (needs the simulator).
-if(SAGE_BUILD_SIM)
-  sage_executable(NAME sage-bench-planning
-    SOURCES bench_planning_main.cc
-    DEPS sage_planning_frontiers sage_planning_search sage_explorer sage_sim_core)
-endif()
+# ./sage bench transport: SAGE's transport vs ddsperf on the same payloads.
+sage_executable(NAME sage-bench-transport SOURCES bench_transport_main.cc
+  DEPS sage_transport sage_process nlohmann_json::nlohmann_json)
+
+# ./sage bench tsp | sop: the ATSP / SOP solvers on TSPLIB vs optima and exact solvers.
+sage_executable(NAME sage-bench-solvers SOURCES bench_solvers_main.cc
+  DEPS sage_planning_solvers)
+target_compile_definitions(sage-bench-solvers PRIVATE
+  SAGE_SHARED_DATA_DIR="${SAGE_SHARED_DATA_DIR}")
+
+# ./sage bench clip: LibTorchEncoder vs the same module from PyTorch.
+sage_executable(NAME sage-bench-clip SOURCES bench_clip_main.cc
+  DEPS sage_clip_libtorch sage_common nlohmann_json::nlohmann_json)
+target_compile_definitions(sage-bench-clip PRIVATE ${SAGE_CLIP_DEFS})
 
 # ./sage bench mapping: SAGE vs OctoMap insertPointCloud on simulator depth (or the
 # analytic room when the simulator is not built).
 if(SAGE_BUILD_SIM)
-  sage_executable(NAME sage-bench-mapping
-    SOURCES bench_mapping_main.cc
+  sage_executable(NAME sage-bench-mapping SOURCES bench_mapping_main.cc
     DEPS sage_mapping octomap sage_sim_core)
   target_compile_definitions(sage-bench-mapping PRIVATE SAGE_BENCH_MAPPING_WITH_SIM=1)
 else()
-  sage_executable(NAME sage-bench-mapping
-    SOURCES bench_mapping_main.cc
+  sage_executable(NAME sage-bench-mapping SOURCES bench_mapping_main.cc
     DEPS sage_mapping octomap)
+endif()
+
+if(SAGE_BUILD_SIM)
+  # ./sage bench planning: per-frame preprocessing during a simulated tour and the
+  # replanning latency of a whole FALCON mission (needs the simulator).
+  sage_executable(NAME sage-bench-planning SOURCES bench_planning_main.cc
+    DEPS sage_planning_frontiers sage_planning_search sage_explorer sage_sim_core)
+
+  # ./sage bench render: Embree RGB-D rendering vs a brute-force caster.
+  sage_executable(NAME sage-bench-render SOURCES bench_render_main.cc
+    DEPS sage_sim_render sage_sim_render_testing sage_common)
 endif()

@@ -20,6 +20,15 @@ add_test(NAME core_libraries_have_no_dds
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/check_core_includes.sh ${core_dirs})
 set_tests_properties(core_libraries_have_no_dds PROPERTIES LABELS lint)
 
+# Every include points down the layers drawn in docs/architecture.md ("Layers"), and the
+# check itself fails on each kind of violation it is for.
+add_test(NAME includes_point_down_the_layers
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/lint/check_layers.py ${SAGE_ROOT_DIR})
+add_test(NAME layer_check_detects_violations
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/check_layers_selftest.sh)
+set_tests_properties(includes_point_down_the_layers layer_check_detects_violations
+  PROPERTIES LABELS lint)
+
 # docs/messages.md must list exactly the topic table of the code.
 add_test(NAME messages_doc_matches_topic_table
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lint/check_messages_doc.sh

@@ -12,9 +12,11 @@
 
 #include "components/common/args.h"
 #include "components/common/clock.h"
+#include "components/common/stop_signal.h"
 #include "components/mission/mission.h"
 #include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
+#include "components/transport/node_main.h"
 #include "components/transport/participant.h"
 #include "components/transport/sequence.h"
 #include "components/transport/topics.h"
@@ -57,8 +59,13 @@ objects print the explorer's object instances (rt/sage/semantics/objects): id, c
         whose normalised similarity is >= F (e.g. 0.5, the paper's gate).
 Options for every verb: --timeout-s S (default 5): how long to wait for the explorer
 (a command waits for a listening explorer; status for a status message); exit 1 if none.
+Exit codes: 0 done, 1 no explorer / no status / mission STOPPED or FAILED, 2 bad
+arguments, 130 interrupted while waiting (Ctrl-C; the mission goes on).
 DDS: --domain N --tag T --dds-config URI, or SAGE_DDS_DOMAIN/SAGE_DDS_TAG/SAGE_DDS_CONFIG.
 )";
+
+// Ctrl-C while waiting (the mission itself goes on; `sage-mission stop` stops it).
+constexpr int kExitInterrupted = 130;
 
 struct Options {
   mission::MissionRequest request;
@@ -75,6 +82,7 @@ int objects(const transport::Participant& p, const Options& o) {
                             std::chrono::duration<double>(o.timeout_s));
   bool got = false;
   while (!got && std::chrono::steady_clock::now() < deadline) {
+    if (common::stop_requested()) return kExitInterrupted;
     r.wait(std::chrono::milliseconds(200));
     r.take([&](const sage_msgs_msg_dds__ObjectInstances_& m, const dds_sample_info_t&) {
       got = true;
@@ -175,6 +183,7 @@ int watch(const transport::Participant& p, const Options& o, bool follow,
         rc = m.state == sage_msgs_msg_dds__MissionStatus_Constants_FINISHED ? 0 : 1;
     });
     if (rc >= 0) return rc;
+    if (common::stop_requested()) return kExitInterrupted;
     // A running explorer publishes status at >= 2 Hz: silence means it is gone.
     if (std::chrono::steady_clock::now() - last > std::chrono::duration<double>(o.timeout_s)) {
       std::cerr << "sage-mission: no MissionStatus on " << t::kMissionStatus.name << " for "
@@ -185,50 +194,47 @@ int watch(const transport::Participant& p, const Options& o, bool follow,
   }
 }
 
-int run(std::vector<std::string> args) {
-  auto dds = transport::DomainOptions::from_environment();
-  dds.consume_flags(args);
-  if (args.empty() || args[0] == "-h" || args[0] == "--help" || args[0] == "help") {
-    std::cout << kHelp;
-    return args.empty() ? 2 : 0;
-  }
-  const std::string verb = args[0];
-  std::vector<std::string> rest(args.begin() + 1, args.end());
-  Options o;
+// One flag of any verb; the verb and its words are the positional arguments.
+bool parse_flag(common::ArgCursor& a, Options& o, std::vector<std::string>& positional) {
   auto& r = o.request;
-  std::vector<std::string> positional;
-  for (common::ArgCursor a(rest); a.next();) {
-    if (a.is_help()) {
-      std::cout << kHelp;
-      return 0;
-    } else if (a.is("--query")) {
-      r.query = a.value();
-    } else if (a.is("--planner")) {
-      auto pl = mission::parse_planner(a.value());
-      if (!pl.ok()) throw std::invalid_argument(pl.error().message);
-      r.planner = *pl;
-    } else if (a.is("--box")) {
-      auto b = mission::parse_task_box(a.value());
-      if (!b.ok()) throw std::invalid_argument(b.error().message);
-      r.box = *b;
-    } else if (a.is("--id")) {
-      r.mission_id = a.value();
-    } else if (a.is("--wait")) {
-      o.wait = true;
-    } else if (a.is("--follow")) {
-      o.follow = true;
-    } else if (a.is("--json")) {
-      o.json = true;
-    } else if (a.is("--timeout-s")) {
-      o.timeout_s = std::stod(a.value());
-    } else if (a.is("--min-similarity")) {
-      o.min_similarity = std::stod(a.value());
-    } else if (!a.current().empty() && a.current()[0] != '-') {
-      positional.push_back(a.current());
-    } else {
-      a.unknown();
-    }
+  if (a.is("--query")) {
+    r.query = a.value();
+  } else if (a.is("--planner")) {
+    auto pl = mission::parse_planner(a.value());
+    if (!pl.ok()) throw std::invalid_argument(pl.error().message);
+    r.planner = *pl;
+  } else if (a.is("--box")) {
+    auto b = mission::parse_task_box(a.value());
+    if (!b.ok()) throw std::invalid_argument(b.error().message);
+    r.box = *b;
+  } else if (a.is("--id")) {
+    r.mission_id = a.value();
+  } else if (a.is("--wait")) {
+    o.wait = true;
+  } else if (a.is("--follow")) {
+    o.follow = true;
+  } else if (a.is("--json")) {
+    o.json = true;
+  } else if (a.is("--timeout-s")) {
+    o.timeout_s = std::stod(a.value());
+  } else if (a.is("--min-similarity")) {
+    o.min_similarity = std::stod(a.value());
+  } else if (!a.current().empty() && a.current()[0] != '-') {
+    positional.push_back(a.current());
+  } else {
+    return false;
   }
+  return true;
+}
+
+int run(std::vector<std::string> positional, Options& o, const transport::DomainOptions& dds) {
+  if (positional.empty() || positional[0] == "help") {
+    std::cout << kHelp;
+    return positional.empty() ? transport::kExitUsage : transport::kExitOk;
+  }
+  const std::string verb = positional[0];
+  positional.erase(positional.begin());
+  auto& r = o.request;
   if (verb == "start") {
     r.command = mission::Command::kStart;
     if (r.mission_id.empty()) {
@@ -265,13 +271,10 @@ int run(std::vector<std::string> args) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return run(std::vector<std::string>(argv + 1, argv + argc));
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "sage-mission: " << e.what() << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "sage-mission: " << e.what() << "\n";
-    return 1;
-  }
+  Options o;
+  std::vector<std::string> positional;
+  return transport::node_main(
+      argc, argv, {"sage-mission", kHelp, transport::kExitUsage, transport::kExitFailure},
+      [&](common::ArgCursor& a) { return parse_flag(a, o, positional); },
+      [&](const transport::DomainOptions& dds) { return run(positional, o, dds); });
 }

@@ -2,19 +2,25 @@
 // `ros2 topic echo`). Large arrays print as summaries with their sizes.
 #include <algorithm>
 #include <chrono>
+#include <initializer_list>
 #include <iomanip>
 #include <iostream>
 #include <map>
 #include <sstream>
-#include <thread>
 #include <string>
+#include <string_view>
+#include <thread>
 #include <vector>
 
-#include "components/transport/endpoint.h"
-#include "components/transport/participant.h"
-#include "components/transport/topics.h"
 #include "sage_msgs/printers.h"
 #include "sage_msgs/reflection.h"
+
+#include "components/common/args.h"
+#include "components/common/stop_signal.h"
+#include "components/transport/endpoint.h"
+#include "components/transport/node_main.h"
+#include "components/transport/participant.h"
+#include "components/transport/topics.h"
 
 namespace {
 
@@ -62,27 +68,62 @@ std::map<std::string, std::pair<std::string, int>> discover_writers(
   return found;
 }
 
-int cmd_list(const transport::DomainOptions& dds, const std::vector<std::string>& args) {
-  bool markdown = false, live = false;
-  double wait_s = 2.0;
-  for (size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--markdown") {
-      markdown = true;
-    } else if (args[i] == "--live") {
-      live = true;
-    } else if (args[i] == "--wait-s" && i + 1 < args.size()) {
-      wait_s = std::stod(args[++i]);
-    } else {
-      throw std::invalid_argument("list: unknown option '" + args[i] + "'");
-    }
+// Every verb's flags; which verb takes which is checked once the verb is known.
+struct Options {
+  std::vector<std::string> positional;  // the verb and its words
+  std::vector<std::string> flags;       // the flags given, to check against the verb
+  bool markdown = false, live = false, json = false;
+  double wait_s = 2.0, timeout_s = 10.0;
+  uint64_t count = 0;
+  msgs::PrintOptions print;
+};
+
+bool parse_flag(common::ArgCursor& a, Options& o) {
+  if (!a.current().empty() && a.current()[0] != '-') {
+    o.positional.push_back(a.current());
+    return true;
   }
-  if (markdown) {
+  o.flags.push_back(a.current());
+  if (a.is("--markdown")) {
+    o.markdown = true;
+  } else if (a.is("--live")) {
+    o.live = true;
+  } else if (a.is("--wait-s")) {
+    o.wait_s = std::stod(a.value());
+  } else if (a.is("--count")) {
+    o.count = std::stoull(a.value());
+  } else if (a.is("--json")) {
+    o.json = true;
+  } else if (a.is("--timeout-s")) {
+    o.timeout_s = std::stod(a.value());
+  } else if (a.is("--max-array")) {
+    o.print.max_array_elements = std::stoul(a.value());
+  } else {
+    return false;
+  }
+  return true;
+}
+
+void check_flags(const std::string& verb, const Options& o,
+                 std::initializer_list<std::string_view> allowed) {
+  for (const auto& f : o.flags) {
+    if (std::find(allowed.begin(), allowed.end(), f) == allowed.end())
+      throw std::invalid_argument(verb + ": unknown option '" + f + "' (see --help)");
+  }
+}
+
+int cmd_list(const transport::DomainOptions& dds, const Options& o) {
+  check_flags("list", o, {"--markdown", "--live", "--wait-s"});
+  if (o.positional.size() > 1)
+    throw std::invalid_argument("list: unexpected argument '" + o.positional[1] + "'");
+  const bool live = o.live;
+  if (o.markdown) {
     std::cout << "| topic | type | QoS | rate | producers | consumers | content |\n"
               << "|---|---|---|---|---|---|---|\n";
     for (const auto& t : transport::all_topics()) {
-      std::cout << "| `" << t.name << "` | `" << t.type_name << "` | " << transport::to_string(t.qos)
-                << " | " << t.rate << " | " << t.producers << " | " << t.consumers << " | "
-                << t.description << " |\n";
+      std::cout << "| `" << t.name << "` | `" << t.type_name << "` | "
+                << transport::to_string(t.qos) << " | " << t.rate << " | " << t.producers << " | "
+                << t.consumers << " | " << t.description << " |\n";
     }
     std::cout << "\nQoS profiles:\n\n";
     for (auto q : {transport::QosProfile::kSensor, transport::QosProfile::kStream,
@@ -94,7 +135,7 @@ int cmd_list(const transport::DomainOptions& dds, const std::vector<std::string>
   std::map<std::string, std::pair<std::string, int>> writers;
   if (live) {
     transport::Participant p(dds);
-    writers = discover_writers(p, std::chrono::milliseconds(static_cast<int>(wait_s * 1000)));
+    writers = discover_writers(p, std::chrono::milliseconds(static_cast<int>(o.wait_s * 1000)));
   }
   size_t wn = 0, wt = 0;
   for (const auto& t : transport::all_topics()) {
@@ -108,7 +149,8 @@ int cmd_list(const transport::DomainOptions& dds, const std::vector<std::string>
     if (live) {
       auto it = writers.find(std::string(t.name));
       std::cout << std::setw(11)
-                << (it == writers.end() ? "0 writers" : std::to_string(it->second.second) + " writers");
+                << (it == writers.end() ? "0 writers"
+                                        : std::to_string(it->second.second) + " writers");
     }
     std::cout << t.producers << " -> " << t.consumers << "\n";
   }
@@ -124,31 +166,18 @@ int cmd_list(const transport::DomainOptions& dds, const std::vector<std::string>
   return 0;
 }
 
-int cmd_echo(const transport::DomainOptions& dds, const std::vector<std::string>& args) {
-  if (args.empty()) throw std::invalid_argument("echo: which topic? (see 'sage-topic list')");
-  std::string topic = args[0];
+int cmd_echo(const transport::DomainOptions& dds, const Options& o) {
+  check_flags("echo", o, {"--count", "--json", "--timeout-s", "--max-array"});
+  if (o.positional.size() < 2)
+    throw std::invalid_argument("echo: which topic? (see 'sage-topic list')");
+  if (o.positional.size() > 2)
+    throw std::invalid_argument("echo: unexpected argument '" + o.positional[2] + "'");
+  std::string topic = o.positional[1];
   if (topic.rfind("rt/", 0) != 0 && topic.rfind('/', 0) == 0) topic = "rt" + topic;  // ROS name
-  uint64_t count = 0;
-  bool json = false;
-  double timeout_s = 10;
-  msgs::PrintOptions opts;
-  for (size_t i = 1; i < args.size(); ++i) {
-    auto next = [&]() -> std::string {
-      if (i + 1 >= args.size()) throw std::invalid_argument(args[i] + " needs a value");
-      return args[++i];
-    };
-    if (args[i] == "--count") {
-      count = std::stoull(next());
-    } else if (args[i] == "--json") {
-      json = true;
-    } else if (args[i] == "--timeout-s") {
-      timeout_s = std::stod(next());
-    } else if (args[i] == "--max-array") {
-      opts.max_array_elements = std::stoul(next());
-    } else {
-      throw std::invalid_argument("echo: unknown option '" + args[i] + "'");
-    }
-  }
+  const uint64_t count = o.count;
+  const bool json = o.json;
+  const double timeout_s = o.timeout_s;
+  const msgs::PrintOptions& opts = o.print;
   transport::Participant p(dds);
   const msgs::TypeInfo* type = nullptr;
   transport::QosProfile qos = transport::QosProfile::kSensor;
@@ -177,11 +206,12 @@ int cmd_echo(const transport::DomainOptions& dds, const std::vector<std::string>
   uint64_t got = 0;
   auto last = std::chrono::steady_clock::now();
   while (count == 0 || got < count) {
+    if (common::stop_requested()) return got > 0 ? 0 : 1;  // Ctrl-C: what was printed stays
     if (!reader.wait(std::chrono::milliseconds(200))) {
       if (std::chrono::steady_clock::now() - last > std::chrono::duration<double>(timeout_s)) {
         std::cerr << "sage-topic: no sample on " << topic << " for " << timeout_s << " s (writers "
-                  << reader.matched_writers() << "; is a publisher running on "
-                  << dds.describe() << "?)\n";
+                  << reader.matched_writers() << "; is a publisher running on " << dds.describe()
+                  << "?)\n";
         return got > 0 ? 0 : 1;
       }
       continue;
@@ -206,21 +236,18 @@ int cmd_echo(const transport::DomainOptions& dds, const std::vector<std::string>
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
-  try {
-    auto dds = transport::DomainOptions::from_environment();
-    dds.consume_flags(args);
-    if (args.empty() || args[0] == "-h" || args[0] == "--help" || args[0] == "help") {
-      std::cout << kHelp;
-      return args.empty() ? 1 : 0;
-    }
-    const std::string verb = args[0];
-    args.erase(args.begin());
-    if (verb == "list") return cmd_list(dds, args);
-    if (verb == "echo") return cmd_echo(dds, args);
-    throw std::invalid_argument("unknown verb '" + verb + "' (list | echo)");
-  } catch (const std::exception& e) {
-    std::cerr << "sage-topic: " << e.what() << "\n";
-    return 2;
-  }
+  Options o;
+  return transport::node_main(
+      argc, argv, {"sage-topic", kHelp, transport::kExitUsage, transport::kExitFailure},
+      [&](common::ArgCursor& a) { return parse_flag(a, o); },
+      [&](const transport::DomainOptions& dds) {
+        if (o.positional.empty() || o.positional[0] == "help") {
+          std::cout << kHelp;
+          return o.positional.empty() ? transport::kExitUsage : transport::kExitOk;
+        }
+        const std::string& verb = o.positional[0];
+        if (verb == "list") return cmd_list(dds, o);
+        if (verb == "echo") return cmd_echo(dds, o);
+        throw std::invalid_argument("unknown verb '" + verb + "' (list | echo)");
+      });
 }

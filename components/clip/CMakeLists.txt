@@ -54,11 +54,5 @@ add_test(NAME clip_tools_py_test
   COMMAND ${SAGE_TORCH_PYTHON} -B ${SAGE_ROOT_DIR}/tools/clip/sage_clip_test.py)
 set_tests_properties(clip_tools_py_test PROPERTIES LABELS unit TIMEOUT 300 SKIP_RETURN_CODE 77)
 
-# ./sage bench clip: LibTorchEncoder vs the same module from PyTorch.
-sage_executable(NAME sage-bench-clip
-  SOURCES bench_clip_main.cc
-  DEPS sage_clip_libtorch sage_common nlohmann_json::nlohmann_json)
-target_compile_definitions(sage-bench-clip PRIVATE ${SAGE_CLIP_DEFS})
-
 # sage-clip-server's configuration and encoder factory (libtorch + the simulation oracle):
 # components/clip_node, where the encoders are composed (it includes sim/oracle).

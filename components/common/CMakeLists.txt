@@ -9,6 +9,7 @@ sage_library(NAME sage_common CORE
     image.cc
     log.cc
     stop_signal.cc
+    tool_main.cc
     time.cc
   DEPS
     Eigen3::Eigen
@@ -29,5 +30,6 @@ sage_test(NAME common_test
     log_test.cc
     result_test.cc
     stop_signal_test.cc
+    tool_main_test.cc
     time_test.cc
   DEPS sage_common)

@@ -18,4 +18,6 @@ bool stop_requested() { return g_stop.load(); }
 
 void request_stop() { g_stop.store(true); }
 
+const std::atomic<bool>& stop_flag() { return g_stop; }
+
 }  // namespace sage::common

@@ -3,6 +3,8 @@
 // in the loop, outside the signal).
 #pragma once
 
+#include <atomic>
+
 namespace sage::common {
 
 // Installs the SIGINT and SIGTERM handlers (idempotent).
@@ -11,5 +13,7 @@ void install_stop_handlers();
 bool stop_requested();
 // Asks the process to stop, as a signal would (e.g. a node that cannot go on).
 void request_stop();
+// The flag itself, for code that waits on an atomic (e.g. voxl::run_fake_voxl).
+const std::atomic<bool>& stop_flag();
 
 }  // namespace sage::common

@@ -57,13 +57,9 @@ sage_test(NAME planning_solvers_test
     sop_solver_test.cc
   DEPS sage_planning_solvers)
 
-# ./sage tsp FILE, ./sage sop FILE, ./sage bench tsp|sop
+# ./sage tsp FILE, ./sage sop FILE (./sage bench tsp|sop: bench/bench_solvers_main.cc)
 sage_executable(NAME sage-tsp SOURCES tsp_main.cc DEPS sage_planning_solvers)
 sage_executable(NAME sage-sop SOURCES sop_main.cc DEPS sage_planning_solvers)
-sage_executable(NAME sage-bench-tsp SOURCES solvers_bench_main.cc DEPS sage_planning_solvers)
-target_compile_definitions(sage-bench-tsp PRIVATE SAGE_SHARED_DATA_DIR="${SAGE_SHARED_DATA_DIR}")
-
-# ./sage bench planning: bench/ (it drives the core with the simulator's depth tour).
 
 # sage_planning_exploration: FALCON's replanning cycle (activation, coverage ATSP, local SOP,
 # refinement, goal path) behind the CostPolicy interface.

@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "components/planning/solvers_reference.h"
+#include "components/planning/testing/reference_solvers.h"
 #include "components/planning/tsplib.h"
 
 namespace sage::planning {

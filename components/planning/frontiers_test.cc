@@ -12,7 +12,7 @@
 #include "components/common/config.h"
 #include "components/common/frames.h"
 #include "components/mapping/testing/reference_voxel_map.h"
-#include "components/planning/frontiers_reference.h"
+#include "components/planning/testing/reference_frontiers.h"
 
 namespace sage::planning {
 namespace {

@@ -10,7 +10,7 @@
 
 #include "components/common/clock.h"
 #include "components/planning/testing/hand_built_maps.h"
-#include "components/planning/voxel_astar_reference.h"
+#include "components/planning/testing/reference_voxel_astar.h"
 
 namespace sage::planning {
 namespace {

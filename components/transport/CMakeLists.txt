@@ -5,8 +5,6 @@ sage_library(NAME sage_transport
   DEPS sage_msgs sage_common sage_lockstep sage_trajectory sage_clip sage_mission CycloneDDS::ddsc)
 
 sage_test(NAME transport_test
-  SOURCES transport_test.cc convert_test.cc
+  SOURCES transport_test.cc convert_test.cc node_main_test.cc
   DEPS sage_transport)
 
-sage_executable(NAME sage-bench-transport SOURCES bench/bench_transport_main.cc
-  DEPS sage_transport sage_process nlohmann_json::nlohmann_json)

@@ -1,7 +1,7 @@
-// The one main scaffold of the project's DDS processes (like PX4's module base): the DDS
-// flags (--domain N / --tag T / --dds-config URI, else SAGE_DDS_*), --help, unknown options,
-// the configuration flags (--config FILE / --section S / --print-config), the stop signals
-// and the exit codes are written here once; a main declares its own flags and what it runs:
+// The main scaffold of the project's DDS processes: common::tool_main (--help, unknown
+// options, the stop signals, the exit codes) plus the DDS flags (--domain N / --tag T /
+// --dds-config URI, else SAGE_DDS_*) and the configuration flags (--config FILE /
+// --section S / --print-config); a main declares its own flags and what it runs:
 //
 //   int main(int argc, char** argv) {
 //     ExplorerNodeOptions o;
@@ -28,25 +28,18 @@
 
 #include "components/common/args.h"
 #include "components/common/config.h"
+#include "components/common/tool_main.h"
 #include "components/transport/participant.h"
 
 namespace sage::transport {
 
-inline constexpr int kExitOk = 0;
-// Bad arguments or a configuration that cannot work (the reason is logged).
-inline constexpr int kExitUsage = 2;
+using common::kExitFailure;
+using common::kExitOk;
+using common::kExitUsage;
+using NodeMainSpec = common::MainSpec;
 
-struct NodeMainSpec {
-  std::string name;             // the process's logger name, e.g. "sage-explorer"
-  std::string_view help;        // printed by --help / -h, verbatim
-  int usage_exit = kExitUsage;  // the exit code of bad arguments / configuration
-};
-
-// Runs a process's main: installs the stop handlers (common::stop_requested()), takes the DDS
-// flags out of the arguments (over the SAGE_DDS_* environment), answers --help, hands every
-// other argument to `parse` (false = unknown option) and then calls `run`. An exception from
-// either (std::invalid_argument for bad input) is logged once and exits with
-// spec.usage_exit.
+// common::tool_main (stop handlers, --help, the flag loop, exit codes) with the DDS flags
+// taken out of the arguments first (over the SAGE_DDS_* environment) and handed to `run`.
 int node_main(int argc, char** argv, const NodeMainSpec& spec,
               const std::function<bool(common::ArgCursor&)>& parse,
               const std::function<int(const DomainOptions&)>& run);

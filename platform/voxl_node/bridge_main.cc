@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
   transport::ConfigFlags<voxl::BridgeConfig> config;
   std::string extrinsics;
   return transport::node_main(
-      argc, argv, {"sage-voxl-bridge", kHelp, /*usage_exit=*/1},
+      argc, argv, {"sage-voxl-bridge", kHelp, /*usage_exit=*/1, /*failure_exit=*/1},
       [&](common::ArgCursor& a) {
         if (a.is("--mpa-root")) {
           o.mpa_root = a.value();

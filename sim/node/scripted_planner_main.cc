@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
   uint64_t seed = 0;
   bool lockstep = false;
   return transport::node_main(
-      argc, argv, {kNode, kHelp, /*usage_exit=*/1},
+      argc, argv, {kNode, kHelp, /*usage_exit=*/1, /*failure_exit=*/1},
       [&](common::ArgCursor& a) {
         if (a.is("--scene")) {
           spec = a.value();

@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
   std::optional<int> color_every_n;
   bool list_objects = false;
   return transport::node_main(
-      argc, argv, {"sage-sim", kHelp, /*usage_exit=*/1},
+      argc, argv, {"sage-sim", kHelp, /*usage_exit=*/1, /*failure_exit=*/1},
       [&](common::ArgCursor& a) {
         if (a.is("--scene")) {
           o.scene_spec = a.value();

@@ -33,20 +33,7 @@ sage_test(NAME sim_render_test
     triangle_scene_test.cc
   DEPS sage_sim_render sage_sim_render_testing)
 
-# The report class lives in components/common; link sage_common when it exists, otherwise
-# compile its one source file here (same code, no duplication in the tree).
-if(TARGET sage_common)
-  set(SAGE_SIM_RENDER_BENCH_REPORT_DEPS sage_common)
-  set(SAGE_SIM_RENDER_BENCH_REPORT_SRCS)
-else()
-  set(SAGE_SIM_RENDER_BENCH_REPORT_DEPS nlohmann_json::nlohmann_json)
-  set(SAGE_SIM_RENDER_BENCH_REPORT_SRCS ${SAGE_ROOT_DIR}/components/common/bench_report.cc)
-endif()
-
-sage_executable(NAME sage-bench-render
-  SOURCES bench_render_main.cc ${SAGE_SIM_RENDER_BENCH_REPORT_SRCS}
-  DEPS sage_sim_render sage_sim_render_testing ${SAGE_SIM_RENDER_BENCH_REPORT_DEPS})
-
+# ./sage bench render: bench/bench_render_main.cc.
 sage_executable(NAME sim_render_microbench
   SOURCES render_bench.cc
   DEPS sage_sim_render sage_sim_render_testing benchmark::benchmark)

@@ -1,4 +1,4 @@
-// sage-bench-tsp: quality and speed of SAGE's ATSP and SOP solvers on the TSPLIB
+// sage-bench-solvers: quality and speed of SAGE's ATSP and SOP solvers on the TSPLIB
 // benchmark instances (against their known optima / best-known costs) and on random
 // exploration-size instances (against brute force, the exact DP, or a long run of the
 // same heuristic). Prints a table and writes a BenchReport JSON.
@@ -21,7 +21,7 @@
 #include "components/common/bench_report.h"
 #include "components/common/clock.h"
 #include "components/planning/atsp_solver.h"
-#include "components/planning/solvers_reference.h"
+#include "components/planning/testing/reference_solvers.h"
 #include "components/planning/sop_solver.h"
 #include "components/planning/tsplib.h"
 
@@ -39,7 +39,7 @@ constexpr const char* kDefaultData = "../shared/data";
 #endif
 
 constexpr const char* kHelp =
-    R"(usage: sage-bench-tsp [--out FILE.json] [--suite tsp|sop|all] [--data DIR] [--seeds N]
+    R"(usage: sage-bench-solvers [--out FILE.json] [--suite tsp|sop|all] [--data DIR] [--seeds N]
 Benchmarks (default --suite all) the ATSP solver (suite tsp) and the SOP solver (suite sop):
   TSPLIB instances in DIR/tsplib/{atsp,sop} (with optima.csv / best_known.csv): length
   vs the known value, worst gap and time to the final tour over --seeds seeds (5);
@@ -119,7 +119,7 @@ void tsplib_suite(common::BenchReport& report, const std::filesystem::path& dir,
   const std::string kind = sop ? "sop" : "atsp";
   const auto files = instance_files(dir, sop ? ".sop" : ".atsp");
   if (files.empty()) {
-    std::cerr << "sage-bench-tsp: no " << kind << " instances in " << dir << " (skipped)\n";
+    std::cerr << "sage-bench-solvers: no " << kind << " instances in " << dir << " (skipped)\n";
     return;
   }
   for (const std::string& file : files) {
@@ -412,7 +412,7 @@ int main(int argc, char** argv) {
       }
     }
   } catch (const std::invalid_argument& e) {
-    std::cerr << "sage-bench-tsp: " << e.what() << "\n";
+    std::cerr << "sage-bench-solvers: " << e.what() << "\n";
     return 2;
   }
 
@@ -420,7 +420,7 @@ int main(int argc, char** argv) {
     common::BenchReport report(suite == "all" ? "tsp_sop" : suite);
     const std::filesystem::path root = std::filesystem::path(data) / "tsplib";
     if (!std::filesystem::is_directory(root)) {
-      std::cerr << "sage-bench-tsp: " << root.string()
+      std::cerr << "sage-bench-solvers: " << root.string()
                 << " not found: TSPLIB rows skipped (see --data)\n";
     }
     if (suite == "tsp" || suite == "all") {
@@ -454,7 +454,7 @@ int main(int argc, char** argv) {
       std::cout << "wrote " << out << "\n";
     }
   } catch (const std::exception& e) {
-    std::cerr << "sage-bench-tsp: " << e.what() << "\n";
+    std::cerr << "sage-bench-solvers: " << e.what() << "\n";
     return 1;
   }
   return 0;
