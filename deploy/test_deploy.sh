@@ -49,7 +49,7 @@ declare -A FILES=(
 )
 # Depends each package must list (package names; alternatives and versions aside).
 declare -A DEPENDS=(
-  [common]="libc6 libstdc++6 libddsc0debian"
+  [common]="libc6 libstdc++6 libddsc0debian libspdlog1.10"
   [drone]="sage-common libc6 libstdc++6 libddsc0debian libyaml-cpp0.7 libspdlog1.10
     libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406"
   [workstation]="sage-common libc6 libstdc++6 libddsc0debian libyaml-cpp0.7 libspdlog1.10
