@@ -52,6 +52,8 @@ const std::set<std::string> kExpectedTypes = {
     "rosgraph_msgs::msg::dds_::Clock_",
     "sage_msgs::msg::dds_::Ack_",
     "sage_msgs::msg::dds_::ComponentHealth_",
+    "sage_msgs::msg::dds_::Detection_",
+    "sage_msgs::msg::dds_::Detections_",
     "sage_msgs::msg::dds_::GoalDecision_",
     "sage_msgs::msg::dds_::Heartbeat_",
     "sage_msgs::msg::dds_::MissionCommand_",

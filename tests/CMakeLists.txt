@@ -63,6 +63,16 @@ if(SAGE_BUILD_SIM)
   add_dependencies(clip_server_multiprocess_test sage-clip-server sage-test-clip-probe sage-sim)
 endif()
 
+# sage-detector (oracle backend) in lockstep with the simulator and a scripted tour.
+if(SAGE_BUILD_SIM)
+  sage_test(NAME detector_multiprocess_test
+    SOURCES integration/detector_test.cc
+    DEPS sage_testing nlohmann_json::nlohmann_json
+    LABELS integration)
+  add_dependencies(detector_multiprocess_test sage-detector sage-sim sage-scripted-planner
+    sage-topic)
+endif()
+
 # The VOXL 2 adapter: fake VOXL (simulator behind MPA pipes) -> bridge -> explorer.
 if(SAGE_BUILD_SIM)
   sage_test(NAME voxl_bridge_multiprocess_test

@@ -25,6 +25,7 @@
 
 #include "components/common/image.h"
 #include "components/common/result.h"
+#include "components/common/simulated_perception.h"
 
 namespace sage::clip {
 
@@ -68,10 +69,7 @@ struct TextEmbedding {
 
 // Side information that only a simulator has. Real encoders ignore it; the oracle needs
 // `instance` (and uses `camera_position_m` for its distance falloff when set).
-struct SimulatedPerception {
-  const common::Image* instance = nullptr;  // 32SC1, pixel-aligned with the RGB frame
-  std::optional<Eigen::Vector3d> camera_position_m;  // world ENU, colour camera centre
-};
+using SimulatedPerception = common::SimulatedPerception;
 
 class Encoder {
  public:

@@ -47,21 +47,10 @@ double ms_since(SteadyClock::time_point t0) {
 Time wall_time() { return common::WallClock().now(); }
 
 #ifdef SAGE_HAVE_ORACLE
-// Ground truth -> oracle objects: the world-axis-aligned box around each oriented box.
 std::vector<sim::oracle::OracleObject> oracle_objects(const sage_msgs_msg_dds__SimGroundTruth_& m) {
   std::vector<sim::oracle::OracleObject> out;
-  for (const auto& o : transport::view(m.objects)) {
-    sim::oracle::OracleObject x;
-    x.instance_id = o.instance_id;
-    x.category = std::string(view_string(o.category));
-    const Eigen::Quaterniond q(o.pose.orientation.w, o.pose.orientation.x, o.pose.orientation.y,
-                               o.pose.orientation.z);
-    const Eigen::Matrix3d R =
-        q.norm() > 0.5 ? q.normalized().toRotationMatrix() : Eigen::Matrix3d::Identity();
-    const Eigen::Vector3d half(o.size.x / 2, o.size.y / 2, o.size.z / 2);
-    x.box_center_m = {o.pose.position.x, o.pose.position.y, o.pose.position.z};
-    x.box_size_m = 2.0 * (R.cwiseAbs() * half);
-    out.push_back(std::move(x));
+  for (auto& o : transport::ground_truth_objects(m)) {
+    out.push_back({o.instance_id, std::move(o.category), o.box_center_m, o.box_size_m});
   }
   return out;
 }

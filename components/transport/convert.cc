@@ -289,6 +289,67 @@ mission::ObjectCandidate candidate_of(const sage_msgs_msg_dds__ObjectCandidate_&
 }
 }  // namespace
 
+Checked<detection::DetectionFrame> from_msg(const sage_msgs_msg_dds__Detections_& m) {
+  using R = Checked<detection::DetectionFrame>;
+  detection::DetectionFrame f;
+  f.stamp = from_msg(m.header.stamp);
+  f.frame_id = std::string(view_string(m.header.frame_id));
+  f.detector_id = std::string(view_string(m.detector_id));
+  f.image_width = m.image_width;
+  f.image_height = m.image_height;
+  for (const auto& d : view(m.detections)) {
+    detection::Detection out;
+    out.label = std::string(view_string(d.label));
+    out.confidence = d.confidence;
+    out.box = {d.box_x, d.box_y, d.box_width, d.box_height};
+    const auto rle = view(d.mask_rle);
+    out.mask_rle.assign(rle.begin(), rle.end());
+    f.detections.push_back(std::move(out));
+  }
+  if (auto s = detection::validate(f); !s.ok())
+    return R::reject("bad detection", s.error().message);
+  return R{std::move(f), {}};
+}
+
+std::vector<GroundTruthObject> ground_truth_objects(const sage_msgs_msg_dds__SimGroundTruth_& m) {
+  std::vector<GroundTruthObject> out;
+  for (const auto& o : view(m.objects)) {
+    GroundTruthObject x;
+    x.instance_id = o.instance_id;
+    x.category = std::string(view_string(o.category));
+    const Eigen::Quaterniond q(o.pose.orientation.w, o.pose.orientation.x, o.pose.orientation.y,
+                               o.pose.orientation.z);
+    const Eigen::Matrix3d R =
+        q.norm() > 0.5 ? q.normalized().toRotationMatrix() : Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d half(o.size.x / 2, o.size.y / 2, o.size.z / 2);
+    x.box_center_m = {o.pose.position.x, o.pose.position.y, o.pose.position.z};
+    x.box_size_m = 2.0 * (R.cwiseAbs() * half);
+    out.push_back(std::move(x));
+  }
+  return out;
+}
+
+DetectionsMsg::DetectionsMsg(const detection::DetectionFrame& f)
+    : msg_(zeroed<sage_msgs_msg_dds__Detections_>()) {
+  msg_.header.stamp = to_msg(f.stamp);
+  msg_.header.frame_id = borrow(f.frame_id);
+  msg_.detector_id = borrow(f.detector_id);
+  msg_.image_width = f.image_width;
+  msg_.image_height = f.image_height;
+  for (const auto& d : f.detections) {
+    auto m = zeroed<sage_msgs_msg_dds__Detection_>();
+    m.label = borrow(d.label);
+    m.confidence = d.confidence;
+    m.box_x = d.box.x;
+    m.box_y = d.box.y;
+    m.box_width = d.box.width;
+    m.box_height = d.box.height;
+    borrow(m.mask_rle, d.mask_rle.data(), d.mask_rle.size());
+    detections_.push_back(m);
+  }
+  borrow(msg_.detections, detections_.data(), detections_.size());
+}
+
 GoalDecisionMsg::GoalDecisionMsg(const mission::GoalDecision& d, const std::string& frame_id) {
   std::memset(&msg_, 0, sizeof(msg_));
   msg_.header.stamp = to_msg(d.stamp);
@@ -392,9 +453,9 @@ Checked<mission::MissionRequest> from_msg(const sage_msgs_msg_dds__MissionComman
     if (!(lo.isZero() && hi.isZero())) r.box = mission::TaskBox{lo, hi};  // zeros: unset
   }
   if (auto s = mission::validate(r); !s.ok()) {
-    return R::reject(std::string(r.command == mission::Command::kStart ? "START" : "SET_QUERY") +
-                         " refused",
-                     s.error().message);
+    return R::reject(
+        std::string(r.command == mission::Command::kStart ? "START" : "SET_QUERY") + " refused",
+        s.error().message);
   }
   return R{std::move(r), {}};
 }

@@ -18,6 +18,7 @@
 #include "components/common/image.h"
 #include "components/common/odometry.h"
 #include "components/common/time.h"
+#include "components/detection/detection.h"
 #include "components/lockstep/client.h"
 #include "components/mission/goal_decision.h"
 #include "components/mission/mission.h"
@@ -101,6 +102,36 @@ Checked<StampedPatches> from_msg(const sage_msgs_msg_dds__PatchEmbeddings_& m);
 // A message that BORROWS the buffers and strings of `p` and `frame_id` (no copy).
 sage_msgs_msg_dds__PatchEmbeddings_ borrow_msg(const clip::PatchEmbeddings& p, common::Time stamp,
                                                const std::string& frame_id);
+
+// ---- detections (detector -> explorer) ----
+// Rejects what detection::validate() refuses: zero image size, an empty label, a confidence
+// outside [0, 1] or NaN, a box that is empty or leaves the image, mask runs that do not sum
+// to the box area.
+Checked<detection::DetectionFrame> from_msg(const sage_msgs_msg_dds__Detections_& m);
+// A Detections_ that BORROWS the strings and masks of `f`; it owns the detection array.
+class DetectionsMsg {
+ public:
+  explicit DetectionsMsg(const detection::DetectionFrame& f);
+  DetectionsMsg(const DetectionsMsg&) = delete;
+  DetectionsMsg& operator=(const DetectionsMsg&) = delete;
+  const sage_msgs_msg_dds__Detections_& get() const { return msg_; }
+
+ private:
+  std::vector<sage_msgs_msg_dds__Detection_> detections_;
+  sage_msgs_msg_dds__Detections_ msg_;
+};
+
+// ---- the simulator's ground truth (for the simulation oracles) ----
+// One scene object with the world-axis-aligned box around its oriented box.
+struct GroundTruthObject {
+  int32_t instance_id = 0;
+  std::string category;
+  Eigen::Vector3d box_center_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d box_size_m = Eigen::Vector3d::Zero();  // full extents of the hull
+};
+// Every object of the message (a degenerate orientation counts as the identity); the
+// consumer validates ids and boxes.
+std::vector<GroundTruthObject> ground_truth_objects(const sage_msgs_msg_dds__SimGroundTruth_& m);
 
 // ---- goal decisions (the goal trace) ----
 // Rejects an unknown end / goal kind and what mission::validate(GoalDecision) refuses

@@ -412,3 +412,66 @@ TEST(ConvertLockstep, RegistrationAndAckCarryTheProtocolFields) {
 
 }  // namespace
 }  // namespace sage::transport
+
+namespace sage::transport {
+namespace {
+
+detection::DetectionFrame two_detections() {
+  detection::DetectionFrame f;
+  f.stamp = common::Time::from_nanoseconds(123456789);
+  f.frame_id = "camera_color_optical";
+  f.detector_id = "oracle-detector-v1";
+  f.image_width = 64;
+  f.image_height = 48;
+  detection::Detection a;
+  a.label = "chair";
+  a.confidence = 0.9f;
+  a.box = {2, 3, 4, 5};
+  a.mask_rle = detection::encode_mask(std::vector<uint8_t>(20, 1));
+  detection::Detection b = a;
+  b.label = "bed";
+  b.box = {10, 10, 3, 2};
+  b.mask_rle = {2, 3, 1};
+  f.detections = {a, b};
+  return f;
+}
+
+TEST(ConvertDetections, RoundTripThroughTheMessage) {
+  const auto f = two_detections();
+  const DetectionsMsg msg(f);
+  auto back = from_msg(msg.get());
+  ASSERT_TRUE(back.ok()) << back.rejection.detail;
+  EXPECT_EQ(back.value->stamp, f.stamp);
+  EXPECT_EQ(back.value->frame_id, f.frame_id);
+  EXPECT_EQ(back.value->detector_id, f.detector_id);
+  ASSERT_EQ(back.value->detections.size(), 2u);
+  EXPECT_EQ(back.value->detections[1].label, "bed");
+  EXPECT_EQ(back.value->detections[1].box.x, 10u);
+  EXPECT_EQ(back.value->detections[1].mask_rle, (std::vector<uint32_t>{2, 3, 1}));
+  EXPECT_EQ(back.value->detections[0].confidence, 0.9f);
+}
+
+TEST(ConvertDetections, MalformedDetectionsAreRejectedWithTheReason) {
+  auto f = two_detections();
+  f.detections[1].mask_rle = {2, 3};  // 5 != 6
+  auto r = from_msg(DetectionsMsg(f).get());
+  EXPECT_FALSE(r.ok());
+  EXPECT_EQ(r.rejection.reason, "bad detection");
+  EXPECT_NE(r.rejection.detail.find("mask runs"), std::string::npos);
+  f = two_detections();
+  f.detections[0].box.x = 62;  // 62 + 4 > 64
+  EXPECT_FALSE(from_msg(DetectionsMsg(f).get()).ok());
+  f = two_detections();
+  f.detections[0].confidence = 1.5f;
+  EXPECT_FALSE(from_msg(DetectionsMsg(f).get()).ok());
+  f = two_detections();
+  f.image_height = 0;
+  EXPECT_FALSE(from_msg(DetectionsMsg(f).get()).ok());
+  // A message with no detections is fine (nothing seen).
+  f = two_detections();
+  f.detections.clear();
+  EXPECT_TRUE(from_msg(DetectionsMsg(f).get()).ok());
+}
+
+}  // namespace
+}  // namespace sage::transport

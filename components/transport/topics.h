@@ -57,6 +57,10 @@ struct TopicInfo {
     "sage-explorer, sage-clip-server", "Body pose in world ENU, twist in body FLU")                \
   X(kPatches, "rt/sage/clip/patches", sage_msgs_msg_dds__PatchEmbeddings_, kSensor, "2 Hz (configurable)", \
     "sage-clip-server", "sage-explorer", "CLIP patch grid (7x7x512) + global embedding of one colour frame") \
+  X(kDetections, "rt/sage/detections", sage_msgs_msg_dds__Detections_, kSensor, "with each selected colour frame", \
+    "sage-detector", "sage-explorer (ftu)", "Closed-set instance detections (label, confidence, box, mask) of one colour frame") \
+  X(kDetectorHealth, "rt/sage/detector/health", sage_msgs_msg_dds__ComponentHealth_, kLatched, "1 Hz", \
+    "sage-detector", "sage (CLI), operators", "Detector backend, model, classes, rate, latency") \
   X(kTextQuery, "rt/sage/clip/query", sage_msgs_msg_dds__TextQuery_, kLatched, "on change", "sage-explorer", \
     "sage-clip-server", "Text query to embed")                                                     \
   X(kQueryEmbedding, "rt/sage/clip/query_embedding", sage_msgs_msg_dds__QueryEmbedding_, kLatched, \

@@ -10,6 +10,7 @@
 #include <Eigen/Dense>
 
 #include "components/common/config.h"
+#include "sim/oracle/oracle_random.h"
 #include "sim/scene/geometry.h"
 
 namespace sage::sim::oracle {
@@ -22,49 +23,6 @@ namespace {
 
 constexpr int32_t kDenseIdLimit = 1 << 20;  // ids below use a flat id -> slot table
 constexpr size_t kMinFreeDims = 16;         // dims left for per-instance directions
-
-// ---- hashing and a portable Gaussian RNG (results must not depend on the std library).
-uint64_t mix64(uint64_t z) {  // splitmix64 finaliser
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-uint64_t hash_bytes(uint64_t h, std::string_view s) {  // FNV-1a, chained
-  h ^= 0xcbf29ce484222325ull;
-  for (unsigned char ch : s) {
-    h ^= ch;
-    h *= 0x100000001b3ull;
-  }
-  return mix64(h ^ (s.size() * 0x9E3779B97F4A7C15ull));
-}
-uint64_t hash_u64(uint64_t h, uint64_t v) { return mix64(h ^ mix64(v + 0x9E3779B97F4A7C15ull)); }
-
-class Rng {
- public:
-  explicit Rng(uint64_t seed) : state_(seed) {}
-  uint64_t next() {
-    state_ += 0x9E3779B97F4A7C15ull;
-    return mix64(state_);
-  }
-  // Uniform in (-1, 1).
-  double symmetric() { return static_cast<double>(next() >> 11) * 0x1.0p-52 - 1.0; }
-  // Fills `out` with N(0, 1) values (Marsaglia's polar method: no trigonometry).
-  template <typename T>
-  void gaussians(std::span<T> out) {
-    size_t i = 0;
-    while (i < out.size()) {
-      const double u = symmetric(), v = symmetric();
-      const double s = u * u + v * v;
-      if (s >= 1.0 || s == 0.0) continue;
-      const double f = std::sqrt(-2.0 * std::log(s) / s);
-      out[i++] = static_cast<T>(u * f);
-      if (i < out.size()) out[i++] = static_cast<T>(v * f);
-    }
-  }
-
- private:
-  uint64_t state_;
-};
 
 double dot_d(const double* a, const double* b, size_t n) {
   double s = 0;
@@ -95,13 +53,6 @@ bool normalize_d(std::span<double> v) {
 
 std::string group_key(const CategoryInfo& info) {
   return info.related_group.empty() ? "solo:" + info.name : "group:" + info.related_group;
-}
-
-// Euclidean distance from p to an axis-aligned box (0 inside).
-double box_distance(const Eigen::Vector3d& min, const Eigen::Vector3d& max,
-                    const Eigen::Vector3d& p) {
-  const Eigen::Vector3d d = (min - p).cwiseMax(p - max).cwiseMax(0.0);
-  return d.norm();
 }
 
 }  // namespace

@@ -17,7 +17,7 @@ import sys
 # Layers, bottom to top, with the directories they hold (longest prefix wins).
 LAYERS = {
     "foundation": ["components/common"],
-    "core": ["components/codec", "components/mapping", "components/trajectory",
+    "core": ["components/codec", "components/detection", "components/mapping", "components/trajectory",
              "components/planning", "components/semantics", "components/clip",
              "components/lockstep", "components/mission", "components/explorer"],
     "world": ["sim/scene", "sim/render", "sim/vehicle", "sim/eval", "sim/oracle", "sim/core",
@@ -25,7 +25,8 @@ LAYERS = {
     "messages": ["idl", "sage_msgs"],
     "transport": ["components/transport"],
     "process": ["components/process"],
-    "nodes": ["components/explorer_node", "components/clip_node", "components/mapping_dds",
+    "nodes": ["components/explorer_node", "components/clip_node", "components/detector_node",
+              "components/mapping_dds",
               "components/cli", "sim/node", "platform/voxl_node"],
     "tools": ["bench", "tests", "deploy/security", "tools"],
 }
@@ -49,6 +50,9 @@ EXCEPTIONS = [
     # LibTorch; it is injected into the core from here (components/clip never sees sim/).
     ("components/clip_node/", "sim/oracle/"),
     ("components/clip_node/", "sim/scene/"),
+    # Likewise the detector's oracle backend (SIMULATED perception).
+    ("components/detector_node/", "sim/oracle/"),
+    ("components/detector_node/", "sim/scene/"),
     # The fake VOXL is the simulator behind Starling 2 MPA pipes (a test device).
     ("platform/voxl/fake/", "sim/core/"),
     ("platform/voxl/fake/", "sim/eval/"),
