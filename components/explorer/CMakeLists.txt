@@ -5,6 +5,8 @@ sage_library(NAME sage_explorer CORE
   SOURCES explorer.cc input_sync.cc
   DEPS
     sage_lockstep
+    sage_ftu
+    sage_detection
     sage_planning_exploration
     sage_semantics
     sage_trajectory_planner

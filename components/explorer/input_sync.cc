@@ -15,12 +15,30 @@ void InputSync::add_depth(common::Time stamp, std::optional<common::Image> depth
 }
 
 void InputSync::add_patches(common::Time stamp, PatchesPtr patches) {
-  patches_[stamp.nanoseconds()] = std::move(patches);
+  clip_.outputs[stamp.nanoseconds()] = std::move(patches);
 }
 
-bool InputSync::on_clip_lockstep() {
-  if (clip_lockstep_) return false;
-  clip_lockstep_ = true;
+void InputSync::add_detections(common::Time stamp, DetectionsPtr detections) {
+  detector_.outputs[stamp.nanoseconds()] = std::move(detections);
+}
+
+template <class Ptr>
+bool InputSync::Perception<Ptr>::ready(int64_t ns, common::Time wall_now, common::Duration timeout,
+                                       bool& timed_out) {
+  if (!lockstep) return true;
+  auto ack = acks.find(ns);
+  const bool have_ack = ack != acks.end();
+  const bool complete = have_ack && (ack->second == 0 || outputs.count(ns) > 0);
+  if (!complete) {
+    // Wait as long as the node is alive (it heartbeats): a loaded machine slows the
+    // mission down but must not change it. Go on without it once it has been silent
+    // for the timeout.
+    if (!wait_since) wait_since = wall_now;
+    const common::Time h = heard ? std::max(*wait_since, *heard) : *wait_since;
+    if (wall_now - h < timeout) return false;
+    timed_out = true;
+  }
+  wait_since.reset();
   return true;
 }
 
@@ -39,27 +57,18 @@ std::optional<TickInputs> InputSync::take_lockstep(const lockstep::Frame& frame,
   // CLIP server's Ack for it and, when it wrote patches for it, those patches.
   if (gate.semantic_mission_running) {
     if (gate.waiting_for_query) return std::nullopt;
-    auto pq = patches_.find(ns);
-    if (clip_lockstep_) {
-      auto ack = clip_acks_.find(ns);
-      const bool have_ack = ack != clip_acks_.end();
-      const bool complete = have_ack && (ack->second == 0 || pq != patches_.end());
-      if (!complete) {
-        // Wait as long as the server is alive (it heartbeats): a loaded machine slows the
-        // mission down but must not change it. Go on without it once it has been silent
-        // for clip_timeout.
-        if (!clip_wait_since_) clip_wait_since_ = wall_now;
-        const common::Time heard =
-            clip_heard_ ? std::max(*clip_wait_since_, *clip_heard_) : *clip_wait_since_;
-        if (wall_now - heard < clip_timeout_) return std::nullopt;
-        tick.clip_timed_out = true;
+    if (gate.detector) {
+      if (!detector_.ready(ns, wall_now, clip_timeout_, tick.clip_timed_out)) return std::nullopt;
+      if (auto d = detector_.outputs.find(ns); d != detector_.outputs.end()) {
+        tick.detections = d->second;
       }
-      clip_wait_since_.reset();
+    } else {
+      if (!clip_.ready(ns, wall_now, clip_timeout_, tick.clip_timed_out)) return std::nullopt;
+      if (auto pq = clip_.outputs.find(ns); pq != clip_.outputs.end()) tick.patches = pq->second;
     }
-    if (pq != patches_.end()) tick.patches = pq->second;
   }
-  clip_acks_.erase(clip_acks_.begin(), clip_acks_.upper_bound(ns));
-  patches_.erase(patches_.begin(), patches_.upper_bound(ns));
+  clip_.erase_through(ns);
+  detector_.erase_through(ns);
   if (dp != depth_.end()) tick.depth = std::move(dp->second);
   tick.odometry = std::move(od->second);
   odometry_.erase(odometry_.begin(), std::next(od));
@@ -91,13 +100,26 @@ RealtimeInputs InputSync::take_realtime() {
   return in;
 }
 
-std::vector<std::pair<common::Time, PatchesPtr>> InputSync::take_patches_until(common::Time limit) {
-  std::vector<std::pair<common::Time, PatchesPtr>> out;
-  for (auto it = patches_.begin(); it != patches_.end() && it->first <= limit.nanoseconds();) {
+namespace {
+template <class Ptr>
+std::vector<std::pair<common::Time, Ptr>> take_until(std::map<int64_t, Ptr>& queue,
+                                                     common::Time limit) {
+  std::vector<std::pair<common::Time, Ptr>> out;
+  for (auto it = queue.begin(); it != queue.end() && it->first <= limit.nanoseconds();) {
     out.emplace_back(common::Time::from_nanoseconds(it->first), std::move(it->second));
-    it = patches_.erase(it);
+    it = queue.erase(it);
   }
   return out;
+}
+}  // namespace
+
+std::vector<std::pair<common::Time, PatchesPtr>> InputSync::take_patches_until(common::Time limit) {
+  return take_until(clip_.outputs, limit);
+}
+
+std::vector<std::pair<common::Time, DetectionsPtr>> InputSync::take_detections_until(
+    common::Time limit) {
+  return take_until(detector_.outputs, limit);
 }
 
 }  // namespace sage::explorer

@@ -167,3 +167,40 @@ TEST(InputSync, RealTimePatchesAreTakenInStampOrderUpToTheLimit) {
 
 }  // namespace
 }  // namespace sage::explorer
+
+namespace sage::explorer {
+namespace {
+
+TEST(InputSync, AnFtuTickWaitsForTheDetectorNotTheClipServer) {
+  InputSync s;
+  s.on_clip_lockstep();
+  EXPECT_TRUE(s.on_detector_lockstep());
+  EXPECT_FALSE(s.on_detector_lockstep());
+  const SemanticGate ftu{true, false, true};
+  s.add_odometry(common::Time::from_seconds(0.1), std::nullopt);
+  const lockstep::Frame f{1, common::Time::from_seconds(0.1), false, false};
+  s.on_detector_heartbeat(common::Time::from_seconds(100));
+  s.on_clip_ack(common::Time::from_seconds(0.1), 0);  // the CLIP server's Ack does not count
+  EXPECT_FALSE(s.take_lockstep(f, ftu, common::Time::from_seconds(100)));
+  s.on_detector_ack(common::Time::from_seconds(0.1), 1);
+  EXPECT_FALSE(s.take_lockstep(f, ftu, common::Time::from_seconds(100.1)));  // its output first
+  auto d = std::make_shared<const detection::DetectionFrame>();
+  s.add_detections(common::Time::from_seconds(0.1), d);
+  EXPECT_EQ(s.queued_detections(), 1u);
+  auto tick = s.take_lockstep(f, ftu, common::Time::from_seconds(100.2));
+  ASSERT_TRUE(tick);
+  ASSERT_TRUE(tick->detections);
+  EXPECT_EQ(*tick->detections, d);
+  EXPECT_FALSE(tick->patches);
+  EXPECT_EQ(s.queued_detections(), 0u);
+  // A silent detector is given up on after the timeout, as a CLIP server is.
+  s.add_odometry(common::Time::from_seconds(0.2), std::nullopt);
+  const lockstep::Frame g{2, common::Time::from_seconds(0.2), false, false};
+  EXPECT_FALSE(s.take_lockstep(g, ftu, common::Time::from_seconds(200)));
+  tick = s.take_lockstep(g, ftu, common::Time::from_seconds(205.1));
+  ASSERT_TRUE(tick);
+  EXPECT_TRUE(tick->clip_timed_out);
+}
+
+}  // namespace
+}  // namespace sage::explorer

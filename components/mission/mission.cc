@@ -21,19 +21,24 @@ std::string_view to_string(Planner p) {
       return "semantics";
     case Planner::kSagePaper:
       return "sage-paper";
+    case Planner::kFtu:
+      return "ftu";
   }
   return "?";
 }
 
 Result<Planner> parse_planner(std::string_view name) {
-  for (Planner p : {Planner::kSage, Planner::kFalcon, Planner::kSemantics, Planner::kSagePaper}) {
+  for (Planner p : {Planner::kSage, Planner::kFalcon, Planner::kSemantics, Planner::kSagePaper,
+                    Planner::kFtu}) {
     if (name == to_string(p)) return p;
   }
   return Error("unknown planner '" + std::string(name) +
-               "' (expected sage, falcon, semantics or sage-paper)");
+               "' (expected sage, falcon, semantics, sage-paper or ftu)");
 }
 
-bool is_semantic(Planner p) { return p != Planner::kFalcon; }
+bool is_semantic(Planner p) { return p != Planner::kFalcon && p != Planner::kFtu; }
+
+bool needs_query(Planner p) { return p != Planner::kFalcon; }
 
 bool is_semantic_planner(std::string_view name) {
   auto p = parse_planner(name);
@@ -93,9 +98,9 @@ Status validate(const MissionRequest& r) {
       }
       // The one place the rule is written: every planner but falcon steers by the query;
       // falcon ignores one (and flies without).
-      if (!is_semantic(r.planner) && r.query.empty()) return Status();
+      if (!needs_query(r.planner) && r.query.empty()) return Status();
       if (auto s = validate_query(r.query); !s.ok()) {
-        return Error(is_semantic(r.planner) ? "planner '" + std::string(to_string(r.planner)) +
+        return Error(needs_query(r.planner) ? "planner '" + std::string(to_string(r.planner)) +
                                                   "' needs a query: " + s.error().message
                                             : s.error().message);
       }

@@ -19,15 +19,19 @@ enum class Command : uint8_t { kStart = 0, kStop = 1, kSetQuery = 2 };  // = IDL
 // sage: SAGE with the project's defaults; sage-paper: SAGE exactly as the paper describes it
 // (the parts the paper leaves open at their first-implementation values, docs/sage.md), kept
 // so that every change is measured against it; falcon: geometric only; semantics: the
-// paper's similarity-only ablation.
-enum class Planner { kSage, kFalcon, kSemantics, kSagePaper };
+// paper's similarity-only ablation; ftu: the FTU-style object-centric baseline (closed-set
+// detections, docs/ftu.md).
+enum class Planner { kSage, kFalcon, kSemantics, kSagePaper, kFtu };
 std::string_view to_string(Planner p);
-// "sage" | "falcon" | "semantics" | "sage-paper" (case-sensitive, as on the wire).
+// "sage" | "falcon" | "semantics" | "sage-paper" | "ftu" (case-sensitive, as on the wire).
 common::Result<Planner> parse_planner(std::string_view name);
-// Whether the planner uses the CLIP pipeline (and so needs a query): every one but falcon.
+// Whether the planner uses the CLIP pipeline: sage, sage-paper, semantics.
 bool is_semantic(Planner p);
 // The same for a planner name; false for unknown names.
 bool is_semantic_planner(std::string_view name);
+// Whether the planner steers by a query (and so needs one): every one but falcon (ftu's
+// query is the class of interest of its detector's closed set).
+bool needs_query(Planner p);
 
 // Task box in world ENU, metres.
 struct TaskBox {
@@ -44,12 +48,12 @@ common::Result<TaskBox> parse_task_box(std::string_view text);
 struct MissionRequest {
   Command command = Command::kStart;
   std::string mission_id = "mission";  // START: a name (the CLI generates one); STOP: match
-  std::string query;             // START / SET_QUERY: UTF-8 text
+  std::string query;                   // START / SET_QUERY: UTF-8 text
   Planner planner = Planner::kSage;
-  std::optional<TaskBox> box;    // START: unset = the explorer's configured box
+  std::optional<TaskBox> box;  // START: unset = the explorer's configured box
 };
 // START: a finite, non-empty box when one is set, and a query (non-empty, <= 256 bytes, no
-// control characters) for every planner that is_semantic(); falcon flies without one (a
+// control characters) for every planner that needs_query(); falcon flies without one (a
 // query given to it must have the same form; falcon ignores it); SET_QUERY: a query; STOP:
 // nothing. The error says what to fix.
 common::Status validate(const MissionRequest& r);

@@ -211,6 +211,9 @@ common::Result<std::unique_ptr<planning::CostPolicy>> make_cost_policy(
     const SemanticsPolicyConfig& semantics_config, const SagePolicyConfig& sage_config) {
   switch (planner) {
     case mission::Planner::kFalcon:
+    // ftu chooses its goals itself (components/ftu); the exploration manager only keeps the
+    // frontiers it samples, with FALCON's geometric costs.
+    case mission::Planner::kFtu:
       return std::unique_ptr<planning::CostPolicy>(new planning::GeometricCostPolicy());
     case mission::Planner::kSage:
     case mission::Planner::kSagePaper: {

@@ -1,0 +1,107 @@
+// One FTU iteration on a hand-built map: the current pose (turn in place) against a frontier
+// viewpoint, partial paths to an unreachable object centre, the stop rule, the closed set.
+#include "components/ftu/planner.h"
+
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "components/common/config.h"
+#include "components/planning/testing/hand_built_maps.h"
+
+namespace sage::ftu {
+namespace {
+
+using mapping::VoxelState;
+using planning::testing::fill;
+using planning::testing::fill_free;
+using planning::testing::make_map;
+constexpr double kPi = std::numbers::pi;
+const double kHfov = kPi / 2, kVfov = 2 * std::atan(0.75);
+
+planning::Frontier frontier_at(planning::FrontierId id, Eigen::Vector3d viewpoint) {
+  planning::Frontier f;
+  f.id = id;
+  planning::Viewpoint v;
+  v.position_m = viewpoint;
+  f.viewpoints.push_back(v);
+  return f;
+}
+
+struct World {
+  mapping::VoxelMap map = make_map({0, 0, 0}, {16, 6, 3});
+  ObjectMap objects = ObjectMap::create(ObjectMapConfig{}).value();
+  PoseHistory history{0.5, FtuConfig{}.gains, kVfov, 4};
+  common::ManualClock clock;
+  World() {
+    fill_free(map);
+    fill(map, {11, 0, 0}, {16, 6, 3}, VoxelState::kUnknown);  // unexplored beyond x = 11
+    map.update_esdf();
+  }
+};
+
+TEST(FtuPlanner, TurnsInPlaceWhenTheGainIsBehindAndFliesWhenItIsOutOfReach) {
+  World w;
+  auto p = FtuPlanner::create(FtuConfig{}, w.clock).value();
+  // At x = 8 facing -x: the unknown space 3 m away along +x is in range (5 m); the only
+  // frontier viewpoint sees nothing unknown within range -> turn around.
+  const auto far = frontier_at(2, {1, 3, 1.5});
+  std::vector<const planning::Frontier*> behind{&far};
+  auto it = p.plan(w.map, behind, w.objects, w.history, {8, 3, 1.5}, kPi, kHfov, kVfov);
+  ASSERT_TRUE(it.ok()) << it.error().message;
+  ASSERT_TRUE(it->choice.has_value()) << it->message;
+  EXPECT_EQ(it->candidates, 2);
+  EXPECT_EQ(it->choice->candidate.kind, CandidateKind::kCurrent);
+  EXPECT_NEAR(std::remainder(it->choice->yaw_rad, 2 * kPi), 0.0, 0.2);  // faces +x
+  // At x = 2: nothing unknown within 5 m; the frontier viewpoint at x = 9 is the goal.
+  const auto f = frontier_at(1, {9, 3, 1.5});
+  std::vector<const planning::Frontier*> fs{&f};
+  it = p.plan(w.map, fs, w.objects, w.history, {2, 3, 1.5}, 0.0, kHfov, kVfov);
+  ASSERT_TRUE(it.ok());
+  ASSERT_TRUE(it->choice.has_value()) << it->message;
+  EXPECT_EQ(it->choice->candidate.kind, CandidateKind::kFrontier);
+  EXPECT_EQ(it->choice->candidate.id, 1u);
+  EXPECT_FALSE(it->choice->partial);
+  EXPECT_NEAR(it->choice->path_length_m, 7.0, 0.3);
+  EXPECT_NEAR(it->choice->time_s, it->choice->path_length_m / 1.5, 1e-9);
+  EXPECT_NEAR(it->choice->utility, it->choice->gain / it->choice->time_s, 1e-12);
+  EXPECT_EQ(it->choice->path.front(), Eigen::Vector3d(2, 3, 1.5));
+}
+
+TEST(FtuPlanner, PartialPathsEndNearAnUnreachableGoal) {
+  World w;
+  // A pillar at x = 9: a frontier "viewpoint" inside it is replaced by the nearest free
+  // point with clearance on the way back to the robot.
+  fill(w.map, {8.5, 2.9, 0}, {9.5, 3.1, 3}, VoxelState::kOccupied);
+  w.map.update_esdf();
+  auto p = FtuPlanner::create(FtuConfig{}, w.clock).value();
+  const auto f = frontier_at(7, {9, 3, 1.5});
+  std::vector<const planning::Frontier*> fs{&f};
+  auto it = p.plan(w.map, fs, w.objects, w.history, {4, 3, 1.5}, 0.0, kHfov, kVfov);
+  ASSERT_TRUE(it.ok());
+  ASSERT_TRUE(it->choice.has_value()) << it->message;
+  EXPECT_TRUE(it->choice->partial);
+  EXPECT_LT(it->choice->goal_m.x(), 8.5 - 0.3 + 1e-9);
+  EXPECT_GT(it->choice->goal_m.x(), 7.5);
+}
+
+TEST(FtuPlanner, FinishedWhenNoFrontierAndNoUnfinishedObjectIsLeft) {
+  World w;
+  auto p = FtuPlanner::create(FtuConfig{}, w.clock).value();
+  auto it = p.plan(w.map, {}, w.objects, w.history, {2, 3, 1.5}, 0.0, kHfov, kVfov);
+  ASSERT_TRUE(it.ok());
+  EXPECT_TRUE(it->finished);
+  EXPECT_FALSE(it->choice.has_value());
+}
+
+TEST(FtuPlanner, TheClosedSetRefusesOtherQueries) {
+  const FtuConfig c;
+  EXPECT_TRUE(check_query(c, "chair").ok());
+  auto s = check_query(c, "plant");
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("ftu is closed-set: 'plant' is not one of"), std::string::npos);
+  EXPECT_TRUE(common::validate(c).ok());
+}
+
+}  // namespace
+}  // namespace sage::ftu
