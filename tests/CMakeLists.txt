@@ -41,7 +41,7 @@ if(SAGE_BUILD_SIM)
     DEPS sage_testing nlohmann_json::nlohmann_json
     LABELS integration)
   add_dependencies(sim_eval_multiprocess_test sage-eval sage-sim sage-scripted-planner
-    sage-explorer sage-clip-server)
+    sage-explorer sage-clip-server sage-detector)
 
   sage_test(NAME explorer_multiprocess_test
     SOURCES integration/explorer_mission_test.cc

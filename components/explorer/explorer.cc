@@ -108,6 +108,7 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
   d.nested("semantics", c.semantics);
   d.nested("sage_policy", c.sage_policy);
   d.nested("semantics_policy", c.semantics_policy);
+  d.nested("ftu", c.ftu);
   d.field("object_approach_known_free_m", c.object_approach_known_free_m, "m").in_range(0.0, 10.0);
   d.field("object_approach_defer_cycles", c.object_approach_defer_cycles).in_range(0, 1000);
   d.field("commit_to_object_goals", c.commit_to_object_goals);
@@ -167,6 +168,17 @@ Status Explorer::start(const mission::MissionRequest& request,
     if (!p.ok()) return Error{"semantics: " + p.error().message};
     pipeline = std::move(*p);
   }
+  std::unique_ptr<ftu::FtuPlanner> ftu_planner;
+  std::unique_ptr<ftu::ObjectMap> ftu_objects;
+  if (planner == mission::Planner::kFtu) {
+    if (auto s = ftu::check_query(config_.ftu, request.query); !s.ok()) return s;
+    auto fp = ftu::FtuPlanner::create(config_.ftu, *clock_);
+    if (!fp.ok()) return Error{"ftu: " + fp.error().message};
+    auto om = ftu::ObjectMap::create(config_.ftu.objects);
+    if (!om.ok()) return Error{"ftu: " + om.error().message};
+    ftu_planner = std::make_unique<ftu::FtuPlanner>(std::move(*fp));
+    ftu_objects = std::make_unique<ftu::ObjectMap>(std::move(*om));
+  }
   if (!policy) {
     auto made = semantics::make_cost_policy(planner, pipeline, config_.semantics_policy,
                                             config_.sage_policy);
@@ -197,6 +209,12 @@ Status Explorer::start(const mission::MissionRequest& request,
   last_failed_tag_.reset();
   policy_ = std::move(policy);
   semantics_ = std::move(pipeline);
+  ftu_planner_ = std::move(ftu_planner);
+  ftu_objects_ = std::move(ftu_objects);
+  ftu_history_.reset();  // built at the first depth frame (it needs the camera)
+  ftu_turn_.reset();
+  ftu_goal_object_.reset();
+  last_depth_.reset();
   paper_ = paper;
   depth_history_.clear();
   reach_.clear();
@@ -248,20 +266,14 @@ Status Explorer::on_color_camera_info(const common::PinholeIntrinsics& K) {
   return {};
 }
 
-Status Explorer::on_patches(std::shared_ptr<const clip::PatchEmbeddings> patches, Time stamp) {
-  if (!semantics_ || !running() || !map_) return {};
-  auto reject = [&](const std::string& reason, const std::string& detail) -> Status {
-    ++status_.patches_rejected;
-    ++status_.patch_rejections[reason];
-    return Error{reason + ": " + detail};
-  };
-  if (!patches) return reject("no patches", "empty message");
-  if (!K_) return reject("no camera info", "patches before any depth camera info");
+std::optional<semantics::DepthFrame> Explorer::frame_for_color(
+    Time stamp, std::pair<std::string, std::string>& why) const {
   // The body pose when the colour frame was taken.
   auto T_world_body_color = poses_.lookup(stamp);
   if (!T_world_body_color.ok()) {
-    return reject("no pose at the colour stamp",
-                  std::to_string(stamp.seconds()) + " s: " + T_world_body_color.error().message);
+    why = {"no pose at the colour stamp",
+           std::to_string(stamp.seconds()) + " s: " + T_world_body_color.error().message};
+    return std::nullopt;
   }
   // The integrated depth frames within the window, nearest first; the first within the
   // motion limit.
@@ -271,9 +283,10 @@ Status Explorer::on_patches(std::shared_ptr<const clip::PatchEmbeddings> patches
     if (dt <= config_.patch_window_s) near.push_back({dt, i});
   }
   if (near.empty()) {
-    return reject("no depth frame in the window",
-                  "none integrated within " + std::to_string(config_.patch_window_s) +
-                      " s of the patches' stamp " + std::to_string(stamp.seconds()) + " s");
+    why = {"no depth frame in the window",
+           "none integrated within " + std::to_string(config_.patch_window_s) +
+               " s of the patches' stamp " + std::to_string(stamp.seconds()) + " s"};
+    return std::nullopt;
   }
   std::stable_sort(near.begin(), near.end());
   const std::pair<Time, common::Image>* best = nullptr;
@@ -297,11 +310,12 @@ Status Explorer::on_patches(std::shared_ptr<const clip::PatchEmbeddings> patches
     }
   }
   if (best == nullptr) {
-    return reject("motion above the limit",
-                  "the nearest depth frame is " + std::to_string(nearest_motion_m) + " m / " +
-                      std::to_string(nearest_rotation_deg) + " deg from the colour pose (limits " +
-                      std::to_string(config_.patch_max_motion_m) + " m, " +
-                      std::to_string(config_.patch_max_rotation_deg) + " deg)");
+    why = {"motion above the limit",
+           "the nearest depth frame is " + std::to_string(nearest_motion_m) + " m / " +
+               std::to_string(nearest_rotation_deg) + " deg from the colour pose (limits " +
+               std::to_string(config_.patch_max_motion_m) + " m, " +
+               std::to_string(config_.patch_max_rotation_deg) + " deg)"};
+    return std::nullopt;
   }
   semantics::DepthFrame frame;
   frame.depth = best->second;
@@ -321,7 +335,22 @@ Status Explorer::on_patches(std::shared_ptr<const clip::PatchEmbeddings> patches
   } else {
     frame.T_color_depth = T_body_color_.inverse() * T_bc_bd * integrator_->T_body_camera();
   }
-  if (auto s = semantics_->observe(std::move(patches), frame, *map_, stamp); !s.ok()) {
+  return frame;
+}
+
+Status Explorer::on_patches(std::shared_ptr<const clip::PatchEmbeddings> patches, Time stamp) {
+  if (!semantics_ || !running() || !map_) return {};
+  auto reject = [&](const std::string& reason, const std::string& detail) -> Status {
+    ++status_.patches_rejected;
+    ++status_.patch_rejections[reason];
+    return Error{reason + ": " + detail};
+  };
+  if (!patches) return reject("no patches", "empty message");
+  if (!K_) return reject("no camera info", "patches before any depth camera info");
+  std::pair<std::string, std::string> why;
+  auto frame = frame_for_color(stamp, why);
+  if (!frame) return reject(why.first, why.second);
+  if (auto s = semantics_->observe(std::move(patches), *frame, *map_, stamp); !s.ok()) {
     return reject("refused by the semantic pipeline", s.error().message);
   }
   ++status_.patches_fused;
@@ -396,12 +425,51 @@ Status Explorer::on_depth(const common::Image& depth, Time stamp) {
   }
   ++status_.frames_integrated;
   map_dirty_ = true;
-  if (semantics_) {
+  last_depth_ = stamp;
+  if (semantics_ || ftu_planner_) {
     depth_history_.emplace_back(stamp, depth);
     while (depth_history_.size() > static_cast<size_t>(config_.depth_history_frames)) {
       depth_history_.pop_front();
     }
   }
+  if (ftu_planner_) {
+    // FTU's pose history: the rays of this frame's no-return pixels, in its camera's cell.
+    if (!ftu_history_) {
+      const double vfov = 2.0 * std::atan(0.5 * K_->height / K_->fy);
+      ftu_history_ =
+          std::make_unique<ftu::PoseHistory>(config_.ftu.pose_history_cell_m, config_.ftu.gains,
+                                             vfov, config_.ftu.objects.pixel_stride);
+    }
+    if (auto T = poses_.lookup(stamp); T.ok()) {
+      semantics::DepthFrame f;
+      f.depth = depth;
+      f.depth_K = *K_;
+      f.color_K = *K_;
+      f.T_world_depth = *T * integrator_->T_body_camera();
+      ftu_history_->observe(f);
+    }
+  }
+  return {};
+}
+
+Status Explorer::on_detections(std::shared_ptr<const detection::DetectionFrame> detections,
+                               Time stamp) {
+  if (!ftu_planner_ || !running() || !map_) return {};
+  if (!detections) return Error{"empty detections message"};
+  if (!K_) return Error{"detections before any depth camera info"};
+  std::pair<std::string, std::string> why;
+  auto frame = frame_for_color(stamp, why);
+  if (!frame) return Error{why.first + ": " + why.second};
+  // FTU's filters, the class of interest = the query.
+  detection::DetectionFilterConfig filters;
+  filters.classes = {status_.query};
+  filters.min_confidence = config_.ftu.min_confidence;
+  filters.min_mask_fraction = config_.ftu.min_mask_fraction;
+  detection::DetectionFrame kept = *detections;
+  kept.detections = detection::apply_filters(*detections, filters);
+  auto r = ftu_objects_->integrate(*frame, kept, *map_);
+  if (!r.ok()) return Error{"not fused: " + r.error().message};
+  ++status_.patches_fused;  // the perception frames fused (patches or detections)
   return {};
 }
 
@@ -414,6 +482,7 @@ void Explorer::set_state(State s, const std::string& message, ExplorerStep& out)
 std::optional<std::string> Explorer::replan_trigger(Time now) const {
   if (!trajectory_ || !have_plan_) return "first plan";
   if (pending_trigger_) return *pending_trigger_;
+  if (ftu_planner_) return ftu_trigger(now);
   const double since = (now - last_plan_).seconds();
   if ((trajectory_->end_time() - now).seconds() < config_.end_margin_s) return "trajectory end";
   const bool committed = goal_tag_ && config_.commit_to_object_goals && !paper_;
@@ -497,25 +566,7 @@ void Explorer::look_around(Time now, Time t0, const trajectory::BoundaryState& s
       return;
     }
     ++look_arounds_;
-    // Quintic yaw profile (zero rate and acceleration at both ends): peak rate 1.875 d / T.
-    const double d = M_PI / 2.0;
-    const double T =
-        std::max(1.0, 1.2 * 1.875 * d / config_.trajectory.limits.max_yaw_rate_rad_s());
-    trajectory::PolyTrajectory tr;
-    tr.t0 = t0;
-    tr.id = next_trajectory_id_++;
-    trajectory::PolySegment s;
-    s.duration_s = T;
-    s.cx = {start.position.x()};
-    s.cy = {start.position.y()};
-    s.cz = {start.position.z()};
-    s.cyaw = {yaw,
-              0.0,
-              0.0,
-              10.0 * d / std::pow(T, 3),
-              -15.0 * d / std::pow(T, 4),
-              6.0 * d / std::pow(T, 5)};
-    tr.segments.push_back(s);
+    const trajectory::PolyTrajectory tr = turn_in_place(t0, start, yaw, M_PI / 2.0);
     goal_tag_.reset();
     trajectory_ = tr;
     out.trajectory = tr;
@@ -538,6 +589,104 @@ void Explorer::look_around(Time now, Time t0, const trajectory::BoundaryState& s
             "exploration complete: " + std::to_string(frontiers) +
                 " frontiers left without a reachable viewpoint",
             out);
+}
+
+trajectory::PolyTrajectory Explorer::turn_in_place(Time t0, const trajectory::BoundaryState& start,
+                                                   double yaw, double d) {
+  // Quintic yaw profile (zero rate and acceleration at both ends): peak rate 1.875 |d| / T.
+  const double T =
+      std::max(1.0, 1.2 * 1.875 * std::abs(d) / config_.trajectory.limits.max_yaw_rate_rad_s());
+  trajectory::PolyTrajectory tr;
+  tr.t0 = t0;
+  tr.id = next_trajectory_id_++;
+  trajectory::PolySegment s;
+  s.duration_s = T;
+  s.cx = {start.position.x()};
+  s.cy = {start.position.y()};
+  s.cz = {start.position.z()};
+  s.cyaw = {yaw,
+            0.0,
+            0.0,
+            10.0 * d / std::pow(T, 3),
+            -15.0 * d / std::pow(T, 4),
+            6.0 * d / std::pow(T, 5)};
+  tr.segments.push_back(s);
+  return tr;
+}
+
+common::Result<planning::CycleResult> Explorer::ftu_cycle(const Eigen::Vector3d& robot_m,
+                                                          double yaw) {
+  ftu_turn_.reset();
+  if (ftu_goal_object_) ftu_objects_->record_visit(*ftu_goal_object_);  // arrived (or gave up)
+  ftu_goal_object_.reset();
+  const auto t = common::WallClock::steady_now();
+  const double hfov = 2.0 * std::atan(0.5 * K_->width / K_->fx);
+  const double vfov = 2.0 * std::atan(0.5 * K_->height / K_->fy);
+  if (!ftu_history_) {
+    ftu_history_ = std::make_unique<ftu::PoseHistory>(
+        config_.ftu.pose_history_cell_m, config_.ftu.gains, vfov, config_.ftu.objects.pixel_stride);
+  }
+  auto it = ftu_planner_->plan(*map_, manager_->frontiers().frontiers(), *ftu_objects_,
+                               *ftu_history_, robot_m, yaw, hfov, vfov);
+  if (!it.ok()) return it.error();
+  planning::CycleResult c;
+  c.timings.push_back({"ftu", ms_since(t)});
+  c.frontier_count = it->frontier_samples;
+  c.message = it->message;
+  if (it->finished) {
+    c.outcome = planning::CycleOutcome::kFinished;
+    return c;
+  }
+  if (!it->choice) {
+    // Nothing worth flying to although frontiers or objects remain: turn and look (then the
+    // explorer's look-around rule finishes the mission).
+    c.outcome = planning::CycleOutcome::kNoReachableGoal;
+    c.unplannable_frontiers = std::max(1, it->frontier_samples + it->unfinished_objects);
+    return c;
+  }
+  const ftu::FtuChoice& ch = *it->choice;
+  c.outcome = planning::CycleOutcome::kGoal;
+  c.goal_m = ch.goal_m;
+  c.goal_yaw_rad = ch.yaw_rad;
+  c.path = ch.path;
+  c.goal_cost = ch.time_s;
+  c.goal_geometric_s = ch.time_s;
+  c.goal_first_choice = true;
+  if (ch.candidate.kind == ftu::CandidateKind::kFrontier) {
+    c.goal_frontier = static_cast<planning::FrontierId>(ch.candidate.id);
+  }
+  if (ch.candidate.kind == ftu::CandidateKind::kCurrent) {
+    ftu_turn_ = std::remainder(ch.yaw_rad - yaw, 2.0 * M_PI);
+  }
+  if (ch.candidate.kind == ftu::CandidateKind::kObject) ftu_goal_object_ = ch.candidate.id;
+  return c;
+}
+
+std::optional<std::string> Explorer::ftu_trigger(Time now) const {
+  // Stop and go: plan again once the trajectory has ended, the vehicle is at its end within
+  // FTU's goal tolerances and a depth frame was integrated there (or settle_timeout_s after
+  // the end when it does not settle that well); a predicted collision still replans at once.
+  const double left = (trajectory_->end_time() - now).seconds();
+  if (left > 0.0) {
+    const double from_s = std::max(0.0, (now - trajectory_->t0).seconds());
+    trajectory::CollisionCheckConfig cc = config_.trajectory.collision;
+    cc.safety_radius_m = config_.escape_safety_radius_m;
+    const auto c = trajectory::check_collision(*trajectory_, *map_, cc, from_s);
+    if (c.collides) return "predicted collision: " + c.describe();
+    return std::nullopt;
+  }
+  if (-left >= config_.ftu.settle_timeout_s) return "at the goal (settle timeout)";
+  if (!odom_ || !last_depth_ || *last_depth_ < trajectory_->end_time()) return std::nullopt;
+  const auto end = trajectory_->sample(trajectory_->end_time());
+  const Eigen::Vector3d d = odom_->T_world_body.position - end.position;
+  const double dyaw = std::abs(std::remainder(
+      common::yaw_from_quaternion(odom_->T_world_body.orientation) - end.yaw_rad, 2.0 * M_PI));
+  if (d.head<2>().norm() <= config_.ftu.goal_tolerance_xy_m &&
+      std::abs(d.z()) <= config_.ftu.goal_tolerance_z_m &&
+      dyaw * 180.0 / M_PI <= config_.ftu.goal_tolerance_yaw_deg) {
+    return "at the goal";
+  }
+  return std::nullopt;
 }
 
 mission::GoalDecision Explorer::decision(Time now, const std::string& trigger,
@@ -680,7 +829,8 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
     last_plan_duration_ms_ = (clock_->now() - clock0).milliseconds();
   };
 
-  auto cycle = manager_->plan(*map_, robot, *policy_);
+  auto cycle = ftu_planner_ ? ftu_cycle(start.position, robot.yaw_rad)
+                            : manager_->plan(*map_, robot, *policy_);
   if (!cycle.ok()) {
     finish_timing(stages);
     out.decision = decision(now, out.reason, mission::CycleEnd::kError, nullptr, start.position);
@@ -722,6 +872,28 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
           decision(now, out.reason, mission::CycleEnd::kNoReachableGoal, &*cycle, start.position);
       fail(cycle->message);
     }
+    return;
+  }
+  if (ftu_turn_) {                      // FTU's candidate 0: turn in place to the best yaw
+    if (start.velocity.norm() > 0.1) {  // brake first
+      finish_timing(stages);
+      out.trajectory = stop_trajectory(now);
+      next_retry_ = now + common::Duration::from_seconds(config_.retry_interval_s);
+      set_state(State::kPlanTraj, "braking to turn in place", out);
+      return;
+    }
+    finish_timing(stages);
+    last_cycle_ = *cycle;
+    const trajectory::PolyTrajectory tr = turn_in_place(t0, start, yaw, *ftu_turn_);
+    goal_tag_.reset();
+    goal_frontiers_.clear();
+    trajectory_ = tr;
+    out.trajectory = tr;
+    // Not progress for the look-around rule: turns alone (without a flight between them)
+    // end the mission as look-arounds do, or a mission that only turns would never end.
+    failures_ = 0;
+    out.decision = decision(now, out.reason, mission::CycleEnd::kGoal, &*cycle, start.position);
+    set_state(State::kExecTraj, "turning in place to the best view (ftu)", out);
     return;
   }
   const auto t_traj = common::WallClock::steady_now();
@@ -793,7 +965,11 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
   }
   goal_tag_ = cycle->goal_tag;
   set_state(State::kExecTraj,
-            cycle->goal_tag
+            ftu_planner_ ? "flying to the next best view (ftu): " +
+                               std::string(cycle->goal_frontier != planning::kNoFrontier
+                                               ? "frontier " + std::to_string(cycle->goal_frontier)
+                                               : "an unfinished object")
+            : cycle->goal_tag
                 ? "flying to the viewpoint of object " + std::to_string(*cycle->goal_tag)
                 : "flying to a viewpoint of frontier " + std::to_string(cycle->goal_frontier),
             out);

@@ -47,6 +47,9 @@
 #include "components/common/odometry.h"
 #include "components/common/result.h"
 #include "components/common/time.h"
+#include "components/detection/detection.h"
+#include "components/ftu/object_map.h"
+#include "components/ftu/planner.h"
 #include "components/mapping/depth_integrator.h"
 #include "components/mapping/pose_buffer.h"
 #include "components/mapping/voxel_map.h"
@@ -130,6 +133,10 @@ struct ExplorerConfig {
   bool color_camera_same_as_depth = true;
   Eigen::Vector3d color_camera_position_body_m = Eigen::Vector3d::Zero();
   double color_camera_pitch_down_deg = 0.0;
+  // The FTU-style baseline (planner ftu; docs/ftu.md): its gains, sampling, objects, stop and
+  // go, the detector's closed class set. Detections are fused like patches (patch_window_s,
+  // patch_max_motion_m, patch_max_rotation_deg).
+  ftu::FtuConfig ftu;
 };
 void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d);
 
@@ -230,6 +237,11 @@ class Explorer {
   // cache) with the integrated depth frame nearest that stamp. Ignored by falcon.
   common::Status on_patches(std::shared_ptr<const clip::PatchEmbeddings> patches,
                             common::Time stamp);
+  // The detections of a colour frame (ftu; ignored by the other planners): FTU's filters and
+  // the query's class, then fused into the object map with the integrated depth frame
+  // nearest their stamp (as patches are).
+  common::Status on_detections(std::shared_ptr<const detection::DetectionFrame> detections,
+                               common::Time stamp);
 
   ExplorerStep step(common::Time now);
 
@@ -247,6 +259,9 @@ class Explorer {
   // The semantic pipeline of a sage / semantics mission (nullptr otherwise).
   const semantics::SemanticPipeline* semantics() const { return semantics_.get(); }
   bool semantic() const { return semantics_ != nullptr; }
+  // An ftu mission: its perception is the detector (components/ftu).
+  bool ftu() const { return ftu_planner_ != nullptr; }
+  const ftu::ObjectMap* ftu_objects() const { return ftu_objects_.get(); }
   // sage / semantics mission waiting for its (first) query embedding.
   bool waiting_for_query() const {
     return semantics_ != nullptr && running() && !semantics_->has_query();
@@ -270,6 +285,16 @@ class Explorer {
   // then finish.
   void look_around(common::Time now, common::Time t0, const trajectory::BoundaryState& start,
                    double yaw, int frontiers, ExplorerStep& out);
+  // A trajectory that holds `start` and turns the yaw by `dyaw` (quintic profile).
+  trajectory::PolyTrajectory turn_in_place(common::Time t0, const trajectory::BoundaryState& start,
+                                           double yaw, double dyaw);
+  // The RGB-D frame of a colour stamp: the integrated depth frame nearest it within
+  // patch_window_s and the motion limits, with both poses; nullopt with (reason, detail).
+  std::optional<semantics::DepthFrame> frame_for_color(
+      common::Time stamp, std::pair<std::string, std::string>& why) const;
+  // One FTU iteration as a cycle result (ftu missions).
+  common::Result<planning::CycleResult> ftu_cycle(const Eigen::Vector3d& robot_m, double yaw);
+  std::optional<std::string> ftu_trigger(common::Time now) const;
 
   ExplorerConfig config_;
   const common::Clock* clock_;
@@ -309,6 +334,13 @@ class Explorer {
   std::map<uint64_t, InstanceReach> reach_;
   bool paper_ = false;                // planner sage-paper: only the paper's rules
   std::optional<uint64_t> goal_tag_;  // the running trajectory's object goal, if any
+  // ftu missions.
+  std::unique_ptr<ftu::FtuPlanner> ftu_planner_;
+  std::unique_ptr<ftu::ObjectMap> ftu_objects_;
+  std::unique_ptr<ftu::PoseHistory> ftu_history_;
+  std::optional<double> ftu_turn_;           // the chosen goal is a turn in place by this
+  std::optional<uint64_t> ftu_goal_object_;  // the running goal was chosen for this object
+  std::optional<common::Time> last_depth_;   // stamp of the last integrated depth frame
   void update_reach(const Eigen::Vector3d& position_m);
 };
 

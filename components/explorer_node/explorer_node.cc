@@ -26,6 +26,7 @@ using transport::view_string;
 
 const std::string kNode = "sage-explorer";
 const std::string kClipNode = "sage-clip-server";
+const std::string kDetectorNode = "sage-detector";
 const std::string kWorld = "world";
 // Lockstep: how long the CLIP server may be silent (no heartbeat) while a frame waits for its
 // Ack / patches before the frame goes on without them (a dead server; a slow one is waited
@@ -136,6 +137,7 @@ ExplorerNode::ExplorerNode(const ExplorerNodeOptions& o, const transport::Partic
       status_w_(p, t::kMissionStatus),
       markers_w_(p, t::kMarkers),
       patches_r_(p, t::kPatches),
+      detections_r_(p, t::kDetections),
       qemb_r_(p, t::kQueryEmbedding),
       color_info_r_(p, t::kColorInfo),
       ack_r_(p, t::kLockstepAck),
@@ -148,6 +150,7 @@ ExplorerNode::ExplorerNode(const ExplorerNodeOptions& o, const transport::Partic
       odom_rejects_(log_, "odometry"),
       cmd_rejects_(log_, "mission command"),
       patch_rejects_(log_, "patch embeddings"),
+      detection_rejects_(log_, "detections"),
       query_rejects_(log_, "query embedding"),
       clip_waits_(log_, "clip lockstep"),
       inputs_(common::Duration::from_seconds(static_cast<double>(kClipLockstepTimeout.count()))),
@@ -155,7 +158,8 @@ ExplorerNode::ExplorerNode(const ExplorerNodeOptions& o, const transport::Partic
       last_status_wall_(std::chrono::steady_clock::now() - std::chrono::hours(1)) {
   if (o.setpoint_rate_hz > 0.0) setpoint_w_.emplace(p, t::kSetpoint);
   for (auto* r : {&depth_r_.raw(), &info_r_.raw(), &odom_r_.raw(), &cmd_r_.raw(), &hb_r_.raw(),
-                  &patches_r_.raw(), &qemb_r_.raw(), &color_info_r_.raw(), &ack_r_.raw()}) {
+                  &patches_r_.raw(), &detections_r_.raw(), &qemb_r_.raw(), &color_info_r_.raw(),
+                  &ack_r_.raw()}) {
     ws_.attach(*r, 0);
   }
 }
@@ -337,11 +341,18 @@ void ExplorerNode::on_heartbeat(const sage_msgs_msg_dds__Heartbeat_& m) {
   if (o_.lockstep && node == kClipNode && m.lockstep && inputs_.on_clip_lockstep()) {
     log_->info("lockstep: {} takes part; sage / semantics ticks wait for its patches", kClipNode);
   }
+  if (node == kDetectorNode) inputs_.on_detector_heartbeat(wall_now());
+  if (o_.lockstep && node == kDetectorNode && m.lockstep && inputs_.on_detector_lockstep()) {
+    log_->info("lockstep: {} takes part; ftu ticks wait for its detections", kDetectorNode);
+  }
 }
 
 void ExplorerNode::on_clip_ack(const sage_msgs_msg_dds__Ack_& m) {
   if (o_.lockstep && view_string(m.node) == kClipNode) {
     inputs_.on_clip_ack(transport::from_msg(m.header.stamp), m.outputs);
+  }
+  if (o_.lockstep && view_string(m.node) == kDetectorNode) {
+    inputs_.on_detector_ack(transport::from_msg(m.header.stamp), m.outputs);
   }
 }
 
@@ -377,6 +388,18 @@ void ExplorerNode::on_patches(const sage_msgs_msg_dds__PatchEmbeddings_& m) {
   }
   inputs_.add_patches(stamp,
                       std::make_shared<const clip::PatchEmbeddings>(std::move(c.value->patches)));
+}
+
+void ExplorerNode::on_detections(const sage_msgs_msg_dds__Detections_& m) {
+  const Time stamp = transport::from_msg(m.header.stamp);
+  auto c = transport::from_msg(m);
+  if (!c.ok()) {
+    detection_rejects_.reject(c.rejection.reason, c.rejection.detail);
+    inputs_.add_detections(stamp, nullptr);
+    return;
+  }
+  inputs_.add_detections(stamp,
+                         std::make_shared<const detection::DetectionFrame>(std::move(*c.value)));
 }
 
 void ExplorerNode::begin_mission(const mission::MissionRequest& r, Time stamp) {
@@ -464,6 +487,13 @@ void ExplorerNode::fuse_patches(Time stamp, const PatchesPtr& pe) {
   }
 }
 
+void ExplorerNode::fuse_detections(Time stamp, const DetectionsPtr& d) {
+  if (!d) return;  // rejected at conversion (counted there)
+  if (auto s = ex_->on_detections(d, stamp); !s.ok()) {
+    detection_rejects_.reject("not fused", s.error().message);
+  }
+}
+
 // One tick: odometry, then its depth frame (poses up to the image stamp are in), then the
 // explorer step at the tick's stamp.
 void ExplorerNode::process_tick(TickInputs tick) {
@@ -490,6 +520,7 @@ void ExplorerNode::process_tick(TickInputs tick) {
     }
   }
   if (tick.patches) fuse_patches(t, *tick.patches);  // with the depth frame just in
+  if (tick.detections) fuse_detections(t, *tick.detections);
   const bool was_running = ex_->running();
   ExplorerStep st = ex_->step(*now_);
   if (st.trajectory) publish_trajectory(*st.trajectory);
@@ -544,6 +575,7 @@ void ExplorerNode::process_realtime() {
   const std::optional<Time> limit = in.newest ? in.newest : now_;
   if (!limit) return;
   for (const auto& [stamp, pe] : inputs_.take_patches_until(*limit)) fuse_patches(stamp, pe);
+  for (const auto& [stamp, d] : inputs_.take_detections_until(*limit)) fuse_detections(stamp, d);
 }
 
 void ExplorerNode::process_lockstep() {
@@ -553,14 +585,15 @@ void ExplorerNode::process_lockstep() {
   while (!start_failed_) {
     const auto frame = lockstep_.front();
     if (!frame) return;
-    const SemanticGate gate{ex_->semantic() && ex_->running(), ex_->waiting_for_query()};
+    const SemanticGate gate{(ex_->semantic() || ex_->ftu()) && ex_->running(),
+                            ex_->waiting_for_query(), ex_->ftu()};
     auto tick = inputs_.take_lockstep(*frame, gate, wall_now());
     if (!tick) return;
     if (tick->clip_timed_out) {
-      clip_waits_.reject("timeout", "no Ack / patches from " + kClipNode + " for frame " +
-                                        std::to_string(frame->frame) + " and no heartbeat for " +
-                                        std::to_string(kClipLockstepTimeout.count()) +
-                                        " s; going on without it");
+      clip_waits_.reject(
+          "timeout", "no Ack / outputs from " + (ex_->ftu() ? kDetectorNode : kClipNode) +
+                         " for frame " + std::to_string(frame->frame) + " and no heartbeat for " +
+                         std::to_string(kClipLockstepTimeout.count()) + " s; going on without it");
     }
     process_tick(std::move(*tick));
     const lockstep::Ack ack = lockstep_.ack_front(last_traj_id_, 0);
@@ -585,6 +618,7 @@ void ExplorerNode::spin_once(std::chrono::milliseconds wait) {
   color_info_r_.take([&](const auto& m, const dds_sample_info_t&) { on_color_camera_info(m); });
   qemb_r_.take([&](const auto& m, const dds_sample_info_t&) { on_query_embedding(m); });
   patches_r_.take([&](const auto& m, const dds_sample_info_t&) { on_patches(m); });
+  detections_r_.take([&](const auto& m, const dds_sample_info_t&) { on_detections(m); });
   cmd_r_.take([&](const auto& m, const dds_sample_info_t&) { on_command(m); });
   info_r_.take([&](const auto& m, const dds_sample_info_t&) { on_camera_info(m); });
   depth_r_.take([&](const auto& m, const dds_sample_info_t&) { on_depth(m); });
@@ -614,6 +648,7 @@ void ExplorerNode::log_summaries() {
   info_rejects_.log_summary();
   cmd_rejects_.log_summary();
   patch_rejects_.log_summary();
+  detection_rejects_.log_summary();
   query_rejects_.log_summary();
   clip_waits_.log_summary();
 }

@@ -57,10 +57,11 @@ class ExplorerNode {
 
   // ---- inputs (one method per topic) ----
   void on_heartbeat(const sage_msgs_msg_dds__Heartbeat_& m);
-  void on_clip_ack(const sage_msgs_msg_dds__Ack_& m);
+  void on_clip_ack(const sage_msgs_msg_dds__Ack_& m);  // the CLIP server's and the detector's
   void on_color_camera_info(const sensor_msgs_msg_dds__CameraInfo_& m);
   void on_query_embedding(const sage_msgs_msg_dds__QueryEmbedding_& m);
   void on_patches(const sage_msgs_msg_dds__PatchEmbeddings_& m);
+  void on_detections(const sage_msgs_msg_dds__Detections_& m);  // ftu
   void on_command(const sage_msgs_msg_dds__MissionCommand_& m);
   void on_camera_info(const sensor_msgs_msg_dds__CameraInfo_& m);
   void on_depth(const sensor_msgs_msg_dds__Image_& m);
@@ -85,6 +86,7 @@ class ExplorerNode {
   void process_realtime();
   void process_lockstep();
   void fuse_patches(common::Time stamp, const PatchesPtr& patches);
+  void fuse_detections(common::Time stamp, const DetectionsPtr& detections);
   void begin_mission(const mission::MissionRequest& r, common::Time stamp);
   void publish_status(common::Time stamp);
   void publish_trajectory(const trajectory::PolyTrajectory& tr);
@@ -116,6 +118,7 @@ class ExplorerNode {
   transport::Writer<sage_msgs_msg_dds__MissionStatus_> status_w_;
   transport::Writer<visualization_msgs_msg_dds__MarkerArray_> markers_w_;
   transport::Reader<sage_msgs_msg_dds__PatchEmbeddings_> patches_r_;
+  transport::Reader<sage_msgs_msg_dds__Detections_> detections_r_;
   transport::Reader<sage_msgs_msg_dds__QueryEmbedding_> qemb_r_;
   transport::Reader<sensor_msgs_msg_dds__CameraInfo_> color_info_r_;
   transport::Reader<sage_msgs_msg_dds__Ack_> ack_r_;
@@ -126,7 +129,7 @@ class ExplorerNode {
   transport::WaitSet ws_;
 
   common::RejectCounter depth_rejects_, info_rejects_, odom_rejects_, cmd_rejects_, patch_rejects_,
-      query_rejects_, clip_waits_;
+      detection_rejects_, query_rejects_, clip_waits_;
 
   InputSync inputs_;
   lockstep::LockstepClient lockstep_;

@@ -26,6 +26,8 @@ void declare_config(ObjectMapConfig& c, common::ConfigDeclarer& d) {
   d.field("background_block_m", c.background_block_m, "m").in_range(0.05, 10.0);
   d.field("pixel_stride", c.pixel_stride, "px").in_range(1, 64);
   d.field("min_object_samples", c.min_object_samples).in_range(1u, 100000u);
+  d.field("max_stalled_visits", c.max_stalled_visits).in_range(1, 1000);
+  d.field("min_visit_progress", c.min_visit_progress).in_range(0.0, 1.0);
 }
 
 common::Result<ObjectMap> ObjectMap::create(const ObjectMapConfig& config) {
@@ -193,8 +195,21 @@ common::Result<IntegrateReport> ObjectMap::integrate(const semantics::DepthFrame
 std::vector<const ObjectInstance*> ObjectMap::unfinished() const {
   std::vector<const ObjectInstance*> out;
   for (const auto& o : objects_)
-    if (!o.finished) out.push_back(&o);
+    if (!o.finished && !o.abandoned) out.push_back(&o);
   return out;
+}
+
+void ObjectMap::record_visit(uint64_t id) {
+  for (auto& o : objects_) {
+    if (o.id != id) continue;
+    if (o.observed_fraction - o.fraction_at_last_visit < config_.min_visit_progress) {
+      if (++o.stalled_visits >= config_.max_stalled_visits) o.abandoned = true;
+    } else {
+      o.stalled_visits = 0;
+    }
+    o.fraction_at_last_visit = o.observed_fraction;
+    return;
+  }
 }
 
 std::optional<double> ObjectMap::object_min_distance(const Eigen::Vector3i& voxel) const {

@@ -44,6 +44,13 @@ struct ObjectMapConfig {
   double background_block_m = 0.8;  // background d_min cells
   int pixel_stride = 2;             // px, depth samples per frame
   uint32_t min_object_samples = 4;  // a detection with fewer depth samples founds nothing
+  // Ours (FTU has no such rule and runs to a time cap): an object the vehicle has flown to
+  // max_stalled_visits times in a row without its observed fraction growing by
+  // min_visit_progress is given up on (it stops drawing samples; the stop rule counts it as
+  // finished): parts of an object no pose within d* sees (its back to a wall, its underside)
+  // would otherwise keep the mission going forever.
+  int max_stalled_visits = 3;
+  double min_visit_progress = 0.02;
 };
 void declare_config(ObjectMapConfig& c, common::ConfigDeclarer& d);
 
@@ -56,6 +63,9 @@ struct ObjectInstance {
   uint64_t detections = 0;
   double observed_fraction = 0.0;  // voxels with d_min <= object_distance_m
   bool finished = false;
+  bool abandoned = false;  // max_stalled_visits visits without progress
+  int stalled_visits = 0;
+  double fraction_at_last_visit = 0.0;
 };
 
 struct IntegrateReport {
@@ -76,7 +86,10 @@ class ObjectMap final : public ObservationDistances {
                                             const mapping::VoxelMap& map);
 
   const std::vector<ObjectInstance>& objects() const { return objects_; }
+  // Not finished and not abandoned: what the sampler draws and the stop rule waits for.
   std::vector<const ObjectInstance*> unfinished() const;
+  // The vehicle has arrived at a goal chosen for object `id` (no-op for an unknown id).
+  void record_visit(uint64_t id);
   size_t background_blocks() const { return background_.size(); }
 
   // ObservationDistances: the voxel or one of its 6 face neighbours (a surface voxel of the

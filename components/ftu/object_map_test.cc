@@ -172,3 +172,33 @@ TEST(FtuPoseHistory, NoReturnRaysAreMaskedInTheirCell) {
 
 }  // namespace
 }  // namespace sage::ftu
+
+namespace sage::ftu {
+namespace {
+
+TEST(FtuObjectMap, AnObjectVisitedWithoutProgressIsGivenUpOn) {
+  auto map = room();
+  auto om = ObjectMap::create(one_px()).value();
+  ASSERT_TRUE(om.integrate(wall_frame(0.0), detections({{28, 20, 8, 8}}), map).ok());
+  const uint64_t id = om.objects()[0].id;
+  om.record_visit(id);  // 0 -> 0: stalled 1
+  om.record_visit(id);  // stalled 2
+  EXPECT_EQ(om.unfinished().size(), 1u);
+  om.record_visit(id);  // stalled 3 = max: given up
+  EXPECT_TRUE(om.objects()[0].abandoned);
+  EXPECT_TRUE(om.unfinished().empty());
+  // Progress resets the count.
+  auto fresh = ObjectMap::create(one_px()).value();
+  ASSERT_TRUE(fresh.integrate(wall_frame(0.0), detections({{28, 20, 8, 8}}), map).ok());
+  const uint64_t f = fresh.objects()[0].id;
+  fresh.record_visit(f);
+  fresh.record_visit(f);
+  ASSERT_TRUE(fresh.integrate(wall_frame(2.45), detections({}), map).ok());  // seen close
+  fresh.record_visit(f);
+  EXPECT_FALSE(fresh.objects()[0].abandoned);
+  EXPECT_EQ(fresh.objects()[0].stalled_visits, 0);
+  fresh.record_visit(999);  // unknown id: nothing
+}
+
+}  // namespace
+}  // namespace sage::ftu

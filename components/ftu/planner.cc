@@ -8,6 +8,10 @@
 
 namespace sage::ftu {
 
+namespace {
+constexpr double kMinMove_m = 0.3;  // a sampled goal nearer than this to the robot is none
+}  // namespace
+
 void declare_config(FtuConfig& c, common::ConfigDeclarer& d) {
   d.name("FtuConfig");
   d.nested("gains", c.gains);
@@ -91,6 +95,8 @@ common::Result<FtuIteration> FtuPlanner::plan(
       for (double s = 0.0; s <= dist && !found; s += config_.partial_step_m) {
         const Eigen::Vector3d goal =
             dist > 0 ? Eigen::Vector3d(c.position_m + back * (s / dist)) : c.position_m;
+        // A goal at the robot is no move (candidate 0 is the turn in place).
+        if ((goal - robot_m).norm() < kMinMove_m) break;
         if (!free_with_clearance(goal)) continue;
         planning::AstarRequest rq;
         rq.start_m = robot_m;

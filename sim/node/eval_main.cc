@@ -20,6 +20,7 @@
 #include "components/common/args.h"
 #include "components/common/log.h"
 #include "components/common/tool_main.h"
+#include "components/ftu/planner.h"
 #include "components/mission/mission.h"
 #include "components/process/process_group.h"
 #include "sim/eval/goal_trace.h"
@@ -35,12 +36,14 @@ headings, through the real processes over DDS, and scores them as the paper does
   --scene S        scene spec (repeatable): builtin:<name> | gen:<seed> | procthor:<file>[,assets=<db>]
   --query Q        text query (repeatable), e.g. chair
   --targets A,B    explicit target categories for every query (default: from the query)
-  --planner P      sage | sage-paper | falcon | semantics | scripted (repeatable; default
+  --planner P      sage | sage-paper | falcon | semantics | ftu | scripted (repeatable; default
                    falcon). sage-paper = SAGE exactly as the paper describes it (docs/sage.md).
                    P@FILE.yaml: planner P with that explorer config, in a row of its own
                    labelled P@<file stem> (ablations; overrides --explorer-config).
                    sage / sage-paper / semantics = sage-explorer with sage-clip-server --backend oracle
-                   (SIMULATED perception, docs/clip.md) in lockstep; falcon = sage-explorer's
+                   (SIMULATED perception, docs/clip.md) in lockstep; ftu = sage-explorer's FTU-style
+                   baseline with sage-detector --backend oracle (SIMULATED, docs/ftu.md; a query
+                   outside its closed class set is not flown); falcon = sage-explorer's
                    FALCON planner; scripted = a seeded room tour that reads the scene (the
                    evaluator's test driver, not an explorer). falcon and scripted ignore the
                    query: they fly once per scene and trial, scored for every query.
@@ -73,7 +76,10 @@ unless --realtime.
 
 struct PlannerProcess {
   std::string binary, node;
-  bool semantic = false;  // needs the CLIP server (and the query)
+  bool semantic = false;  // steers by the query (so flies once per query)
+  // Its perception process (SIMULATED, in lockstep): "" none, "sage-clip-server" (the CLIP
+  // oracle) or "sage-detector" (the oracle detector, ftu).
+  std::string perception;
 };
 
 // A planner spec: NAME or NAME@FILE.yaml (an explorer config for this row only, e.g. an
@@ -98,10 +104,13 @@ PlannerSpec parse_planner_spec(const std::string& spec) {
 }
 
 std::optional<PlannerProcess> planner_process(const std::string& p) {
-  if (p == "scripted") return PlannerProcess{"sage-scripted-planner", "sage-scripted-planner"};
-  if (p == "falcon") return PlannerProcess{"sage-explorer", "sage-explorer", false};
+  if (p == "scripted") {
+    return PlannerProcess{"sage-scripted-planner", "sage-scripted-planner", false, ""};
+  }
+  if (p == "falcon") return PlannerProcess{"sage-explorer", "sage-explorer", false, ""};
+  if (p == "ftu") return PlannerProcess{"sage-explorer", "sage-explorer", true, "sage-detector"};
   if (sage::mission::is_semantic_planner(p)) {
-    return PlannerProcess{"sage-explorer", "sage-explorer", true};
+    return PlannerProcess{"sage-explorer", "sage-explorer", true, "sage-clip-server"};
   }
   return std::nullopt;
 }
@@ -187,7 +196,7 @@ int run(Options& o) {
     specs[ps.label] = ps;
     if (!planner_process(ps.name)) {
       throw std::invalid_argument("unknown planner '" + p +
-                                  "' (sage, sage-paper, falcon, semantics, scripted)");
+                                  "' (sage, sage-paper, falcon, semantics, ftu, scripted)");
     }
   }
   // Everything is checked before anything flies: a scene that does not load, a query a
@@ -244,6 +253,17 @@ int run(Options& o) {
     int trial = 0;
     std::string name;
   };
+  // ftu is closed-set: a query outside its detector's classes is not flown (the paper marks
+  // such a row "-"); said once here.
+  const sage::ftu::FtuConfig ftu_defaults;
+  for (const auto& [label, ps] : specs) {
+    if (ps.name != "ftu") continue;
+    for (const auto& q : queries) {
+      if (auto st = sage::ftu::check_query(ftu_defaults, q); !st.ok()) {
+        log->warn("{}: not flown for '{}' ({})", label, q, st.error().message);
+      }
+    }
+  }
   // Trial-major order: an interrupted run has every combination at its first trials.
   std::vector<Job> jobs;
   const auto scene_names = sage::sim::eval::scene_file_names(scenes);
@@ -253,6 +273,10 @@ int run(Options& o) {
         const bool agnostic = !planner_process(specs.at(planner).name)->semantic;
         for (size_t qi = 0; qi < queries.size(); ++qi) {
           if (agnostic && qi > 0) continue;
+          if (specs.at(planner).name == "ftu" &&
+              !sage::ftu::check_query(ftu_defaults, queries[qi]).ok()) {
+            continue;  // unsupported by the closed set: the paper's "-" row
+          }
           Job j{scene, planner, queries[qi], {}, trial, ""};
           if (agnostic) j.score_queries.assign(queries.begin() + 1, queries.end());
           j.name = sage::sim::eval::file_name_safe(scene_names.at(scene) + "_" +
@@ -326,7 +350,7 @@ int run(Options& o) {
       sim_args.push_back(targets);
     }
     process::Process* clip_proc = nullptr;
-    if (pp.semantic) {
+    if (pp.perception == "sage-clip-server") {
       sim_args.push_back("--objects-out");
       sim_args.push_back((pictures / (j.name + "_objects.md")).string());
       // SIMULATED perception: the oracle encoder (docs/clip.md), in lockstep.
@@ -337,6 +361,15 @@ int run(Options& o) {
         clip_args.push_back("--lockstep");
       }
       clip_proc = &group.start(bin + "/sage-clip-server", clip_args);
+    } else if (pp.perception == "sage-detector") {
+      // SIMULATED perception: the oracle detector (docs/ftu.md), in lockstep.
+      std::vector<std::string> det_args{"--backend", "oracle"};
+      if (!realtime) {
+        sim_args.push_back("--require");
+        sim_args.push_back("sage-detector");
+        det_args.push_back("--lockstep");
+      }
+      clip_proc = &group.start(bin + "/sage-detector", det_args);
     }
     auto pargs =
         planner_args(spec.name, j.scene, scene_boxes.at(j.scene), j.query, j.name, s, !realtime);
@@ -364,7 +397,9 @@ int run(Options& o) {
       lf << "== sage-sim\n"
          << simp.stderr_text() << "\n== " << pp.binary << "\n"
          << plan.stderr_text() << "\n";
-      if (clip_proc != nullptr) lf << "== sage-clip-server\n" << clip_proc->stderr_text() << "\n";
+      if (clip_proc != nullptr) {
+        lf << "== " << pp.perception << "\n" << clip_proc->stderr_text() << "\n";
+      }
     }
     if (!r || r->exit_code != 0) {
       job_errors[ji] = j.name + ": sage-sim failed (exit " + std::to_string(r ? r->exit_code : -1) +

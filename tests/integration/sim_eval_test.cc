@@ -163,6 +163,28 @@ TEST(SimEval, SageMissionIsDeterministicAndReportsItsObjects) {
   std::filesystem::remove_all(dir);
 }
 
+// The FTU-style baseline through every process (sage-sim, sage-detector with the oracle,
+// sage-explorer --planner ftu) in lockstep: it finishes the house on its own (no frontier
+// left, every chair finished), covers it, and repeats to the last digit.
+TEST(SimEval, FtuMissionOnABuiltinHouseFinishesAndIsDeterministic) {
+  check_twice("builtin:apartment", "ftu");
+}
+
+// ftu is closed-set: a query outside its detector's classes is not flown, and says why.
+TEST(SimEval, FtuRefusesAQueryOutsideItsClosedSet) {
+  ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
+  std::filesystem::create_directories(dir);
+  auto& p = g.start("sage-eval", {"--scene", "builtin:apartment", "--query", "plant", "--planner",
+                                  "ftu", "--out", (dir / "p.json").string()});
+  auto r = p.wait(std::chrono::seconds(60));
+  ASSERT_TRUE(r.has_value());
+  EXPECT_NE(p.stderr_text().find("ftu is closed-set: 'plant' is not one of"), std::string::npos)
+      << p.stderr_text();
+  EXPECT_NE(p.stderr_text().find("0 missions"), std::string::npos) << p.stderr_text();
+  std::filesystem::remove_all(dir);
+}
+
 TEST(SimEval, UnknownPlannerAndSceneAreClearErrors) {
   ProcessGroup g(DdsTestEnv::make_private(test_name()));
   auto& p = g.start("sage-eval", {"--planner", "astar", "--out", "/tmp/never.json"});
