@@ -37,7 +37,7 @@ static_assert(sage_msgs_msg_dds__MissionStatus_Constants_FINISHED == 5 &&
               sage_msgs_msg_dds__MissionStatus_Constants_FAILED == 7);
 
 constexpr const char* kHelp =
-    R"(usage: sage-mission start [--query TEXT] [--planner sage|sage-paper|falcon|semantics]
+    R"(usage: sage-mission start [--query TEXT] [--planner sage|sage-paper|falcon|semantics|ftu]
                           [--box xmin,ymin,zmin,xmax,ymax,zmax] [--id NAME] [--wait]
        sage-mission stop [--id NAME]
        sage-mission query TEXT
@@ -45,7 +45,7 @@ constexpr const char* kHelp =
        sage-mission objects [--json] [--min-similarity F]
 start   send START to the explorer: the query (needed by every planner but falcon), the
         planner (default sage; sage-paper = the paper's method without the rules
-        docs/sage.md adds) and the task
+        docs/sage.md adds; ftu = the FTU-style baseline, docs/ftu.md) and the task
         box in metres, world ENU (default: the explorer's configured box). --id names
         the mission (default mission-<unix time>). --wait then follows the status until
         the mission ends (exit 0 when FINISHED, 1 when STOPPED or FAILED).

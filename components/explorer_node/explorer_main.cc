@@ -14,7 +14,9 @@ Explores the task box: integrates depth into the voxel map, plans FALCON coverag
 markers and the OctoMap. With the planners sage / semantics it also sends the query to
 sage-clip-server (rt/sage/clip/query), fuses its patch embeddings (rt/sage/clip/patches)
 into the semantic memory, steers by CLIP similarity (docs/sage.md) and publishes the object
-instances (rt/sage/semantics/objects). Missions start by a MissionCommand START
+instances (rt/sage/semantics/objects). With the planner ftu (the FTU-style baseline,
+docs/ftu.md) it fuses sage-detector's closed-set detections (rt/sage/detections) into its
+object map and flies FTU's next-best views, stop and go. Missions start by a MissionCommand START
 (./sage mission start) or with --start at the first odometry; SET_QUERY changes the query.
   --config FILE      explorer YAML (ExplorerConfig; unknown keys are errors); default: built-in
                      simulator values (EPEE camera, v 2 m/s, a 3 m/s^2)
@@ -22,9 +24,11 @@ instances (rt/sage/semantics/objects). Missions start by a MissionCommand START
   --print-config     print the configuration with units and exit
   --start            start a mission at the first odometry, with:
     --box X0,Y0,Z0,X1,Y1,Z1   task box, m, world ENU (required with --start)
-    --planner P      sage | sage-paper | falcon | semantics (default falcon); all but falcon
-                     need a running sage-clip-server (in lockstep: with --lockstep too)
-    --query Q        text query (required by all but falcon; falcon ignores it)
+    --planner P      sage | sage-paper | falcon | semantics | ftu (default falcon); sage,
+                     sage-paper and semantics need a running sage-clip-server, ftu a running
+                     sage-detector (in lockstep: with --lockstep too)
+    --query Q        text query (required by all but falcon; falcon ignores it; for ftu one
+                     of its detector's classes)
     --id NAME        mission id (default "mission")
   --lockstep         take part in the simulator's lockstep protocol
   --exit-when-done   exit when the mission has ended (in lockstep: once the sim has gone)
