@@ -21,10 +21,23 @@ std::vector<uint32_t> encode_mask(const std::vector<uint8_t>& mask) {
   return rle;
 }
 
-common::Result<std::vector<uint8_t>> decode_mask(const std::vector<uint32_t>& rle,
-                                                 uint64_t pixels) {
+uint64_t mask_pixels(const std::vector<uint32_t>& rle) {
   uint64_t sum = 0;
   for (uint32_t r : rle) sum += r;
+  return sum;
+}
+
+const std::vector<std::string>& coco_indoor_classes() {
+  static const std::vector<std::string> kClasses = {
+      "chair", "sofa",         "bed",       "toilet", "dining table",
+      "tv",    "laptop",       "microwave", "oven",   "toaster",
+      "sink",  "refrigerator", "book",      "vase",   "potted plant"};
+  return kClasses;
+}
+
+common::Result<std::vector<uint8_t>> decode_mask(const std::vector<uint32_t>& rle,
+                                                 uint64_t pixels) {
+  const uint64_t sum = mask_pixels(rle);
   if (sum != pixels) {
     return common::Error{"mask runs sum to " + std::to_string(sum) + " pixels, box has " +
                          std::to_string(pixels)};
@@ -58,8 +71,7 @@ common::Status validate(const DetectionFrame& f) {
                            " is empty or outside the " + std::to_string(f.image_width) + "x" +
                            std::to_string(f.image_height) + " image"};
     }
-    uint64_t sum = 0;
-    for (uint32_t r : d.mask_rle) sum += r;
+    const uint64_t sum = mask_pixels(d.mask_rle);
     if (sum != b.area()) {
       return common::Error{at + "mask runs sum to " + std::to_string(sum) + ", box area is " +
                            std::to_string(b.area())};

@@ -50,8 +50,14 @@ struct DetectionFrame {
 std::vector<uint32_t> encode_mask(const std::vector<uint8_t>& mask);
 // Errors: runs that do not sum to `pixels`.
 common::Result<std::vector<uint8_t>> decode_mask(const std::vector<uint32_t>& rle, uint64_t pixels);
-// Inside pixels of a mask (the odd runs).
+// Inside pixels of a mask (the odd runs); all pixels the runs cover.
 uint64_t mask_area(const std::vector<uint32_t>& rle);
+uint64_t mask_pixels(const std::vector<uint32_t>& rle);
+
+// The closed class set of the project's detector (the simulation oracle's and ftu's
+// default, one list): COCO's indoor classes that the category table knows (COCO's "clock"
+// is not in it), with COCO's "couch" named "sofa" as users query it.
+const std::vector<std::string>& coco_indoor_classes();
 
 // Errors for a frame no consumer can use: zero image size, a box outside the image or
 // empty, a confidence outside [0, 1] or NaN, an empty label, runs that do not sum to the

@@ -161,13 +161,9 @@ void DetectorNode::on_odometry(const nav_msgs_msg_dds__Odometry_& m) {
 
 void DetectorNode::on_instance(const sensor_msgs_msg_dds__Image_& m) {
   sync_.on_instance(transport::from_msg(m.header.stamp), [&]() -> std::optional<common::Image> {
-    auto c = transport::from_msg(m);
+    auto c = transport::instance_image_from_msg(m);
     if (!c.ok()) {
       instance_rejects_.reject(c.rejection.reason, c.rejection.detail);
-      return std::nullopt;
-    }
-    if (c.value->encoding != common::Encoding::kInstance32SC1) {
-      instance_rejects_.reject("encoding", "instance image must be 32SC1");
       return std::nullopt;
     }
     return std::move(*c.value);
@@ -177,15 +173,9 @@ void DetectorNode::on_instance(const sensor_msgs_msg_dds__Image_& m) {
 void DetectorNode::on_color(const sensor_msgs_msg_dds__Image_& m) {
   const Time stamp = transport::from_msg(m.header.stamp);
   auto f = sync_.on_colour(stamp, [&]() -> std::optional<clip::CameraFrame> {
-    auto c = transport::from_msg(m);
+    auto c = transport::color_image_from_msg(m);
     if (!c.ok()) {
       color_rejects_.reject(c.rejection.reason, c.rejection.detail);
-      return std::nullopt;
-    }
-    if (c.value->encoding != common::Encoding::kRgb8 &&
-        c.value->encoding != common::Encoding::kBgr8) {
-      color_rejects_.reject("encoding", "colour image must be rgb8 or bgr8, got " +
-                                            std::string(common::to_string(c.value->encoding)));
       return std::nullopt;
     }
     return clip::CameraFrame{stamp,

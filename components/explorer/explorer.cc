@@ -434,19 +434,13 @@ Status Explorer::on_depth(const common::Image& depth, Time stamp) {
   }
   if (ftu_planner_) {
     // FTU's pose history: the rays of this frame's no-return pixels, in its camera's cell.
-    if (!ftu_history_) {
-      const double vfov = 2.0 * std::atan(0.5 * K_->height / K_->fy);
-      ftu_history_ =
-          std::make_unique<ftu::PoseHistory>(config_.ftu.pose_history_cell_m, config_.ftu.gains,
-                                             vfov, config_.ftu.objects.pixel_stride);
-    }
     if (auto T = poses_.lookup(stamp); T.ok()) {
       semantics::DepthFrame f;
       f.depth = depth;
       f.depth_K = *K_;
       f.color_K = *K_;
       f.T_world_depth = *T * integrator_->T_body_camera();
-      ftu_history_->observe(f);
+      ftu_history().observe(f);
     }
   }
   return {};
@@ -614,6 +608,15 @@ trajectory::PolyTrajectory Explorer::turn_in_place(Time t0, const trajectory::Bo
   return tr;
 }
 
+ftu::PoseHistory& Explorer::ftu_history() {
+  if (!ftu_history_) {  // needs the camera: built at the first depth frame or plan
+    const double vfov = 2.0 * std::atan(0.5 * K_->height / K_->fy);
+    ftu_history_ = std::make_unique<ftu::PoseHistory>(
+        config_.ftu.pose_history_cell_m, config_.ftu.gains, vfov, config_.ftu.objects.pixel_stride);
+  }
+  return *ftu_history_;
+}
+
 common::Result<planning::CycleResult> Explorer::ftu_cycle(const Eigen::Vector3d& robot_m,
                                                           double yaw) {
   ftu_turn_.reset();
@@ -622,12 +625,8 @@ common::Result<planning::CycleResult> Explorer::ftu_cycle(const Eigen::Vector3d&
   const auto t = common::WallClock::steady_now();
   const double hfov = 2.0 * std::atan(0.5 * K_->width / K_->fx);
   const double vfov = 2.0 * std::atan(0.5 * K_->height / K_->fy);
-  if (!ftu_history_) {
-    ftu_history_ = std::make_unique<ftu::PoseHistory>(
-        config_.ftu.pose_history_cell_m, config_.ftu.gains, vfov, config_.ftu.objects.pixel_stride);
-  }
   auto it = ftu_planner_->plan(*map_, manager_->frontiers().frontiers(), *ftu_objects_,
-                               *ftu_history_, robot_m, yaw, hfov, vfov);
+                               ftu_history(), robot_m, yaw, hfov, vfov);
   if (!it.ok()) return it.error();
   planning::CycleResult c;
   c.timings.push_back({"ftu", ms_since(t)});

@@ -292,6 +292,8 @@ class Explorer {
   // patch_window_s and the motion limits, with both poses; nullopt with (reason, detail).
   std::optional<semantics::DepthFrame> frame_for_color(
       common::Time stamp, std::pair<std::string, std::string>& why) const;
+  // FTU's pose history, built from the depth camera on first use (ftu missions, K_ known).
+  ftu::PoseHistory& ftu_history();
   // One FTU iteration as a cycle result (ftu missions).
   common::Result<planning::CycleResult> ftu_cycle(const Eigen::Vector3d& robot_m, double yaw);
   std::optional<std::string> ftu_trigger(common::Time now) const;

@@ -55,10 +55,7 @@ struct FtuConfig {
   // ... or, when the vehicle cannot settle that well, this long after the trajectory ended.
   double settle_timeout_s = 2.0;
   // The detector's closed class set: a query outside it is refused ("ftu is closed-set").
-  std::vector<std::string> classes = {"chair",        "sofa",    "bed",         "toilet",
-                                      "dining table", "tv",      "laptop",      "microwave",
-                                      "oven",         "toaster", "sink",        "refrigerator",
-                                      "book",         "vase",    "potted plant"};
+  std::vector<std::string> classes = detection::coco_indoor_classes();
   double min_confidence = 0.75;  // FTU's detection filters
   double min_mask_fraction = 0.02;
   uint64_t seed = 0;  // candidate sampling

@@ -289,6 +289,25 @@ mission::ObjectCandidate candidate_of(const sage_msgs_msg_dds__ObjectCandidate_&
 }
 }  // namespace
 
+Checked<common::Image> color_image_from_msg(const sensor_msgs_msg_dds__Image_& m) {
+  auto c = from_msg(m);
+  if (c.ok() && c.value->encoding != common::Encoding::kRgb8 &&
+      c.value->encoding != common::Encoding::kBgr8) {
+    return Checked<common::Image>::reject("encoding",
+                                          "colour image must be rgb8 or bgr8, got " +
+                                              std::string(common::to_string(c.value->encoding)));
+  }
+  return c;
+}
+
+Checked<common::Image> instance_image_from_msg(const sensor_msgs_msg_dds__Image_& m) {
+  auto c = from_msg(m);
+  if (c.ok() && c.value->encoding != common::Encoding::kInstance32SC1) {
+    return Checked<common::Image>::reject("encoding", "instance image must be 32SC1");
+  }
+  return c;
+}
+
 Checked<detection::DetectionFrame> from_msg(const sage_msgs_msg_dds__Detections_& m) {
   using R = Checked<detection::DetectionFrame>;
   detection::DetectionFrame f;

@@ -51,6 +51,10 @@ common::Time from_msg(const builtin_interfaces_msg_dds__Time_& t);
 Checked<common::Image> from_msg(const sensor_msgs_msg_dds__Image_& m);
 // A message that BORROWS img's buffers (no copy); valid while img lives and is unchanged.
 sensor_msgs_msg_dds__Image_ borrow_msg(const common::Image& img);
+// from_msg(), plus the encoding a consumer needs (reason "encoding"): a colour frame rgb8 /
+// bgr8, the simulator's instance image 32SC1.
+Checked<common::Image> color_image_from_msg(const sensor_msgs_msg_dds__Image_& m);
+Checked<common::Image> instance_image_from_msg(const sensor_msgs_msg_dds__Image_& m);
 
 // An undistorted pinhole CameraInfo (k, p, identity r; distortion model `model` with no
 // coefficients) that BORROWS `frame_id` and `model`, which must outlive it. Stamp unset (0)

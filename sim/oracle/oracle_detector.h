@@ -39,12 +39,8 @@
 namespace sage::sim::oracle {
 
 struct OracleDetectorConfig {
-  // COCO's indoor classes that the category table knows (COCO's "clock" is not in it),
-  // with COCO's "couch" named "sofa" as users query it.
-  std::vector<std::string> classes = {"chair",        "sofa",    "bed",         "toilet",
-                                      "dining table", "tv",      "laptop",      "microwave",
-                                      "oven",         "toaster", "sink",        "refrigerator",
-                                      "book",         "vase",    "potted plant"};
+  // The closed set (detection::coco_indoor_classes()).
+  std::vector<std::string> classes = detection::coco_indoor_classes();
   double max_confidence = 0.98;      // a large, near, whole object
   double full_area_fraction = 0.05;  // mask / image at which the size factor reaches 1
   double small_factor = 0.6;         // the size factor of a vanishing mask
