@@ -124,10 +124,11 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
   d.check(c.fast_plan_ms <= c.slow_plan_ms, "fast_plan_ms must be <= slow_plan_ms");
   d.check(c.map.esdf_max_distance_m >= c.trajectory.optimizer.clearance_m &&
               c.map.esdf_max_distance_m >= c.exploration.decomposition.free_clearance_m &&
-              c.map.esdf_max_distance_m >= c.exploration.goal_clearance_m,
+              c.map.esdf_max_distance_m >= c.exploration.goal_clearance_m &&
+              c.map.esdf_max_distance_m >= c.ftu.path_clearance_m,
           "map.esdf_max_distance_m must cover every clearance the planner asks for "
           "(trajectory.optimizer.clearance_m, exploration.decomposition.free_clearance_m, "
-          "exploration.goal_clearance_m)");
+          "exploration.goal_clearance_m, ftu.path_clearance_m)");
 }
 
 Result<Explorer> Explorer::create(const ExplorerConfig& config, const common::Clock& clock) {
@@ -625,7 +626,12 @@ common::Result<planning::CycleResult> Explorer::ftu_cycle(const Eigen::Vector3d&
   const auto t = common::WallClock::steady_now();
   const double hfov = 2.0 * std::atan(0.5 * K_->width / K_->fx);
   const double vfov = 2.0 * std::atan(0.5 * K_->height / K_->fy);
-  auto it = ftu_planner_->plan(*map_, manager_->frontiers().frontiers(), *ftu_objects_,
+  // Frontiers the manager blacklisted (no viewpoint flyable twice in a row) are not sampled.
+  std::vector<const planning::Frontier*> frontiers;
+  for (const planning::Frontier* f : manager_->frontiers().frontiers()) {
+    if (!manager_->is_blacklisted(*f)) frontiers.push_back(f);
+  }
+  auto it = ftu_planner_->plan(*map_, frontiers, *ftu_objects_,
                                ftu_history(), robot_m, yaw, hfov, vfov);
   if (!it.ok()) return it.error();
   planning::CycleResult c;
@@ -942,6 +948,7 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
       semantics_->drop_object(*cycle->goal_tag);
     }
     last_failed_tag_ = cycle->goal_tag;
+    if (ftu_planner_) ftu_planner_->reject_goal(cycle->goal_m);  // FTU: draw another goal
     out.decision =
         decision(now, out.reason, mission::CycleEnd::kTrajectoryFailed, &*cycle, start.position);
     fail("trajectory: " + (plan.ok() ? plan->reason : plan.error().message));

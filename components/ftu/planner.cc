@@ -19,6 +19,11 @@ void declare_config(FtuConfig& c, common::ConfigDeclarer& d) {
   d.nested("objects", c.objects);
   d.nested("astar", c.astar);
   d.field("path_clearance_m", c.path_clearance_m, "m").in_range(0.0, 2.0);
+  d.field("min_path_clearance_m", c.min_path_clearance_m, "m").in_range(0.0, 2.0);
+  d.check(c.min_path_clearance_m <= c.path_clearance_m,
+          "min_path_clearance_m must be <= path_clearance_m");
+  d.field("rejected_goal_radius_m", c.rejected_goal_radius_m, "m").in_range(0.0, 10.0);
+  d.field("rejected_goal_iterations", c.rejected_goal_iterations).in_range(0, 100000);
   d.field("partial_step_m", c.partial_step_m, "m").in_range(0.05, 2.0);
   d.field("pose_history_cell_m", c.pose_history_cell_m, "m").in_range(0.05, 10.0);
   d.field("goal_tolerance_xy_m", c.goal_tolerance_xy_m, "m").in_range(0.01, 5.0);
@@ -46,11 +51,25 @@ common::Result<FtuPlanner> FtuPlanner::create(const FtuConfig& config, const com
   return FtuPlanner(config, std::move(*a));
 }
 
+void FtuPlanner::reject_goal(const Eigen::Vector3d& goal_m) {
+  if (config_.rejected_goal_iterations <= 0) return;
+  // iteration_ counts the plans made so far; the next plan() is iteration_ + 1.
+  rejected_.push_back({goal_m, iteration_ + 1 + config_.rejected_goal_iterations});
+}
+
+bool FtuPlanner::is_rejected(const Eigen::Vector3d& goal_m) const {
+  return std::any_of(rejected_.begin(), rejected_.end(), [&](const Rejected& r) {
+    return (r.goal_m - goal_m).norm() <= config_.rejected_goal_radius_m;
+  });
+}
+
 common::Result<FtuIteration> FtuPlanner::plan(
     const mapping::VoxelMap& map, const std::vector<const planning::Frontier*>& frontiers,
     const ObjectMap& objects, const PoseHistory& history, const Eigen::Vector3d& robot_m,
     double robot_yaw_rad, double hfov_rad, double vfov_rad) {
   FtuIteration out;
+  ++iteration_;
+  std::erase_if(rejected_, [&](const Rejected& r) { return iteration_ >= r.until_iteration; });
   std::vector<Candidate> fpool, opool;
   for (const planning::Frontier* f : frontiers) {
     if (f->tiny || f->dormant || f->viewpoints.empty()) continue;
@@ -78,7 +97,26 @@ common::Result<FtuIteration> FtuPlanner::plan(
   auto free_with_clearance = [&](const Eigen::Vector3d& p) {
     if (map.state_at(p) != mapping::VoxelState::kFree) return false;
     const auto d = map.distance(p);
-    return d && *d >= config_.path_clearance_m;
+    return d && *d >= config_.min_path_clearance_m;
+  };
+  auto search = [&](const Eigen::Vector3d& goal) -> common::Result<planning::AstarResult> {
+    planning::AstarRequest rq;
+    rq.start_m = robot_m;
+    rq.goal_m = goal;
+    rq.mode = planning::Traversable::kFree;
+    common::Result<planning::AstarResult> r = common::Error{"unset"};
+    for (double clearance : {config_.path_clearance_m, config_.min_path_clearance_m}) {
+      rq.min_clearance_m.reset();
+      if (clearance > 0) rq.min_clearance_m = clearance;
+      r = astar_.search(map, rq);
+      if (!r.ok()) return r.error();
+      if (r->found()) {
+        r->path = planning::shorten_path(map, r->path, rq);
+        return r;
+      }
+      if (config_.min_path_clearance_m == config_.path_clearance_m) break;
+    }
+    return r;
   };
   for (const Candidate& c : candidates) {
     FtuChoice ch;
@@ -98,15 +136,11 @@ common::Result<FtuIteration> FtuPlanner::plan(
         // A goal at the robot is no move (candidate 0 is the turn in place).
         if ((goal - robot_m).norm() < kMinMove_m) break;
         if (!free_with_clearance(goal)) continue;
-        planning::AstarRequest rq;
-        rq.start_m = robot_m;
-        rq.goal_m = goal;
-        rq.mode = planning::Traversable::kFree;
-        if (config_.path_clearance_m > 0) rq.min_clearance_m = config_.path_clearance_m;
-        auto r = astar_.search(map, rq);
+        if (is_rejected(goal)) break;  // not flyable a moment ago (reject_goal)
+        auto r = search(goal);
         if (!r.ok()) return r.error();
         if (!r->found()) break;  // the line back is free space: a nearer point will not do better
-        ch.path = planning::shorten_path(map, r->path, rq);
+        ch.path = std::move(r->path);
         ch.goal_m = goal;
         ch.partial = s > 0.0;
         found = true;

@@ -44,7 +44,17 @@ struct FtuConfig {
     c.max_expansions = 60000;
     return c;
   }();
-  double path_clearance_m = 0.3;  // ESDF along the path (the vehicle's radius and a margin)
+  // ESDF along the path: A* first asks for path_clearance_m, then (a doorway, a corridor)
+  // for min_path_clearance_m, which goals need too. 0.45 m keeps the smoothed trajectory
+  // off walls (its check's safety radius is 0.3 m and the spline cuts corners); 0.3 m
+  // alone made paths whose trajectories the check refused, 0.45 m alone closed doorways.
+  double path_clearance_m = 0.45;
+  double min_path_clearance_m = 0.3;
+  // A goal the explorer could not fly to (reject_goal: its trajectory was refused) is not
+  // chosen again within this radius for this many iterations (ours: FTU resamples, but a
+  // map that does not change while the vehicle stands gives the same argmax again).
+  double rejected_goal_radius_m = 0.5;
+  int rejected_goal_iterations = 10;
   double partial_step_m = 0.2;    // partial paths: back off towards the robot in these steps
   double pose_history_cell_m = 0.5;
   // Stop and go: the next plan starts when the vehicle is at the goal within these (FTU:
@@ -94,6 +104,10 @@ class FtuPlanner {
                                     const ObjectMap& objects, const PoseHistory& history,
                                     const Eigen::Vector3d& robot_m, double robot_yaw_rad,
                                     double horizontal_fov_rad, double vertical_fov_rad);
+  // The explorer could not fly to `goal_m` (trajectory refused): skip goals within
+  // rejected_goal_radius_m of it for the next rejected_goal_iterations iterations.
+  void reject_goal(const Eigen::Vector3d& goal_m);
+  size_t rejected_goals() const { return rejected_.size(); }
   const FtuConfig& config() const { return config_; }
 
  private:
@@ -102,6 +116,13 @@ class FtuPlanner {
   FtuConfig config_;
   planning::VoxelAstar astar_;
   UnitRandom rng_;
+  struct Rejected {
+    Eigen::Vector3d goal_m;
+    int64_t until_iteration;  // skipped while iteration_ < this
+  };
+  std::vector<Rejected> rejected_;
+  int64_t iteration_ = 0;
+  bool is_rejected(const Eigen::Vector3d& goal_m) const;
 };
 
 }  // namespace sage::ftu

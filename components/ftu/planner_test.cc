@@ -85,6 +85,65 @@ TEST(FtuPlanner, PartialPathsEndNearAnUnreachableGoal) {
   EXPECT_GT(it->choice->goal_m.x(), 7.5);
 }
 
+TEST(FtuPlanner, ARejectedGoalIsNotChosenAgainUntilItsIterationsPass) {
+  World w;
+  FtuConfig c;
+  c.rejected_goal_iterations = 2;
+  auto p = FtuPlanner::create(c, w.clock).value();
+  const auto near = frontier_at(1, {9, 3, 1.5});
+  const auto other = frontier_at(2, {9, 1, 1.5});
+  std::vector<const planning::Frontier*> fs{&near, &other};
+  auto it = p.plan(w.map, fs, w.objects, w.history, {2, 3, 1.5}, 0.0, kHfov, kVfov);
+  ASSERT_TRUE(it.ok() && it->choice) << it->message;
+  const uint64_t first = it->choice->candidate.id;
+  const int reachable = it->reachable;  // both frontiers and the current pose
+  p.reject_goal(it->choice->goal_m);
+  EXPECT_EQ(p.rejected_goals(), 1u);
+  for (int i = 0; i < 2; ++i) {  // the next two iterations draw the other frontier
+    it = p.plan(w.map, fs, w.objects, w.history, {2, 3, 1.5}, 0.0, kHfov, kVfov);
+    ASSERT_TRUE(it.ok() && it->choice) << it->message;
+    EXPECT_NE(it->choice->candidate.id, first) << i;
+    EXPECT_EQ(it->reachable, reachable - 1) << i;
+  }
+  it = p.plan(w.map, fs, w.objects, w.history, {2, 3, 1.5}, 0.0, kHfov, kVfov);
+  ASSERT_TRUE(it.ok() && it->choice);
+  EXPECT_EQ(p.rejected_goals(), 0u);  // expired
+  EXPECT_EQ(it->reachable, reachable);
+}
+
+TEST(FtuPlanner, PathsKeepTheirPreferredClearanceAndFallBackInADoorway) {
+  World w;
+  // A wall at x = 6 with a 0.8 m doorway (y 2.6 .. 3.4): the door's centre has 0.4 m
+  // clearance, less than path_clearance_m (0.45), more than min_path_clearance_m (0.3).
+  fill(w.map, {6, 0, 0}, {6.2, 2.6, 3}, VoxelState::kOccupied);
+  fill(w.map, {6, 3.4, 0}, {6.2, 6, 3}, VoxelState::kOccupied);
+  w.map.update_esdf();
+  auto p = FtuPlanner::create(FtuConfig{}, w.clock).value();
+  const auto f = frontier_at(1, {9, 3, 1.5});
+  std::vector<const planning::Frontier*> fs{&f};
+  auto it = p.plan(w.map, fs, w.objects, w.history, {2, 3, 1.5}, 0.0, kHfov, kVfov);
+  ASSERT_TRUE(it.ok() && it->choice) << it->message;
+  EXPECT_FALSE(it->choice->partial);  // through the door at the fallback clearance
+  FtuConfig strict;
+  strict.min_path_clearance_m = strict.path_clearance_m;  // no fallback: the door is closed
+  auto q = FtuPlanner::create(strict, w.clock).value();
+  it = q.plan(w.map, fs, w.objects, w.history, {2, 3, 1.5}, 0.0, kHfov, kVfov);
+  ASSERT_TRUE(it.ok());
+  EXPECT_TRUE(!it->choice || it->choice->goal_m.x() < 6.0);
+  // In the open the path keeps the preferred clearance: away from a wall 0.4 m beside it.
+  World open;
+  fill(open.map, {0, 0, 0}, {16, 2.6, 3}, VoxelState::kOccupied);
+  open.map.update_esdf();
+  auto r = FtuPlanner::create(FtuConfig{}, open.clock).value();
+  const auto g = frontier_at(1, {9, 3.5, 1.5});
+  std::vector<const planning::Frontier*> gs{&g};
+  it = r.plan(open.map, gs, open.objects, open.history, {2, 3.5, 1.5}, 0.0, kHfov, kVfov);
+  ASSERT_TRUE(it.ok() && it->choice) << it->message;
+  for (const auto& pt : it->choice->path) {
+    EXPECT_GE(*open.map.distance(pt), 0.45 - 0.1) << pt.transpose();
+  }
+}
+
 TEST(FtuPlanner, FinishedWhenNoFrontierAndNoUnfinishedObjectIsLeft) {
   World w;
   auto p = FtuPlanner::create(FtuConfig{}, w.clock).value();
