@@ -631,8 +631,8 @@ common::Result<planning::CycleResult> Explorer::ftu_cycle(const Eigen::Vector3d&
   for (const planning::Frontier* f : manager_->frontiers().frontiers()) {
     if (!manager_->is_blacklisted(*f)) frontiers.push_back(f);
   }
-  auto it = ftu_planner_->plan(*map_, frontiers, *ftu_objects_,
-                               ftu_history(), robot_m, yaw, hfov, vfov);
+  auto it =
+      ftu_planner_->plan(*map_, frontiers, *ftu_objects_, ftu_history(), robot_m, yaw, hfov, vfov);
   if (!it.ok()) return it.error();
   planning::CycleResult c;
   c.timings.push_back({"ftu", ms_since(t)});

@@ -55,7 +55,7 @@ struct FtuConfig {
   // map that does not change while the vehicle stands gives the same argmax again).
   double rejected_goal_radius_m = 0.5;
   int rejected_goal_iterations = 10;
-  double partial_step_m = 0.2;    // partial paths: back off towards the robot in these steps
+  double partial_step_m = 0.2;  // partial paths: back off towards the robot in these steps
   double pose_history_cell_m = 0.5;
   // Stop and go: the next plan starts when the vehicle is at the goal within these (FTU:
   // 0.2 m xy, 0.2 m z, 5 deg yaw) and a depth frame was integrated there.
