@@ -317,7 +317,7 @@ BENCH_SUITES=(
   "transport|sage-bench-transport||640x480 depth and RGB latency/throughput through SAGE's transport vs ddsperf (cyclonedds-tools) on the same machine"
   "render|sage-bench-render||Embree RGB-D rendering frames/s vs a brute-force caster"
   "mapping|sage-bench-mapping||640x480 depth integration ms/frame (stride 1 and 4) and ESDF update vs OctoMap's insertPointCloud on the same frames and poses"
-  "planning|sage-bench-planning||frontier, decomposition, graph update and activation times per frame along a scripted tour (p50/p95/max) vs from-scratch recomputation, then the replanning latency per stage over a whole FALCON mission (in-process lockstep) vs the 30 ms budget"
+  "planning|sage-bench-planning||frontier, decomposition, graph update and activation times per frame along a scripted tour (p50/p95/max) vs from-scratch recomputation, then the replanning latency per stage over a whole FALCON mission (in-process lockstep) vs the 30 ms budget, and the FTU baseline's cycle (oracle detector in-process) vs FALCON's from the same run"
   "tsp|sage-bench-solvers|--suite tsp|ATSP solver on TSPLIB instances (gap to the optimum, time) and exploration-size instances vs the exact solver"
   "sop|sage-bench-solvers|--suite sop|SOP solver on TSPLIB instances vs best-known costs"
   "clip|sage-bench-clip||CLIP ViT-B/32 (random weights, full size) images/s and texts/s of the server's LibTorch encoder vs PyTorch running the same module"

@@ -36,7 +36,16 @@ if(SAGE_BUILD_SIM)
   # ./sage bench planning: per-frame preprocessing during a simulated tour and the
   # replanning latency of a whole FALCON mission (needs the simulator).
   sage_executable(NAME sage-bench-planning SOURCES bench_planning_main.cc
-    DEPS sage_planning_frontiers sage_planning_search sage_explorer sage_sim_core)
+    DEPS sage_planning_frontiers sage_planning_search sage_explorer sage_sim_core
+    sage_sim_oracle)
+  # Smoke: both missions fly (cut at 15 s) and the FTU cycle is reported against FALCON's.
+  # Timing is printed, never asserted.
+  if(NOT SAGE_DRONE_ONLY)
+    add_test(NAME bench_planning_smoke
+      COMMAND sage-bench-planning --frames 2 --mission-s 15)
+    set_tests_properties(bench_planning_smoke PROPERTIES LABELS unit TIMEOUT 300
+      PASS_REGULAR_EXPRESSION "ftu_replan_total_p50 +[0-9.e+-]+ +ms +falcon_replan_total_p50")
+  endif()
 
   # ./sage bench render: Embree RGB-D rendering vs a brute-force caster.
   sage_executable(NAME sage-bench-render SOURCES bench_render_main.cc

@@ -21,6 +21,13 @@
 // refinement, goal path, trajectory) are collected; reported as p50 / p95 / max per stage
 // and for the whole cycle, against the 30 ms budget of issue 4/7 (a target, not a measured
 // baseline).
+//
+// Third part (--ftu-query Q, default chair; "" = skip): the same scene and start flown by the
+// FTU-style baseline (docs/ftu.md) with the oracle detector (SIMULATED perception,
+// sim/oracle/oracle_detector.h) run in-process on every colour frame. FTU's planning
+// iteration (sampling, A* per candidate, the 36 x 10 ray image and yaw per candidate) is its
+// "ftu" stage; its whole cycle is reported against FALCON's whole cycle from the same run
+// (the baseline: what a frontier-tour planner pays per replanning cycle on this scene).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -35,6 +42,7 @@
 
 #include "components/common/args.h"
 #include "components/common/bench_report.h"
+#include "components/detection/detection.h"
 #include "components/explorer/explorer.h"
 #include "components/mapping/voxel_map.h"
 #include "components/planning/connectivity_graph.h"
@@ -42,20 +50,25 @@
 #include "components/planning/space_decomposition.h"
 #include "sim/core/depth_tour.h"
 #include "sim/core/simulator.h"
+#include "sim/oracle/oracle_detector.h"
 
 namespace sage::planning {
 namespace {
 
-constexpr const char* kHelp = R"(sage-bench-planning: exploration preprocessing per frame, incremental vs from scratch
+constexpr const char* kHelp =
+    R"(sage-bench-planning: exploration preprocessing per frame, incremental vs from scratch
 
 usage: sage-bench-planning [--frames N] [--scene SPEC] [--baseline-every K] [--mission-s S]
-                           [--out FILE.json]
+                           [--ftu-query Q] [--out FILE.json]
 
   --frames N          depth frames along the scripted tour (default 60)
   --scene SPEC        simulator scene (default builtin:apartment)
   --baseline-every K  run the from-scratch baselines every K-th frame (default 1)
   --mission-s S       then fly a FALCON mission of at most S sim seconds (default 300; 0 = skip)
                       and report the replanning latency per stage
+  --ftu-query Q       then fly the FTU-style baseline for query Q (default chair; "" = skip;
+                      needs --mission-s > 0) with the oracle detector (SIMULATED perception)
+                      in-process, and report its cycle against FALCON's from the same run
   --out FILE.json     also write the BenchReport JSON
 Times are thread CPU ms per frame on one thread: p50 / p95 / max.
 )";
@@ -91,28 +104,25 @@ T must(common::Result<T> r, const char* what) {
 
 struct Series {
   std::string name;
-  std::vector<double> ms;           // every frame
+  std::vector<double> ms;            // every frame
   std::vector<double> ms_baselined;  // frames where the baseline also ran
   std::string baseline_name;
   std::vector<double> baseline_ms;
   std::string note;
 };
 
-// One in-process lockstep FALCON mission (sim core + explorer core); per-stage replan times.
-std::string run_mission(const std::string& spec, double max_s, common::BenchReport& report) {
-  sim::Scene scene = must(sim::load_scene(spec), "scene");
-  sim::SimConfig sc;
-  sc.max_mission_s = max_s;
-  const sim::StartPose start = must(sim::seeded_start(scene, 0, sc.start_height_m), "start");
-  const auto box = scene.task_box;
-  auto simulator = must(sim::Simulator::create(std::move(scene), start, sc, 0), "simulator");
-  common::ManualClock clock;  // lockstep: plan durations are 0 on it, as in sage-explorer
-  explorer::ExplorerConfig ec;
-  auto ex = must(explorer::Explorer::create(ec, clock), "explorer");
-  mission::MissionRequest m;  // falcon: geometric replanning
-  m.planner = mission::Planner::kFalcon;
-  m.box = mission::TaskBox{box.min, box.max};
-  const auto& cam = simulator->rig().depth;
+common::Image to_common(const sim::render::Image& in, common::Encoding e, common::Time stamp) {
+  common::Image img = common::Image::create(static_cast<uint32_t>(in.width),
+                                            static_cast<uint32_t>(in.height), e, stamp);
+  const size_t row = std::min(static_cast<size_t>(img.step), static_cast<size_t>(in.step));
+  for (int y = 0; y < in.height; ++y) {
+    std::memcpy(img.row_bytes(static_cast<uint32_t>(y)).data(),
+                in.data.data() + static_cast<size_t>(y) * static_cast<size_t>(in.step), row);
+  }
+  return img;
+}
+
+common::PinholeIntrinsics intrinsics(const sim::render::PinholeCamera& cam) {
   common::PinholeIntrinsics K;
   K.width = cam.width;
   K.height = cam.height;
@@ -120,11 +130,52 @@ std::string run_mission(const std::string& spec, double max_s, common::BenchRepo
   K.fy = cam.fy;
   K.cx = cam.cx;
   K.cy = cam.cy;
+  return K;
+}
+
+struct MissionTimes {
   std::map<std::string, std::vector<double>> stages;
   std::vector<std::string> order;
   std::vector<double> total;
-  std::cout << "\nflying a FALCON mission on " << spec << " (at most " << max_s << " s) ...\n";
+  std::string where;
+};
+
+// One in-process lockstep mission (sim core + explorer core, no DDS): per-stage replan times.
+// falcon: geometric replanning; ftu: with the oracle detector on every colour frame.
+MissionTimes run_mission(const std::string& spec, double max_s, mission::Planner planner,
+                         const std::string& query) {
+  sim::Scene scene = must(sim::load_scene(spec), "scene");
+  sim::SimConfig sc;
+  sc.max_mission_s = max_s;
+  // ftu: colour at 5 Hz of the 15 Hz camera, as sage-eval flies it (--color-every-n 3).
+  if (planner == mission::Planner::kFtu) sc.color_every_n_frames = 3;
+  const sim::StartPose start = must(sim::seeded_start(scene, 0, sc.start_height_m), "start");
+  const auto box = scene.task_box;
+  std::unique_ptr<sim::oracle::OracleDetector> detector;
+  if (planner == mission::Planner::kFtu) {
+    detector = must(sim::oracle::OracleDetector::create(sim::oracle::OracleDetectorConfig{},
+                                                        sim::CategoryTable::default_table()),
+                    "oracle detector");
+    if (auto st = detector->set_ground_truth(sim::oracle::oracle_objects(scene)); !st.ok()) {
+      throw std::runtime_error("oracle detector: " + st.error().message);
+    }
+  }
+  auto simulator = must(sim::Simulator::create(std::move(scene), start, sc, 0), "simulator");
+  common::ManualClock clock;  // lockstep: plan durations are 0 on it, as in sage-explorer
+  explorer::ExplorerConfig ec;
+  auto ex = must(explorer::Explorer::create(ec, clock), "explorer");
+  mission::MissionRequest m;
+  m.planner = planner;
+  if (mission::needs_query(planner)) m.query = query;
+  m.box = mission::TaskBox{box.min, box.max};
+  const common::PinholeIntrinsics K = intrinsics(simulator->rig().depth);
+  const auto& color_cam = simulator->rig().color;
+  MissionTimes out;
+  const std::string name(mission::to_string(planner));
+  std::cout << "\nflying a " << name << " mission on " << spec << " (at most " << max_s
+            << " s) ...\n";
   bool started = false;
+  uint64_t detections = 0;
   while (true) {
     const sim::SimFrame& f = simulator->step();
     clock.set(f.stamp);
@@ -133,20 +184,27 @@ std::string run_mission(const std::string& spec, double max_s, common::BenchRepo
         throw std::runtime_error("mission: " + st.error().message);
       }
       (void)ex.on_camera_info(K, common::Time());
+      if (detector) (void)ex.on_color_camera_info(intrinsics(color_cam));
       started = true;
     }
     (void)ex.on_odometry(f.odometry);
     if (f.has_camera) {
-      const auto& d = f.images.depth.depth_mm;
-      common::Image img = common::Image::create(static_cast<uint32_t>(d.width),
-                                                static_cast<uint32_t>(d.height),
-                                                common::Encoding::kDepth16UC1, f.stamp);
-      for (int y = 0; y < d.height; ++y) {
-        std::memcpy(img.row_bytes(static_cast<uint32_t>(y)).data(),
-                    d.data.data() + static_cast<size_t>(y) * static_cast<size_t>(d.step),
-                    static_cast<size_t>(d.width) * 2);
-      }
-      (void)ex.on_depth(img, f.stamp);
+      (void)ex.on_depth(to_common(f.images.depth.depth_mm, common::Encoding::kDepth16UC1, f.stamp),
+                        f.stamp);
+    }
+    if (detector && f.has_color) {
+      const common::Image rgb = to_common(f.images.color.rgb, common::Encoding::kRgb8, f.stamp);
+      const common::Image inst =
+          to_common(f.images.color.instance, common::Encoding::kInstance32SC1, f.stamp);
+      common::SimulatedPerception sp;
+      sp.instance = &inst;
+      const common::Pose& T = f.odometry.T_world_body;
+      sp.camera_position_m = T.position + T.orientation * color_cam.T_body_camera.translation();
+      auto d = must(detector->detect(rgb, &sp), "detect");
+      d.stamp = f.stamp;
+      detections += d.detections.size();
+      (void)ex.on_detections(std::make_shared<const detection::DetectionFrame>(std::move(d)),
+                             f.stamp);
     }
     const explorer::ExplorerStep st = ex.step(f.stamp);
     if (st.trajectory) (void)simulator->command(*st.trajectory);
@@ -156,27 +214,51 @@ std::string run_mission(const std::string& spec, double max_s, common::BenchRepo
                   st.reason.c_str());
     }
     if (st.replanned) {
-      total.push_back(ex.status().last_replan_ms);
+      out.total.push_back(ex.status().last_replan_ms);
       for (const auto& s : ex.status().last_stages) {
-        if (!stages.count(s.stage)) order.push_back(s.stage);
-        stages[s.stage].push_back(s.ms);
+        if (!out.stages.count(s.stage)) out.order.push_back(s.stage);
+        out.stages[s.stage].push_back(s.ms);
       }
-      if (total.size() % 20 == 0) {
+      if (out.total.size() % 20 == 0) {
         std::printf("  t %6.1f s  replans %4zu  explored %6.1f m3  frontiers %3u\n",
-                    (f.stamp - simulator->start_time()).seconds(), total.size(),
+                    (f.stamp - simulator->start_time()).seconds(), out.total.size(),
                     ex.status().explored_m3, ex.status().frontier_count);
       }
     }
     if (!ex.running() || simulator->timed_out()) break;
   }
-  const auto add = [&](const std::string& name, const std::vector<double>& v, bool budget) {
-    for (const auto& [q, label] : {std::pair{0.5, "p50"}, std::pair{0.95, "p95"}, std::pair{1.0, "max"}}) {
+  char buf[640];
+  std::snprintf(
+      buf, sizeof(buf),
+      "%s mission on %s%s: %s (%s) after %.1f s sim, %zu replans, observed %.1f %% of the "
+      "reachable volume, %d collisions%s; steady-clock ms per replanning cycle (stages "
+      "that did not run in a cycle are absent from it)",
+      name.c_str(), spec.c_str(), detector ? (" for '" + query + "'").c_str() : "",
+      std::string(explorer::to_string(ex.state())).c_str(), ex.status().message.c_str(),
+      (simulator->now() - simulator->start_time()).seconds(), out.total.size(),
+      100.0 * simulator->reachable_covered(), simulator->collisions(),
+      detector ? (", " + std::to_string(detections) + " oracle detections").c_str() : "");
+  out.where = buf;
+  return out;
+}
+
+// p50 / p95 / max of each stage and of the whole cycle, named <prefix>replan_<stage>_<q>.
+// The whole cycle's p95 against the 30 ms budget, or (baseline) against another mission's.
+void add_mission(const std::string& prefix, const MissionTimes& t, const MissionTimes* baseline,
+                 const std::string& baseline_name, common::BenchReport& report) {
+  const auto add = [&](const std::string& name, const std::vector<double>& v, bool whole) {
+    for (const auto& [q, label] :
+         {std::pair{0.5, "p50"}, std::pair{0.95, "p95"}, std::pair{1.0, "max"}}) {
       common::BenchResult r;
-      r.name = "replan_" + name + "_" + label;
+      r.name = prefix + "replan_" + name + "_" + label;
       r.value = percentile(v, q);
       r.unit = "ms";
       r.better = common::Better::kLower;
-      if (budget && q == 0.95) {
+      if (whole && baseline != nullptr && q < 1.0) {
+        r.baseline_name = baseline_name + "_" + label;
+        r.baseline_value = percentile(baseline->total, q);
+        r.note = "the same scene and start, the same run";
+      } else if (whole && baseline == nullptr && q == 0.95) {
         r.baseline_name = "budget_30ms";
         r.baseline_value = 30.0;
         r.note = "issue 4/7 target, not a measurement";
@@ -184,24 +266,14 @@ std::string run_mission(const std::string& spec, double max_s, common::BenchRepo
       report.add(r);
     }
   };
-  add("total", total, true);
-  for (const auto& name : order) add(name, stages[name], false);
-  char buf[512];
-  std::snprintf(buf, sizeof(buf),
-                "mission on %s: %s (%s) after %.1f s sim, %zu replans, observed %.1f %% of the reachable "
-                "volume, %d collisions; steady-clock ms per replanning cycle (stages that did not "
-                "run in a cycle are absent from it)",
-                spec.c_str(), std::string(explorer::to_string(ex.state())).c_str(),
-                ex.status().message.c_str(),
-                (simulator->now() - simulator->start_time()).seconds(), total.size(),
-                100.0 * simulator->reachable_covered(), simulator->collisions());
-  return buf;
+  add("total", t.total, true);
+  for (const auto& name : t.order) add(name, t.stages.at(name), false);
 }
 
 int run(const std::vector<std::string>& args) {
   int frames = 60, baseline_every = 1;
   double mission_s = 300.0;
-  std::string scene = "builtin:apartment", out;
+  std::string scene = "builtin:apartment", out, ftu_query = "chair";
   for (common::ArgCursor a(args); a.next();) {
     if (a.is_help()) {
       std::cout << kHelp;
@@ -212,6 +284,8 @@ int run(const std::vector<std::string>& args) {
       scene = a.value();
     } else if (a.is("--mission-s")) {
       mission_s = std::stod(a.value());
+    } else if (a.is("--ftu-query")) {
+      ftu_query = a.value();
     } else if (a.is("--baseline-every")) {
       baseline_every = std::max(1, std::stoi(a.value()));
     } else if (a.is("--out")) {
@@ -225,7 +299,9 @@ int run(const std::vector<std::string>& args) {
   std::cout << "rendering " << frames << " depth frames of " << scene << " ...\n";
   sim::DepthTourOptions opt;
   opt.frames = frames;
-  opt.progress = [](int i, int n) { std::cout << "  rendered " << i << "/" << n << "\r" << std::flush; };
+  opt.progress = [](int i, int n) {
+    std::cout << "  rendered " << i << "/" << n << "\r" << std::flush;
+  };
   const sim::DepthTour tour = must(sim::render_depth_tour(scene, opt), "depth tour");
   std::cout << "\n";
 
@@ -254,7 +330,8 @@ int run(const std::vector<std::string>& args) {
 
   for (int i = 0; i < frames; ++i) {
     const sim::DepthTourFrame& f = tour.frames[static_cast<size_t>(i)];
-    const mapping::VoxelBox box = must(map.integrate_depth(f.depth, tour.K, f.T_world_camera), "integrate");
+    const mapping::VoxelBox box =
+        must(map.integrate_depth(f.depth, tour.K, f.T_world_camera), "integrate");
     const mapping::VoxelBox esdf_box = map.update_esdf();
     const bool base = i % baseline_every == 0;
 
@@ -278,7 +355,8 @@ int run(const std::vector<std::string>& args) {
       // From scratch: a fresh FrontierMap (no kept clusters or viewpoints) over the whole map.
       must(timed(fr.baseline_ms,
                  [&] {
-                   frontiers_scratch = must(FrontierMap::create(FrontierConfig{}, map), "frontiers");
+                   frontiers_scratch =
+                       must(FrontierMap::create(FrontierConfig{}, map), "frontiers");
                    return frontiers_scratch.rebuild(map);
                  }),
            "frontier from scratch");
@@ -287,23 +365,26 @@ int run(const std::vector<std::string>& args) {
       must(timed(gr.baseline_ms, [&] { return graph_scratch.update(map, dec_scratch, every); }),
            "graph all cells");
     }
-    max_frontiers = std::max<int64_t>(max_frontiers, static_cast<int64_t>(frontiers.frontiers().size()));
+    max_frontiers =
+        std::max<int64_t>(max_frontiers, static_cast<int64_t>(frontiers.frontiers().size()));
     max_zones = std::max<int64_t>(max_zones, static_cast<int64_t>(dec.zone_count()));
     max_edges = std::max<int64_t>(max_edges, static_cast<int64_t>(graph.edge_count()));
-    std::printf("  frame %3d/%d  explored %6.1f m3  frontiers %3zu  zones %3zu  edges %3zu  "
-                "frontier %.2f ms  decomposition %.2f ms  graph %.2f ms\n",
-                i + 1, frames, map.explored_m3(), frontiers.frontiers().size(), dec.zone_count(),
-                graph.edge_count(), fr.ms.back(), de.ms.back(), gr.ms.back());
+    std::printf(
+        "  frame %3d/%d  explored %6.1f m3  frontiers %3zu  zones %3zu  edges %3zu  "
+        "frontier %.2f ms  decomposition %.2f ms  graph %.2f ms\n",
+        i + 1, frames, map.explored_m3(), frontiers.frontiers().size(), dec.zone_count(),
+        graph.edge_count(), fr.ms.back(), de.ms.back(), gr.ms.back());
   }
 
-  const std::string where = tour.description + ", map " + std::to_string(mc.resolution_m).substr(0, 4) +
-                            " m, stride 4; peak " + std::to_string(max_frontiers) + " frontiers, " +
-                            std::to_string(max_zones) + " zones, " + std::to_string(max_edges) +
-                            " edges; " + std::to_string(cells_updated / frames) +
-                            " cells updated per frame on average";
+  const std::string where =
+      tour.description + ", map " + std::to_string(mc.resolution_m).substr(0, 4) +
+      " m, stride 4; peak " + std::to_string(max_frontiers) + " frontiers, " +
+      std::to_string(max_zones) + " zones, " + std::to_string(max_edges) + " edges; " +
+      std::to_string(cells_updated / frames) + " cells updated per frame on average";
   common::BenchReport report("planning");
   for (Series* s : {&fr, &de, &gr, &ac}) {
-    for (const auto& [q, label] : {std::pair{0.5, "p50"}, std::pair{0.95, "p95"}, std::pair{1.0, "max"}}) {
+    for (const auto& [q, label] :
+         {std::pair{0.5, "p50"}, std::pair{0.95, "p95"}, std::pair{1.0, "max"}}) {
       common::BenchResult r;
       r.name = s->name + "_" + label;
       r.value = percentile(s->ms, q);
@@ -323,10 +404,19 @@ int run(const std::vector<std::string>& args) {
   report.print_table(std::cout);
   if (mission_s > 0.0) {
     common::BenchReport mission_report("replanning");
-    const std::string mission_where = run_mission(scene, mission_s, mission_report);
-    std::cout << "\n" << mission_where << "\n";
+    const MissionTimes falcon = run_mission(scene, mission_s, mission::Planner::kFalcon, "");
+    add_mission("", falcon, nullptr, "", mission_report);
+    std::cout << "\n" << falcon.where << "\n";
     mission_report.print_table(std::cout);
     for (const auto& r : mission_report.results()) report.add(r);
+    if (!ftu_query.empty()) {
+      common::BenchReport ftu_report("replanning_ftu");
+      const MissionTimes ftu = run_mission(scene, mission_s, mission::Planner::kFtu, ftu_query);
+      add_mission("ftu_", ftu, &falcon, "falcon_replan_total", ftu_report);
+      std::cout << "\n" << ftu.where << "\n";
+      ftu_report.print_table(std::cout);
+      for (const auto& r : ftu_report.results()) report.add(r);
+    }
   }
   if (!out.empty()) {
     report.write_json(out);
