@@ -628,8 +628,13 @@ common::Result<planning::CycleResult> Explorer::ftu_cycle(const Eigen::Vector3d&
   const double vfov = 2.0 * std::atan(0.5 * K_->height / K_->fy);
   // Frontiers the manager blacklisted (no viewpoint flyable twice in a row) are not sampled.
   std::vector<const planning::Frontier*> frontiers;
+  int blacklisted = 0;
   for (const planning::Frontier* f : manager_->frontiers().frontiers()) {
-    if (!manager_->is_blacklisted(*f)) frontiers.push_back(f);
+    if (!manager_->is_blacklisted(*f)) {
+      frontiers.push_back(f);
+    } else if (!f->tiny) {
+      ++blacklisted;
+    }
   }
   auto it =
       ftu_planner_->plan(*map_, frontiers, *ftu_objects_, ftu_history(), robot_m, yaw, hfov, vfov);
@@ -638,6 +643,13 @@ common::Result<planning::CycleResult> Explorer::ftu_cycle(const Eigen::Vector3d&
   c.timings.push_back({"ftu", ms_since(t)});
   c.frontier_count = it->frontier_samples;
   c.message = it->message;
+  if (it->finished && blacklisted > 0) {
+    // Only blacklisted frontiers left: look around, retry them, then finish (as FALCON).
+    c.outcome = planning::CycleOutcome::kNoReachableGoal;
+    c.unplannable_frontiers = blacklisted;
+    c.message = std::to_string(blacklisted) + " blacklisted frontiers left";
+    return c;
+  }
   if (it->finished) {
     c.outcome = planning::CycleOutcome::kFinished;
     return c;
@@ -646,7 +658,7 @@ common::Result<planning::CycleResult> Explorer::ftu_cycle(const Eigen::Vector3d&
     // Nothing worth flying to although frontiers or objects remain: turn and look (then the
     // explorer's look-around rule finishes the mission).
     c.outcome = planning::CycleOutcome::kNoReachableGoal;
-    c.unplannable_frontiers = std::max(1, it->frontier_samples + it->unfinished_objects);
+    c.unplannable_frontiers = std::max(1, it->frontiers_left + it->unfinished_objects);
     return c;
   }
   const ftu::FtuChoice& ch = *it->choice;

@@ -71,8 +71,11 @@ common::Result<FtuIteration> FtuPlanner::plan(
   ++iteration_;
   std::erase_if(rejected_, [&](const Rejected& r) { return iteration_ >= r.until_iteration; });
   std::vector<Candidate> fpool, opool;
+  int frontiers_left = 0;  // with or without a viewpoint (a dormant one may get one)
   for (const planning::Frontier* f : frontiers) {
-    if (f->tiny || f->dormant || f->viewpoints.empty()) continue;
+    if (f->tiny) continue;
+    ++frontiers_left;
+    if (f->dormant || f->viewpoints.empty()) continue;
     fpool.push_back(
         {CandidateKind::kFrontier, static_cast<uint64_t>(f->id), f->viewpoints.front().position_m});
   }
@@ -81,7 +84,8 @@ common::Result<FtuIteration> FtuPlanner::plan(
   }
   out.frontier_samples = static_cast<int>(fpool.size());
   out.unfinished_objects = static_cast<int>(opool.size());
-  if (fpool.empty() && opool.empty()) {
+  out.frontiers_left = frontiers_left;
+  if (frontiers_left == 0 && opool.empty()) {
     out.finished = true;
     out.message = "no frontier left and every object finished";
     return out;

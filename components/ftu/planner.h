@@ -88,7 +88,10 @@ struct FtuIteration {
   std::optional<FtuChoice> choice;  // nullopt: nothing worth flying to (finished or stuck)
   int candidates = 0, reachable = 0;
   int frontier_samples = 0, unfinished_objects = 0;
-  bool finished = false;  // no frontier left and every object finished (our stop rule)
+  int frontiers_left = 0;  // not tiny, with or without a viewpoint
+  // No frontier left (a dormant one, without a viewpoint yet, still counts: at the start
+  // every frontier may be one) and every object finished: our stop rule.
+  bool finished = false;
   std::string message;
 };
 

@@ -153,6 +153,33 @@ TEST(FtuPlanner, FinishedWhenNoFrontierAndNoUnfinishedObjectIsLeft) {
   EXPECT_FALSE(it->choice.has_value());
 }
 
+TEST(FtuPlanner, AFrontierWithoutAViewpointYetIsNotTheEnd) {
+  // At the start every frontier may be dormant (no viewpoint yet): not finished; only the
+  // current pose is a candidate (turn towards the unknown).
+  World w;
+  auto p = FtuPlanner::create(FtuConfig{}, w.clock).value();
+  planning::Frontier dormant;
+  dormant.id = 3;
+  dormant.dormant = true;
+  std::vector<const planning::Frontier*> fs{&dormant};
+  auto it = p.plan(w.map, fs, w.objects, w.history, {8, 3, 1.5}, kPi, kHfov, kVfov);
+  ASSERT_TRUE(it.ok());
+  EXPECT_FALSE(it->finished);
+  EXPECT_EQ(it->frontiers_left, 1);
+  EXPECT_EQ(it->frontier_samples, 0);
+  EXPECT_EQ(it->candidates, 1);
+  ASSERT_TRUE(it->choice.has_value()) << it->message;
+  EXPECT_EQ(it->choice->candidate.kind, CandidateKind::kCurrent);
+  // A tiny one is no frontier at all.
+  planning::Frontier tiny;
+  tiny.id = 4;
+  tiny.tiny = true;
+  std::vector<const planning::Frontier*> ts{&tiny};
+  it = p.plan(w.map, ts, w.objects, w.history, {8, 3, 1.5}, kPi, kHfov, kVfov);
+  ASSERT_TRUE(it.ok());
+  EXPECT_TRUE(it->finished);
+}
+
 TEST(FtuPlanner, TheClosedSetRefusesOtherQueries) {
   const FtuConfig c;
   EXPECT_TRUE(check_query(c, "chair").ok());
