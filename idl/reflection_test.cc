@@ -51,6 +51,7 @@ const std::set<std::string> kExpectedTypes = {
     "octomap_msgs::msg::dds_::Octomap_",
     "rosgraph_msgs::msg::dds_::Clock_",
     "sage_msgs::msg::dds_::Ack_",
+    "sage_msgs::msg::dds_::Box_",
     "sage_msgs::msg::dds_::ComponentHealth_",
     "sage_msgs::msg::dds_::Detection_",
     "sage_msgs::msg::dds_::Detections_",

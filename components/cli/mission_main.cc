@@ -38,7 +38,8 @@ static_assert(sage_msgs_msg_dds__MissionStatus_Constants_FINISHED == 5 &&
 
 constexpr const char* kHelp =
     R"(usage: sage-mission start [--query TEXT] [--planner sage|sage-paper|falcon|semantics|ftu]
-                          [--box xmin,ymin,zmin,xmax,ymax,zmax] [--id NAME] [--wait]
+                          [--box xmin,ymin,zmin,xmax,ymax,zmax] [--keep-out BOX ...]
+                          [--id NAME] [--wait]
        sage-mission stop [--id NAME]
        sage-mission query TEXT
        sage-mission status [--follow] [--json]
@@ -46,7 +47,10 @@ constexpr const char* kHelp =
 start   send START to the explorer: the query (needed by every planner but falcon), the
         planner (default sage; sage-paper = the paper's method without the rules
         docs/sage.md adds; ftu = the FTU-style baseline, docs/ftu.md) and the task
-        box in metres, world ENU (default: the explorer's configured box). --id names
+        box in metres, world ENU (default: the explorer's configured box). --keep-out
+        xmin,ymin,zmin,xmax,ymax,zmax (repeatable, at most 16) adds a keep-out zone: never
+        planned or flown into (the explorer's map holds it as an obstacle, the VOXL
+        bridge's geofence refuses trajectories through it; docs/missions.md). --id names
         the mission (default mission-<unix time>). --wait then follows the status until
         the mission ends (exit 0 when FINISHED, 1 when STOPPED or FAILED).
 stop    send STOP (the vehicle holds position); --id only stops that mission.
@@ -207,6 +211,10 @@ bool parse_flag(common::ArgCursor& a, Options& o, std::vector<std::string>& posi
     auto b = mission::parse_task_box(a.value());
     if (!b.ok()) throw std::invalid_argument(b.error().message);
     r.box = *b;
+  } else if (a.is("--keep-out")) {
+    auto b = mission::parse_task_box(a.value());
+    if (!b.ok()) throw std::invalid_argument("--keep-out: " + b.error().message);
+    r.keep_out.push_back(*b);
   } else if (a.is("--id")) {
     r.mission_id = a.value();
   } else if (a.is("--wait")) {

@@ -5,6 +5,7 @@
 
 #include "components/common/config.h"
 #include "components/common/geometry.h"
+#include "components/trajectory/keep_out.h"
 
 namespace sage::explorer {
 
@@ -191,6 +192,11 @@ Status Explorer::start(const mission::MissionRequest& request,
   mc.box_max_m = box.max_m;
   auto map = mapping::VoxelMap::create(mc);
   if (!map.ok()) return Error{"map: " + map.error().message};
+  std::vector<Eigen::AlignedBox3d> zones;
+  for (const auto& b : request.keep_out) zones.emplace_back(b.min_m, b.max_m);
+  if (auto locked = map->set_keep_out(zones); !locked.ok()) {
+    return Error{"keep-out: " + locked.error().message};
+  }
   auto integ = mapping::DepthIntegrator::create(config_.integrator);
   if (!integ.ok()) return Error{"integrator: " + integ.error().message};
   auto mgr = planning::ExplorationManager::create(config_.exploration, *map, *clock_);
@@ -210,6 +216,7 @@ Status Explorer::start(const mission::MissionRequest& request,
   last_failed_tag_.reset();
   policy_ = std::move(policy);
   semantics_ = std::move(pipeline);
+  keep_out_ = std::move(zones);
   ftu_planner_ = std::move(ftu_planner);
   ftu_objects_ = std::move(ftu_objects);
   ftu_history_.reset();  // built at the first depth frame (it needs the camera)
@@ -236,6 +243,8 @@ Status Explorer::start(const mission::MissionRequest& request,
   status_.mission_id = request.mission_id;
   status_.planner = std::string(mission::to_string(planner));
   status_.query = request.query;
+  status_.keep_out_boxes = static_cast<uint32_t>(keep_out_.size());
+  status_.keep_out_voxels = map_->locked_voxel_count();
   status_.state = State::kInit;
   status_.message = semantics_ ? "waiting for odometry, camera info, depth and the query embedding"
                                : "waiting for odometry, camera info and depth";
@@ -830,6 +839,18 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
     start.position = odom_->T_world_body.position;
     yaw = common::yaw_from_quaternion(odom_->T_world_body.orientation);
   }
+  for (size_t k = 0; k < keep_out_.size(); ++k) {
+    if (!keep_out_[k].contains(start.position)) continue;
+    // No way out that does not fly inside it: an operator's error, said once, vehicle held.
+    out.trajectory = stop_trajectory(now);
+    char buf[200];
+    std::snprintf(buf, sizeof(buf),
+                  "the vehicle is inside keep-out box %zu at (%.2f, %.2f, %.2f): no plan flies "
+                  "in a keep-out zone",
+                  k + 1, start.position.x(), start.position.y(), start.position.z());
+    set_state(State::kFailed, buf, out);
+    return;
+  }
   planning::RobotState robot;
   robot.position_m = start.position;
   robot.velocity_m_s = start.velocity;
@@ -928,6 +949,13 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
   const bool escape =
       start_clearance && *start_clearance < config_.trajectory.collision.safety_radius_m;
   auto plan = (escape ? escape_planner_ : planner_)->plan(rq, *map_);
+  if (plan.ok() && plan->status != trajectory::PlanStatus::kStop) {
+    if (auto e = trajectory::first_keep_out_entry(plan->trajectory, keep_out_)) {
+      plan->status = trajectory::PlanStatus::kStop;  // refused: a trajectory failure below
+      plan->reason = e->describe();
+      ++status_.keep_out_refusals;
+    }
+  }
   bool defer = false;
   if (plan.ok() && plan->status != trajectory::PlanStatus::kStop && cycle->goal_tag && !paper_ &&
       config_.object_approach_known_free_m > 0.0) {

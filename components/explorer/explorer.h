@@ -181,6 +181,9 @@ struct ExplorerStatus {
   uint64_t patches_rejected = 0;  // ... refused, by reason (patch_rejections)
   std::map<std::string, uint64_t> patch_rejections;  // reason -> count
   uint64_t object_approaches_deferred = 0;           // object_approach_defer_cycles
+  uint32_t keep_out_boxes = 0;                       // the mission's keep-out zones
+  int64_t keep_out_voxels = 0;                       // ... as locked map voxels
+  uint64_t keep_out_refusals = 0;                    // trajectories refused for crossing one
   uint64_t replans_from_odometry = 0;  // the vehicle was off its trajectory (max_tracking_error_m)
 };
 
@@ -340,9 +343,10 @@ class Explorer {
   std::unique_ptr<ftu::FtuPlanner> ftu_planner_;
   std::unique_ptr<ftu::ObjectMap> ftu_objects_;
   std::unique_ptr<ftu::PoseHistory> ftu_history_;
-  std::optional<double> ftu_turn_;           // the chosen goal is a turn in place by this
-  std::optional<uint64_t> ftu_goal_object_;  // the running goal was chosen for this object
-  std::optional<common::Time> last_depth_;   // stamp of the last integrated depth frame
+  std::optional<double> ftu_turn_;             // the chosen goal is a turn in place by this
+  std::optional<uint64_t> ftu_goal_object_;    // the running goal was chosen for this object
+  std::vector<Eigen::AlignedBox3d> keep_out_;  // the mission's keep-out zones (world, m)
+  std::optional<common::Time> last_depth_;     // stamp of the last integrated depth frame
   void update_reach(const Eigen::Vector3d& position_m);
 };
 

@@ -84,7 +84,7 @@ struct MissionOutcome {
   State state = State::kIdle;
   double sim_s = 0.0;
   double explored_m3 = 0.0;
-  double free_m3 = 0.0;        // ground-truth free space (inside the room, outside solids)
+  double free_m3 = 0.0;  // ground-truth free space (inside the room, outside solids and zones)
   double known_free_m3 = 0.0;  // ... of it known to the map
   uint32_t replans = 0;
   double min_clearance_m = 1e9;  // of the flown positions to the scene's walls and solids
@@ -94,7 +94,9 @@ struct MissionOutcome {
   double best_instance_similarity = 0.0;  // normalised, sage / semantics
   Vector3d best_instance_m = Vector3d::Zero();
   uint64_t replans_from_odometry = 0;
-  double max_start_jump_m = 0.0;  // |trajectory position at receipt - vehicle position|
+  double max_start_jump_m = 0.0;         // |trajectory position at receipt - vehicle position|
+  double min_keep_out_distance_m = 1e9;  // of the flown positions to the keep-out zones
+  int64_t keep_out_voxels = 0;
   std::vector<mission::GoalDecision> decisions;  // the goal trace
 };
 
@@ -151,7 +153,8 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
                    const std::string& planner = "falcon",
                    const mapping::testing::Box& target = {Vector3d::Zero(), Vector3d::Zero()},
                    double hover_from_s = -1.0, double hover_s = 0.0,
-                   std::optional<ExplorerConfig> config = std::nullopt) {
+                   std::optional<ExplorerConfig> config = std::nullopt,
+                   const std::vector<mission::TaskBox>& keep_out = {}) {
   common::ManualClock clock(Time::from_seconds(100));
   auto cfg = config.value_or(test_config());
   auto e = std::move(Explorer::create(cfg, clock)).value();
@@ -162,6 +165,7 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
   m.box = mission::TaskBox{box_min, box_max};
   m.planner = mission::parse_planner(planner).value();
   if (mission::is_semantic(m.planner)) m.query = "table";
+  m.keep_out = keep_out;
   const Time t_start = Time::from_seconds(100);
   EXPECT_TRUE(e.start(m).ok());
   EXPECT_TRUE(e.on_camera_info(K, Time()).ok());
@@ -182,6 +186,10 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
       yaw = sp.yaw_rad;
     }
     out.min_clearance_m = std::min(out.min_clearance_m, clearance(scene, p));
+    for (const auto& z : keep_out) {  // distance of the flown position to each zone
+      const Vector3d q = p.cwiseMax(z.min_m).cwiseMin(z.max_m);
+      out.min_keep_out_distance_m = std::min(out.min_keep_out_distance_m, (p - q).norm());
+    }
     EXPECT_TRUE(e.on_odometry(odom_at(t, p, yaw)).ok());
     if (tick % 2 == 0) {
       Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
@@ -218,6 +226,7 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
   out.final_position = p;
   out.patches_fused = e.status().patches_fused;
   out.replans_from_odometry = e.status().replans_from_odometry;
+  out.keep_out_voxels = e.status().keep_out_voxels;
   if (e.semantics() != nullptr) {
     // The most similar instance nearest the target (patches also cover some floor).
     const Vector3d tc = (target.min + target.max) / 2;
@@ -238,6 +247,11 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
       for (int i = 0; i < map.dims().x(); ++i) {
         const Vector3d c = map.center_of({i, j, k});
         if (clearance(scene, c) <= 0.0) continue;
+        bool in_zone = false;  // keep-out voxels are known (occupied) by construction
+        for (const auto& z : keep_out) {
+          in_zone |= (c.array() >= z.min_m.array()).all() && (c.array() <= z.max_m.array()).all();
+        }
+        if (in_zone) continue;
         ++free_voxels;
         known_free += map.state({i, j, k}) != mapping::VoxelState::kUnknown ? 1 : 0;
       }
@@ -286,6 +300,36 @@ TEST(ExplorerMission, TwoRoomsFinishesCoveredWithoutCollision) {
   EXPECT_GT(r.min_clearance_m, 0.2);  // never closer than 0.2 m to a surface
   EXPECT_GT(r.replans, 3u);
   EXPECT_LT(r.sim_s, 300.0);
+}
+
+// A keep-out zone over the far end of the second room (around the table): the mission
+// maps everything else and finishes, and the vehicle never comes within the trajectory
+// check's safety radius of the zone.
+TEST(ExplorerMission, AKeepOutZoneIsNeverEnteredAndTheRestIsMapped) {
+  const mission::TaskBox zone{Vector3d(7.0, 0.0, 0.0), Vector3d(10.0, 2.5, 2.6)};
+  const auto r =
+      fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8), Vector3d(2, 2, 1.2),
+          300.0, "falcon", {Vector3d::Zero(), Vector3d::Zero()}, -1.0, 0.0, std::nullopt, {zone});
+  std::printf(
+      "keep-out: %s after %.1f s sim, %u replans, %ld locked voxels, nearest %.2f m to "
+      "the zone, known free %.1f of %.1f m^3\n",
+      std::string(to_string(r.state)).c_str(), r.sim_s, r.replans,
+      static_cast<long>(r.keep_out_voxels), r.min_keep_out_distance_m, r.known_free_m3, r.free_m3);
+  EXPECT_EQ(r.state, State::kFinished) << r.message;
+  EXPECT_GT(r.keep_out_voxels, 0);
+  EXPECT_GT(r.min_keep_out_distance_m, 0.25);  // outside it by about the safety radius
+  EXPECT_GT(r.min_clearance_m, 0.2);
+  EXPECT_GE(r.known_free_m3, 0.95 * r.free_m3);  // the free space outside the zone
+}
+
+TEST(ExplorerMission, StartingInsideAKeepOutZoneFailsWithTheReason) {
+  const mission::TaskBox zone{Vector3d(1.0, 1.0, 0.0), Vector3d(3.0, 3.0, 2.6)};
+  const auto r =
+      fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8), Vector3d(2, 2, 1.2),
+          10.0, "falcon", {Vector3d::Zero(), Vector3d::Zero()}, -1.0, 0.0, std::nullopt, {zone});
+  EXPECT_EQ(r.state, State::kFailed);
+  EXPECT_NE(r.message.find("inside keep-out box 1"), std::string::npos) << r.message;
+  EXPECT_LT((r.final_position - Vector3d(2, 2, 1.2)).norm(), 0.05);  // it never moved
 }
 
 // SAGE on the two rooms: the mission waits for the query embedding, fuses the patches, stores

@@ -405,6 +405,15 @@ void ExplorerNode::on_detections(const sage_msgs_msg_dds__Detections_& m) {
 void ExplorerNode::begin_mission(const mission::MissionRequest& r, Time stamp) {
   log_->info("mission '{}' started ({}, query '{}')", r.mission_id, mission::to_string(r.planner),
              r.query);
+  for (size_t k = 0; k < r.keep_out.size(); ++k) {
+    const auto& b = r.keep_out[k];
+    log_->info("keep-out box {}: [{:.2f}, {:.2f}, {:.2f}] - [{:.2f}, {:.2f}, {:.2f}] m", k + 1,
+               b.min_m.x(), b.min_m.y(), b.min_m.z(), b.max_m.x(), b.max_m.y(), b.max_m.z());
+  }
+  if (!r.keep_out.empty()) {
+    log_->info("keep-out: {} zones, {} map voxels held as obstacles", r.keep_out.size(),
+               ex_->status().keep_out_voxels);
+  }
   if (ex_->semantic()) request_query(r.query, stamp);
   publish_status(stamp);
 }

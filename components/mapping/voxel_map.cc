@@ -1,13 +1,13 @@
 #include "components/mapping/voxel_map.h"
 
-#include "components/common/config.h"
-
 #include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <utility>
+
+#include "components/common/config.h"
 
 namespace sage::mapping {
 
@@ -491,9 +491,11 @@ void VoxelMap::fuse_frame() {
   float* weight = weight_.data();
   uint8_t* state = state_.data();
   const FrameObservation* obs = frame_obs_.data();
+  const uint8_t* locked = locked_.empty() ? nullptr : locked_.data();
   int64_t newly_known = 0;
   for (size_t i = 0; i < touched_count_; ++i) {
     const uint32_t lin = touched_[i];
+    if (locked != nullptr && locked[lin] != 0) continue;  // keep-out: stays OCCUPIED
     const FrameObservation o = obs[lin];
     const float W = weight[lin];
     const float Wn = W + o.weight;
@@ -572,6 +574,7 @@ VoxelBox grown(const VoxelBox& b, int margin, const Vector3i& dims) {
 void VoxelMap::set_voxel(const Eigen::Vector3i& voxel, float tsdf_m, float weight) {
   assert(is_in_box(voxel));
   const size_t lin = linear_index(voxel);
+  if (!locked_.empty() && locked_[lin] != 0) return;  // keep-out: stays OCCUPIED
   const float t =
       std::clamp(tsdf_m, -static_cast<float>(truncation_m_), static_cast<float>(truncation_m_));
   const float w = std::clamp(weight, 0.0f, static_cast<float>(config_.max_weight));
@@ -583,6 +586,50 @@ void VoxelMap::set_voxel(const Eigen::Vector3i& voxel, float tsdf_m, float weigh
   known_count_ += static_cast<int64_t>(is_known) - static_cast<int64_t>(was_known);
   accumulated_.expand(voxel);
   esdf_pending_.expand(voxel);
+}
+
+common::Result<int64_t> VoxelMap::set_keep_out(const std::vector<Eigen::AlignedBox3d>& boxes_m) {
+  for (size_t k = 0; k < boxes_m.size(); ++k) {
+    const auto& b = boxes_m[k];
+    if (!b.min().allFinite() || !b.max().allFinite() ||
+        !(b.min().array() < b.max().array()).all()) {
+      return common::Error{"keep-out box " + std::to_string(k) +
+                           ": needs finite corners with min < max on every axis"};
+    }
+  }
+  // Unlock the previous set: its voxels become UNKNOWN, to be observed again.
+  const std::vector<uint8_t> previous = std::move(locked_);
+  locked_.clear();
+  locked_count_ = 0;
+  for (size_t i = 0; i < previous.size(); ++i) {
+    if (previous[i] != 0) set_state(voxel_of_index(i), VoxelState::kUnknown);
+  }
+  if (boxes_m.empty()) return int64_t{0};
+  locked_.assign(tsdf_.size(), 0);
+  for (const auto& b : boxes_m) {
+    // Voxels whose cell [origin + i res, origin + (i + 1) res) overlaps the box.
+    const Eigen::Vector3d lo_f = (b.min() - origin_) * inv_res_;
+    const Eigen::Vector3d hi_f = (b.max() - origin_) * inv_res_;
+    Eigen::Vector3i lo, hi;
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::max(0, static_cast<int>(std::floor(lo_f[a])));
+      hi[a] = std::min(dims_[a] - 1, static_cast<int>(std::ceil(hi_f[a])) - 1);
+    }
+    for (int z = lo.z(); z <= hi.z(); ++z) {
+      for (int y = lo.y(); y <= hi.y(); ++y) {
+        for (int x = lo.x(); x <= hi.x(); ++x) {
+          const Eigen::Vector3i v(x, y, z);
+          const size_t lin = linear_index(v);
+          if (locked_[lin] != 0) continue;
+          set_state(v, VoxelState::kOccupied);  // before the lock (set_voxel skips locked)
+          locked_[lin] = 1;
+          ++locked_count_;
+        }
+      }
+    }
+  }
+  if (locked_count_ == 0) locked_.clear();
+  return locked_count_;
 }
 
 void VoxelMap::set_state(const Eigen::Vector3i& voxel, VoxelState s) {
@@ -667,8 +714,8 @@ VoxelBox VoxelMap::update_esdf() {
         if (d2 < kInf)
           d = std::min(dmax, static_cast<float>(std::sqrt(static_cast<double>(d2)) * res));
         if (config_.esdf_box_faces_are_obstacles) {
-          d = std::min(d, face_distance(Vector3i(out.min.x() + i - o.x(), src.min.y() + j,
-                                                 src.min.z() + k)));
+          d = std::min(d, face_distance(
+                              Vector3i(out.min.x() + i - o.x(), src.min.y() + j, src.min.z() + k)));
         }
         esdf_[base + static_cast<size_t>(i - o.x())] = d;
       }

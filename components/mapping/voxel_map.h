@@ -142,13 +142,29 @@ class VoxelMap {
   // Sets one voxel's TSDF and weight directly (loading a saved map, hand-built maps in
   // tests). The state is re-derived by classify(); the known count, the accumulated update
   // box and the ESDF pending box follow. Unlike integration this may turn a known voxel
-  // back to UNKNOWN (explored volume can drop). Asserts is_in_box(voxel).
+  // back to UNKNOWN (explored volume can drop). A keep-out voxel (set_keep_out) is left
+  // as it is. Asserts is_in_box(voxel).
   void set_voxel(const Eigen::Vector3i& voxel, float tsdf_m, float weight);
   // Writes a voxel so that it classifies as `s`: UNKNOWN -> weight 0; FREE -> tsdf =
   // truncation, weight 1; OCCUPIED -> tsdf 0, weight 1.
   void set_state(const Eigen::Vector3i& voxel, VoxelState s);
   // Every voxel of `box` clipped to the grid.
   void set_state(const VoxelBox& box, VoxelState s);
+
+  // Keep-out zones (world ENU AABBs, metres; a mission's keep-out boxes): every voxel that
+  // overlaps one is set OCCUPIED and locked: integration never changes it (rays pass
+  // through, as the sensor sees into a stairwell, but do not clear it; nor do set_voxel /
+  // set_state, e.g. the explorer's start bubble), so frontiers, A*,
+  // the ESDF and the trajectory checks treat the zone as an obstacle. Locked voxels count
+  // as known. Replaces the previous set (whose voxels become UNKNOWN, to be observed
+  // again); boxes outside the grid lock nothing. Errors
+  // (nothing changes): a non-finite box or min >= max on an axis. Returns the number of
+  // voxels locked.
+  common::Result<int64_t> set_keep_out(const std::vector<Eigen::AlignedBox3d>& boxes_m);
+  bool is_locked(const Eigen::Vector3i& voxel) const {
+    return !locked_.empty() && locked_[linear_index(voxel)] != 0;
+  }
+  int64_t locked_voxel_count() const { return locked_count_; }
 
   // Recomputes the ESDF for the pending box expanded by esdf_max_distance (voxels farther
   // from every changed voxel cannot change). Exact: min(Euclidean distance between voxel
@@ -244,6 +260,8 @@ class VoxelMap {
   void fuse_frame();
 
   VoxelMapConfig config_;
+  std::vector<uint8_t> locked_;  // 1 = keep-out voxel (empty: none, the common case)
+  int64_t locked_count_ = 0;
   Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
   double inv_res_ = 10.0;

@@ -147,6 +147,63 @@ TEST(VoxelMap, WallFreeBeforeOccupiedAtUnknownBehind) {
   EXPECT_GT(m.explored_m3(), 1.0);
 }
 
+TEST(VoxelMapKeepOut, LockedVoxelsStayOccupiedThroughIntegration) {
+  VoxelMap m = make_map(wall_config());
+  // A keep-out box in the free space between the camera and the wall.
+  const Eigen::AlignedBox3d zone(Vector3d(0.8, -0.3, 0.7), Vector3d(1.2, 0.3, 1.3));
+  auto n = m.set_keep_out({zone});
+  ASSERT_TRUE(n.ok()) << n.error().message;
+  EXPECT_EQ(*n, 4 * 6 * 6);  // the overlapped cells of the 0.1 m grid
+  EXPECT_EQ(m.locked_voxel_count(), *n);
+  EXPECT_EQ(m.state_at(Vector3d(1.0, 0.0, 1.0)), VoxelState::kOccupied);
+  const auto K = make_K(640, 480, 320.0);
+  const Isometry3d T = camera_pose(kWallCam, 0.0);
+  const common::Image depth = testing::render_depth(wall_scene(2.03), K, T);
+  ASSERT_TRUE(m.integrate_depth(depth, K, T).ok());
+  m.update_esdf();
+  // Rays pass through (the wall behind is mapped) but do not clear the zone.
+  EXPECT_EQ(m.state_at(Vector3d(2.05, 0.05, 1.05)), VoxelState::kOccupied);
+  for (double x = 0.85; x < 1.2; x += 0.1) {
+    EXPECT_EQ(m.state_at(Vector3d(x, 0.05, 1.05)), VoxelState::kOccupied) << x;
+    EXPECT_TRUE(m.is_locked(m.voxel_of(Vector3d(x, 0.05, 1.05))));
+  }
+  EXPECT_EQ(m.state_at(Vector3d(0.65, 0.05, 1.05)), VoxelState::kFree);  // beside it: free
+  EXPECT_EQ(m.state_at(Vector3d(1.35, 0.05, 1.05)), VoxelState::kFree);
+  EXPECT_FALSE(m.is_locked(m.voxel_of(Vector3d(0.65, 0.05, 1.05))));
+  // Nor do direct writes (the explorer's free start bubble) clear it.
+  m.set_state(
+      mapping::VoxelBox{m.voxel_of(Vector3d(0.5, -0.5, 0.5)), m.voxel_of(Vector3d(1.5, 0.5, 1.5))},
+      VoxelState::kFree);
+  EXPECT_EQ(m.state_at(Vector3d(1.05, 0.05, 1.05)), VoxelState::kOccupied);
+  EXPECT_EQ(m.state_at(Vector3d(1.45, 0.05, 1.05)), VoxelState::kFree);
+  m.update_esdf();
+  // The ESDF sees the zone as an obstacle.
+  EXPECT_NEAR(*m.distance(Vector3d(0.55, 0.05, 1.05)), 0.3, 1e-6);
+  // Replacing the set unlocks: the next frame clears the old zone.
+  ASSERT_TRUE(m.set_keep_out({}).ok());
+  EXPECT_EQ(m.locked_voxel_count(), 0);
+  ASSERT_TRUE(m.integrate_depth(depth, K, T).ok());
+  EXPECT_EQ(m.state_at(Vector3d(1.05, 0.05, 1.05)), VoxelState::kFree);
+}
+
+TEST(VoxelMapKeepOut, BadBoxesAreRefusedAndChangeNothing) {
+  VoxelMap m = make_map(wall_config());
+  const Eigen::AlignedBox3d good(Vector3d(0.8, -0.3, 0.7), Vector3d(1.2, 0.3, 1.3));
+  ASSERT_TRUE(m.set_keep_out({good}).ok());
+  const int64_t locked = m.locked_voxel_count();
+  Eigen::AlignedBox3d inverted(Vector3d(1, 1, 1), Vector3d(0, 2, 2));
+  auto r = m.set_keep_out({good, inverted});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("keep-out box 1"), std::string::npos);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(m.set_keep_out({Eigen::AlignedBox3d(Vector3d(nan, 0, 0), Vector3d(1, 1, 1))}).ok());
+  EXPECT_EQ(m.locked_voxel_count(), locked);
+  // Outside the grid: nothing to lock.
+  auto out = m.set_keep_out({Eigen::AlignedBox3d(Vector3d(20, 20, 20), Vector3d(21, 21, 21))});
+  ASSERT_TRUE(out.ok());
+  EXPECT_EQ(*out, 0);
+}
+
 TEST(VoxelMap, CameraOutsideTheTaskBoxIntegratesTheInsidePart) {
   VoxelMap m = make_map(wall_config());  // box starts at x = -0.5
   const auto K = make_K(65, 49, 32.0);

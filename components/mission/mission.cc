@@ -96,6 +96,17 @@ Status validate(const MissionRequest& r) {
       if (r.box && (!r.box->min_m.allFinite() || !r.box->max_m.allFinite() || r.box->empty())) {
         return Error("the task box must be finite with min < max on every axis");
       }
+      if (r.keep_out.size() > kMaxKeepOutBoxes) {
+        return Error("at most " + std::to_string(kMaxKeepOutBoxes) + " keep-out boxes (got " +
+                     std::to_string(r.keep_out.size()) + ")");
+      }
+      for (size_t k = 0; k < r.keep_out.size(); ++k) {
+        const TaskBox& b = r.keep_out[k];
+        if (!b.min_m.allFinite() || !b.max_m.allFinite() || b.empty()) {
+          return Error("keep-out box " + std::to_string(k + 1) +
+                       " must be finite with min < max on every axis");
+        }
+      }
       // The one place the rule is written: every planner but falcon steers by the query;
       // falcon ignores one (and flies without).
       if (!needs_query(r.planner) && r.query.empty()) return Status();

@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -51,8 +52,14 @@ struct MissionRequest {
   std::string query;                   // START / SET_QUERY: UTF-8 text
   Planner planner = Planner::kSage;
   std::optional<TaskBox> box;  // START: unset = the explorer's configured box
+  // START: keep-out zones (world ENU AABBs, m; at most kMaxKeepOutBoxes): never planned or
+  // flown into (the explorer's map holds them as obstacles; the VOXL bridge's geofence
+  // refuses trajectories through them). docs/missions.md.
+  std::vector<TaskBox> keep_out;
 };
-// START: a finite, non-empty box when one is set, and a query (non-empty, <= 256 bytes, no
+inline constexpr size_t kMaxKeepOutBoxes = 16;
+// START: a finite, non-empty box when one is set, at most kMaxKeepOutBoxes keep-out boxes
+// (each finite, non-empty), and a query (non-empty, <= 256 bytes, no
 // control characters) for every planner that needs_query(); falcon flies without one (a
 // query given to it must have the same form; falcon ignores it); SET_QUERY: a query; STOP:
 // nothing. The error says what to fix.

@@ -83,6 +83,24 @@ TEST(Mission, ATaskBoxMustBeFiniteAndNonEmpty) {
   EXPECT_FALSE(validate(r).ok());
 }
 
+TEST(Mission, KeepOutBoxesAreBoundedFiniteAndNonEmpty) {
+  MissionRequest r;
+  r.query = "chair";
+  r.keep_out.push_back(TaskBox{Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 1, 1)});
+  EXPECT_TRUE(validate(r).ok());
+  r.keep_out.push_back(TaskBox{Eigen::Vector3d(2, 0, 0), Eigen::Vector3d(1, 1, 1)});
+  auto s = validate(r);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("keep-out box 2 must be finite"), std::string::npos);
+  r.keep_out.back().min_m.x() = std::nan("");
+  EXPECT_FALSE(validate(r).ok());
+  r.keep_out.assign(kMaxKeepOutBoxes + 1,
+                    TaskBox{Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 1, 1)});
+  s = validate(r);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("at most 16 keep-out boxes"), std::string::npos);
+}
+
 TEST(Mission, StateNamesMatchTheIdlConstants) {
   EXPECT_EQ(state_name(0), "IDLE");
   EXPECT_EQ(state_name(4), "EXEC_TRAJ");

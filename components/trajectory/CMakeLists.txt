@@ -3,6 +3,7 @@
 # share it.
 sage_library(NAME sage_trajectory CORE
   SOURCES
+    keep_out.cc
     poly_trajectory.cc
     uniform_bspline.cc
   DEPS sage_common)
@@ -23,6 +24,7 @@ sage_library(NAME sage_trajectory_planner CORE
 
 sage_test(NAME trajectory_test
   SOURCES
+    keep_out_test.cc
     poly_trajectory_test.cc
     uniform_bspline_test.cc
   DEPS sage_trajectory)

@@ -1,11 +1,11 @@
 #include "components/trajectory/collision_check.h"
 
-#include "components/common/config.h"
-
 #include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <cstdio>
+
+#include "components/common/config.h"
 
 namespace sage::trajectory {
 

@@ -470,6 +470,15 @@ Checked<mission::MissionRequest> from_msg(const sage_msgs_msg_dds__MissionComman
     r.planner = *p;
     const Eigen::Vector3d lo = vec(m.task_box_min), hi = vec(m.task_box_max);
     if (!(lo.isZero() && hi.isZero())) r.box = mission::TaskBox{lo, hi};  // zeros: unset
+    const auto boxes = view(m.keep_out);
+    if (boxes.size() > mission::kMaxKeepOutBoxes) {  // before copying an oversized sequence
+      return R::reject("START refused", "at most " + std::to_string(mission::kMaxKeepOutBoxes) +
+                                            " keep-out boxes (got " + std::to_string(boxes.size()) +
+                                            ")");
+    }
+    for (const auto& b : boxes) {
+      r.keep_out.push_back(mission::TaskBox{vec(b.min_corner), vec(b.max_corner)});
+    }
   }
   if (auto s = mission::validate(r); !s.ok()) {
     return R::reject(
@@ -492,6 +501,10 @@ MissionCommandMsg::MissionCommandMsg(const mission::MissionRequest& r, common::T
     msg_.task_box_min = point(r.box->min_m);
     msg_.task_box_max = point(r.box->max_m);
   }
+  for (const auto& b : r.keep_out) {
+    keep_out_.push_back({point(b.min_m), point(b.max_m)});
+  }
+  borrow(msg_.keep_out, keep_out_.data(), keep_out_.size());
 }
 
 // ---- text queries and their embeddings ----

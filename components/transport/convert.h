@@ -172,6 +172,7 @@ class MissionCommandMsg {
  private:
   std::string planner_;
   const std::string empty_;
+  std::vector<sage_msgs_msg_dds__Box_> keep_out_;
   sage_msgs_msg_dds__MissionCommand_ msg_;
 };
 

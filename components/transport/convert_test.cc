@@ -325,6 +325,17 @@ TEST(ConvertMissionCommand, RoundTripOfTheMissionModel) {
   ASSERT_TRUE(back.value->box);
   EXPECT_EQ(back.value->box->min_m, Eigen::Vector3d(-1, -2, 0));
   EXPECT_EQ(back.value->box->max_m, Eigen::Vector3d(4, 5, 3));
+  EXPECT_TRUE(back.value->keep_out.empty());
+  // Keep-out boxes round trip in order.
+  r.keep_out = {mission::TaskBox{Eigen::Vector3d(1, 1, 0), Eigen::Vector3d(2, 3, 3)},
+                mission::TaskBox{Eigen::Vector3d(-1, 0, 0), Eigen::Vector3d(0, 1, 1)}};
+  const MissionCommandMsg zones(r, common::Time());
+  auto kb = from_msg(zones.get());
+  ASSERT_TRUE(kb.ok()) << kb.rejection.detail;
+  ASSERT_EQ(kb.value->keep_out.size(), 2u);
+  EXPECT_EQ(kb.value->keep_out[0].max_m, Eigen::Vector3d(2, 3, 3));
+  EXPECT_EQ(kb.value->keep_out[1].min_m, Eigen::Vector3d(-1, 0, 0));
+  r.keep_out.clear();
   // No box: all zeros on the wire, unset after.
   r.box.reset();
   const MissionCommandMsg nobox(r, common::Time());
@@ -358,6 +369,17 @@ TEST(ConvertMissionCommand, RejectsWhatTheMissionModelRefuses) {
   EXPECT_EQ(from_msg(m).rejection.reason, "START refused");
   m.task_box_max = {1, 1, std::numeric_limits<double>::quiet_NaN()};
   EXPECT_FALSE(from_msg(m).ok());
+  m.task_box_max = {1, 1, 1};
+  ASSERT_TRUE(from_msg(m).ok());
+  std::vector<sage_msgs_msg_dds__Box_> zones(1, {{0, 0, 0}, {1, 1, -1}});  // empty in z
+  borrow(m.keep_out, zones.data(), zones.size());
+  auto kr = from_msg(m);
+  EXPECT_EQ(kr.rejection.reason, "START refused");
+  EXPECT_NE(kr.rejection.detail.find("keep-out box 1"), std::string::npos);
+  zones.assign(17, {{0, 0, 0}, {1, 1, 1}});
+  borrow(m.keep_out, zones.data(), zones.size());
+  EXPECT_NE(from_msg(m).rejection.detail.find("at most 16 keep-out boxes"), std::string::npos);
+  borrow(m.keep_out, zones.data(), 0);
   m.command = 9;
   EXPECT_EQ(from_msg(m).rejection.reason, "unknown command");
   m.command = sage_msgs_msg_dds__MissionCommand_Constants_SET_QUERY;  // an empty query

@@ -1,7 +1,5 @@
 #include "platform/voxl/bridge_core.h"
 
-#include "components/common/config.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -9,6 +7,9 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "components/common/config.h"
+#include "components/trajectory/keep_out.h"
 
 namespace sage::voxl {
 namespace {
@@ -56,10 +57,10 @@ void declare_config(BridgeConfig& c, common::ConfigDeclarer& d) {
   d.field("setpoint_rate_hz", c.setpoint_rate_hz, "Hz").in_range(2.0, 500.0);
   d.field("setpoint_pipe", c.setpoint_pipe).non_empty();
   d.check(c.depth_min_m < c.depth_max_m, "depth_min_m must be < depth_max_m");
-  const bool any_k = c.color_fx_px > 0 || c.color_fy_px > 0 || c.color_cx_px > 0 ||
-                     c.color_cy_px > 0;
-  const bool all_k = c.color_fx_px > 0 && c.color_fy_px > 0 && c.color_cx_px > 0 &&
-                     c.color_cy_px > 0;
+  const bool any_k =
+      c.color_fx_px > 0 || c.color_fy_px > 0 || c.color_cx_px > 0 || c.color_cy_px > 0;
+  const bool all_k =
+      c.color_fx_px > 0 && c.color_fy_px > 0 && c.color_cx_px > 0 && c.color_cy_px > 0;
   d.check(!any_k || all_k,
           "color_fx_px, color_fy_px, color_cx_px, color_cy_px: set all four or none");
 }
@@ -95,9 +96,9 @@ Result<DepthProjector> DepthProjector::create(const BridgeConfig& config,
 
 common::Image DepthProjector::project(const std::vector<Eigen::Vector3f>& points,
                                       common::Time stamp) const {
-  common::Image img = common::Image::create(static_cast<uint32_t>(K_.width),
-                                            static_cast<uint32_t>(K_.height),
-                                            common::Encoding::kDepth32FC1, stamp, "depth_optical");
+  common::Image img =
+      common::Image::create(static_cast<uint32_t>(K_.width), static_cast<uint32_t>(K_.height),
+                            common::Encoding::kDepth32FC1, stamp, "depth_optical");
   std::vector<float> depth(img.pixel_count(), 0.0f);
   for (const Eigen::Vector3f& pf : points) {
     if (!pf.allFinite()) {
@@ -116,8 +117,8 @@ common::Image DepthProjector::project(const std::vector<Eigen::Vector3f>& points
     }
     const int u = std::clamp(static_cast<int>(std::lround(uv->x())), 0, K_.width - 1);
     const int v = std::clamp(static_cast<int>(std::lround(uv->y())), 0, K_.height - 1);
-    float& d = depth[static_cast<size_t>(v) * static_cast<size_t>(K_.width) +
-                     static_cast<size_t>(u)];
+    float& d =
+        depth[static_cast<size_t>(v) * static_cast<size_t>(K_.width) + static_cast<size_t>(u)];
     const auto z = static_cast<float>(q.z());
     if (d == 0.0f || z < d) d = z;
   }
@@ -144,18 +145,20 @@ Result<common::Image> color_to_rgb(const CameraFrame& f, common::Time stamp) {
         return Error{"colour: NV12/NV21 frame too short"};
       }
       cv::Mat yuv(h * 3 / 2, w, CV_8UC1, data, pitch);
-      cv::cvtColor(yuv, rgb,
-                   f.meta.format == ImageFormat::kNv12 ? cv::COLOR_YUV2RGB_NV12
-                                                       : cv::COLOR_YUV2RGB_NV21);
+      cv::cvtColor(
+          yuv, rgb,
+          f.meta.format == ImageFormat::kNv12 ? cv::COLOR_YUV2RGB_NV12 : cv::COLOR_YUV2RGB_NV21);
       break;
     }
     case ImageFormat::kRgb: {
-      if (f.data.size() < pitch * static_cast<size_t>(h)) return Error{"colour: RGB frame too short"};
+      if (f.data.size() < pitch * static_cast<size_t>(h))
+        return Error{"colour: RGB frame too short"};
       rgb = cv::Mat(h, w, CV_8UC3, data, pitch);
       break;
     }
     case ImageFormat::kRaw8: {
-      if (f.data.size() < pitch * static_cast<size_t>(h)) return Error{"colour: RAW8 frame too short"};
+      if (f.data.size() < pitch * static_cast<size_t>(h))
+        return Error{"colour: RAW8 frame too short"};
       cv::Mat mono(h, w, CV_8UC1, data, pitch);
       cv::cvtColor(mono, rgb, cv::COLOR_GRAY2RGB);
       break;
@@ -175,8 +178,8 @@ Result<common::Image> color_to_rgb(const CameraFrame& f, common::Time stamp) {
 
 Result<common::PinholeIntrinsics> color_intrinsics(const BridgeConfig& c, int width, int height) {
   if (c.color_fx_px > 0.0) {
-    common::PinholeIntrinsics K{width, height, c.color_fx_px, c.color_fy_px, c.color_cx_px,
-                                c.color_cy_px};
+    common::PinholeIntrinsics K{width,         height,        c.color_fx_px,
+                                c.color_fy_px, c.color_cx_px, c.color_cy_px};
     if (auto s = K.validate(); !s.ok()) return Error{"colour intrinsics: " + s.error().message};
     return K;
   }
@@ -258,9 +261,9 @@ Result<Trajectory> to_voxl_trajectory(const trajectory::PolyTrajectory& traj, Tr
     p.duration_s = seg.duration_s;
     const size_t n = std::max({seg.cx.size(), seg.cy.size(), seg.cz.size(), seg.cyaw.size()});
     p.n_coef = static_cast<int32_t>(n);
-    p.cx = padded(seg.cy, 1.0, 0.0);    // x_ned = y_enu
-    p.cy = padded(seg.cx, 1.0, 0.0);    // y_ned = x_enu
-    p.cz = padded(seg.cz, -1.0, 0.0);   // z_ned = -z_enu
+    p.cx = padded(seg.cy, 1.0, 0.0);   // x_ned = y_enu
+    p.cy = padded(seg.cx, 1.0, 0.0);   // y_ned = x_enu
+    p.cz = padded(seg.cz, -1.0, 0.0);  // z_ned = -z_enu
     p.cyaw = padded(seg.cyaw.empty() ? std::vector<double>{0.0} : seg.cyaw, -1.0,
                     std::numbers::pi / 2);  // yaw_ned = pi/2 - yaw_enu
     out.segments.push_back(p);
@@ -305,7 +308,8 @@ SetpointPosition setpoint_from_enu(const trajectory::Setpoint& sp) {
     out.velocity[k] = static_cast<float>(vel[i]);
     out.acceleration[k] = static_cast<float>(acc[i]);
   }
-  out.yaw = static_cast<float>(std::remainder(std::numbers::pi / 2 - sp.yaw_rad, 2 * std::numbers::pi));
+  out.yaw =
+      static_cast<float>(std::remainder(std::numbers::pi / 2 - sp.yaw_rad, 2 * std::numbers::pi));
   out.yaw_rate = static_cast<float>(-sp.yaw_rate_rad_s);  // about down instead of up
   return out;
 }
@@ -342,9 +346,8 @@ Result<Trajectory> TrajectoryForwarder::forward(const trajectory::PolyTrajectory
     }
   }
   const bool insert = split.has_value();
-  auto packet = to_voxl_trajectory(cut.value(), insert ? TrajCommand::kInsert
-                                                       : TrajCommand::kLoadAndStart,
-                                   next_id_);
+  auto packet = to_voxl_trajectory(
+      cut.value(), insert ? TrajCommand::kInsert : TrajCommand::kLoadAndStart, next_id_);
   if (!packet.ok()) {
     stats_.refused++;
     return packet.error();
@@ -379,8 +382,7 @@ void TrajectoryForwarder::on_feedback(const TrajProtocol& msg) {
   const char* names[] = {"ACK", "NACK", "EVALUATED", "ESTOP"};
   const auto type = static_cast<uint32_t>(msg.type);
   stats_.last_feedback = std::string(type < 4 ? names[type] : "?") + " segment " +
-                         std::to_string(msg.segment_id) + " t " +
-                         std::to_string(msg.segment_t_s);
+                         std::to_string(msg.segment_id) + " t " + std::to_string(msg.segment_t_s);
   switch (msg.type) {
     case TrajProtocolType::kAck:
       stats_.acks++;
@@ -437,6 +439,9 @@ void SafetyMonitor::set_geofence(const Eigen::Vector3d& box_min_m,
 }
 
 Status SafetyMonitor::check_geofence(const trajectory::PolyTrajectory& traj) const {
+  if (auto e = trajectory::first_keep_out_entry(traj, keep_out_, config_.geofence_sample_s)) {
+    return Error{"keep-out: trajectory " + std::to_string(traj.id) + " " + e->describe()};
+  }
   if (!fence_) return common::ok_status();
   const double T = traj.duration_s();
   const int n = std::max(1, static_cast<int>(std::ceil(T / config_.geofence_sample_s)));
@@ -478,8 +483,8 @@ SafetyEvent SafetyMonitor::tick(common::Time now, bool flying) {
     odometry_error_.clear();
   }
 
-  const bool silent = flying && (!last_planner_ || (now - *last_planner_).seconds() >
-                                                       config_.planner_timeout_s);
+  const bool silent =
+      flying && (!last_planner_ || (now - *last_planner_).seconds() > config_.planner_timeout_s);
   if (silent && !planner_lost_) {
     planner_lost_ = true;
     const std::string why =

@@ -45,12 +45,12 @@ namespace sage::voxl {
 
 struct BridgeConfig {
   // MPA pipes (names under --mpa-root; checked against <root>/<pipe>/info at start-up).
-  std::string depth_pipe = "tof_pc";             // tof_pc (point cloud) or tof (tof2_data_t)
+  std::string depth_pipe = "tof_pc";              // tof_pc (point cloud) or tof (tof2_data_t)
   std::string depth_pipe_format = "point_cloud";  // point_cloud | tof2
-  std::string color_pipe = "hires_color";        // NV12 on Starling 2 ("hires_front_color" on Max)
+  std::string color_pipe = "hires_color";         // NV12 on Starling 2 ("hires_front_color" on Max)
   std::string odometry_pipe = "vvhub_body_wrt_local";  // pose_vel_6dof_t, or qvio (vio_data_t)
   std::string odometry_pipe_format = "pose_vel_6dof";  // pose_vel_6dof | vio
-  std::string plan_pipe = "plan_msgs";           // served by the bridge, read by voxl-vision-hub
+  std::string plan_pipe = "plan_msgs";  // served by the bridge, read by voxl-vision-hub
   std::string client_name = "sage-bridge";
 
   // Extrinsics (/etc/modalai/extrinsics.conf) and the frame names in it.
@@ -65,15 +65,15 @@ struct BridgeConfig {
   int depth_height_px = 172;
   double depth_hfov_deg = 110.0;
   double depth_min_m = 0.1;
-  double depth_max_m = 6.0;   // PMD ToF range on Starling 2
+  double depth_max_m = 6.0;  // PMD ToF range on Starling 2
 
   // Colour: every Nth frame of the colour pipe is sent (the paper: 2 Hz of 10 Hz -> 5).
   int color_every_n_frames = 5;
-  bool color_jpeg = true;     // rt/sage/camera/color/compressed (Wi-Fi) instead of raw rgb8
+  bool color_jpeg = true;  // rt/sage/camera/color/compressed (Wi-Fi) instead of raw rgb8
   int color_jpeg_quality = 85;
   // Colour intrinsics (undistorted pinhole) at the pipe's resolution; from the camera's
   // calibration (/data/modalai/opencv_hires_intrinsics.yml on VOXL 2): fx, fy, cx, cy.
-  double color_fx_px = 0.0;   // 0 = from color_hfov_deg and the frame size
+  double color_fx_px = 0.0;  // 0 = from color_hfov_deg and the frame size
   double color_fy_px = 0.0;
   double color_cx_px = 0.0;
   double color_cy_px = 0.0;
@@ -170,7 +170,7 @@ class TrajectoryForwarder {
 
  private:
   struct Running {
-    common::Time start;  // when segment 0 of `segments` starts
+    common::Time start;                                // when segment 0 of `segments` starts
     std::vector<std::pair<int32_t, double>> segments;  // (id, duration_s)
   };
   std::optional<Running> running_;
@@ -199,8 +199,14 @@ class SafetyMonitor {
   // The mission's task box (world ENU, m); the geofence is the box grown by the margin.
   void set_geofence(const Eigen::Vector3d& box_min_m, const Eigen::Vector3d& box_max_m);
   void clear_geofence() { fence_.reset(); }
+  // The mission's keep-out zones (world ENU, m): a trajectory sample inside one is refused
+  // as a geofence violation too (no margin: the explorer keeps its own clearance). START
+  // replaces them; none = no zones.
+  void set_keep_out(std::vector<Eigen::AlignedBox3d> zones) { keep_out_ = std::move(zones); }
+  size_t keep_out_zones() const { return keep_out_.size(); }
 
-  // Checks a trajectory against the geofence; the error names the first sample outside.
+  // Checks a trajectory against the geofence and the keep-out zones; the error names the
+  // first sample outside the fence or inside a zone.
   common::Status check_geofence(const trajectory::PolyTrajectory& traj) const;
   // The action due at `now` (edge-triggered: each condition is reported once when it
   // starts; kNone while it persists or when all is well). `flying` = a trajectory runs.
@@ -214,6 +220,7 @@ class SafetyMonitor {
   std::optional<common::Time> last_planner_;
   std::string odometry_error_;
   std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> fence_;
+  std::vector<Eigen::AlignedBox3d> keep_out_;
   bool holding_ = false;
   bool planner_lost_ = false;
   std::string status_ = "ok";

@@ -133,11 +133,11 @@ TEST(BridgeTrajectory, KnownConversion) {
 
 TEST(BridgeTrajectory, SetpointsInLocalNedThroughTheExactBytes) {
   trajectory::Setpoint sp;
-  sp.position = {1.0, 2.0, 3.0};       // ENU: 1 m east, 2 m north, 3 m up
-  sp.velocity = {0.5, 0.0, -0.2};      // east, descending
+  sp.position = {1.0, 2.0, 3.0};   // ENU: 1 m east, 2 m north, 3 m up
+  sp.velocity = {0.5, 0.0, -0.2};  // east, descending
   sp.acceleration = {0.0, 0.1, 0.0};
-  sp.yaw_rad = 0.0;                    // facing east
-  sp.yaw_rate_rad_s = 0.3;             // turning left (towards north)
+  sp.yaw_rad = 0.0;         // facing east
+  sp.yaw_rate_rad_s = 0.3;  // turning left (towards north)
   auto bytes = encode_setpoint_position(setpoint_from_enu(sp));
   auto d = decode_setpoint_position(bytes);
   ASSERT_TRUE(d.ok());
@@ -150,9 +150,9 @@ TEST(BridgeTrajectory, SetpointsInLocalNedThroughTheExactBytes) {
   EXPECT_FLOAT_EQ(p.velocity[1], 0.5f);
   EXPECT_FLOAT_EQ(p.velocity[2], 0.2f);
   EXPECT_FLOAT_EQ(p.acceleration[0], 0.1f);
-  EXPECT_NEAR(p.yaw, kPi / 2, 1e-6);       // NED yaw of east = +90 deg
-  EXPECT_FLOAT_EQ(p.yaw_rate, -0.3f);      // left turn = negative about down
-  sp.yaw_rad = kPi;                        // facing west: NED yaw -90 deg (wrapped)
+  EXPECT_NEAR(p.yaw, kPi / 2, 1e-6);   // NED yaw of east = +90 deg
+  EXPECT_FLOAT_EQ(p.yaw_rate, -0.3f);  // left turn = negative about down
+  sp.yaw_rad = kPi;                    // facing west: NED yaw -90 deg (wrapped)
   EXPECT_NEAR(setpoint_from_enu(sp).yaw, -kPi / 2, 1e-6);
 }
 
@@ -189,7 +189,7 @@ TEST(BridgeForwarder, LoadThenInsertAtTheSplitAndLateTrajectoriesAreCut) {
   }
   EXPECT_EQ(p2->segment_split_id, want_id);
   EXPECT_NEAR(p2->segment_split_time_s, want_t, 1e-9);
-  EXPECT_EQ(p2->segments.front().id, p1->segments.back().id + 1);  // ids never repeat
+  EXPECT_EQ(p2->segments.front().id, p1->segments.back().id + 1);           // ids never repeat
   EXPECT_NEAR(p2->segments[0].duration_s, b.segments[0].duration_s, 1e-9);  // not late
 
   // Sent while b runs but starting after b's end: no split point, so a LOAD_AND_START.
@@ -289,13 +289,34 @@ TEST(BridgeSafety, GeofenceRefusesTrajectoriesLeavingTheTaskBox) {
   PolyTrajectory t;
   t.t0 = Time::from_seconds(1);
   t.segments.push_back({4.0, {0.0, 1.0}, {0.0}, {1.0}, {0.0}});  // x from 0 to 4 m
-  EXPECT_TRUE(m.check_geofence(t).ok());  // no fence yet
+  EXPECT_TRUE(m.check_geofence(t).ok());                         // no fence yet
   m.set_geofence({-1, -1, 0}, {3.6, 1, 2});
   EXPECT_TRUE(m.check_geofence(t).ok());  // 4.0 <= 3.6 + 0.5
   m.set_geofence({-1, -1, 0}, {3.0, 1, 2});
   auto s = m.check_geofence(t);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.error().message.find("leaves the task box"), std::string::npos);
+}
+
+TEST(BridgeSafety, GeofenceRefusesTrajectoriesThroughAKeepOutZone) {
+  SafetyMonitor m(BridgeConfig{});
+  PolyTrajectory t;
+  t.id = 7;
+  t.t0 = Time::from_seconds(1);
+  t.segments.push_back({4.0, {0.0, 1.0}, {0.0}, {1.0}, {0.0}});  // x from 0 to 4 m at z = 1
+  m.set_geofence({-1, -1, 0}, {5, 1, 2});
+  m.set_keep_out({Eigen::AlignedBox3d(Eigen::Vector3d(2, -0.5, 0), Eigen::Vector3d(2.5, 0.5, 2))});
+  EXPECT_EQ(m.keep_out_zones(), 1u);
+  auto s = m.check_geofence(t);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("keep-out: trajectory 7 crosses keep-out box 1 at t = 2.00 s"),
+            std::string::npos)
+      << s.error().message;
+  // A zone beside the path, or none (the next START without zones): flown.
+  m.set_keep_out({Eigen::AlignedBox3d(Eigen::Vector3d(2, 0.5, 0), Eigen::Vector3d(2.5, 1, 2))});
+  EXPECT_TRUE(m.check_geofence(t).ok());
+  m.set_keep_out({});
+  EXPECT_TRUE(m.check_geofence(t).ok());
 }
 
 TEST(BridgeDepth, ProjectsIntoAVirtualCameraMatchingABruteForceProjection) {
@@ -331,7 +352,8 @@ TEST(BridgeDepth, ProjectsIntoAVirtualCameraMatchingABruteForceProjection) {
     const double uu = p->intrinsics().fx * v.x() / v.z() + p->intrinsics().cx;
     const double vv = p->intrinsics().fy * v.y() / v.z() + p->intrinsics().cy;
     if (uu < -0.5 || uu >= 63.5 || vv < -0.5 || vv >= 47.5) continue;
-    float& d = want[static_cast<size_t>(std::lround(vv)) * 64 + static_cast<size_t>(std::lround(uu))];
+    float& d =
+        want[static_cast<size_t>(std::lround(vv)) * 64 + static_cast<size_t>(std::lround(uu))];
     const auto vz = static_cast<float>(v.z());
     if (d == 0.0f || vz < d) d = vz;
   }

@@ -401,7 +401,14 @@ void BridgeNode::on_command(const sage_msgs_msg_dds__MissionCommand_& m) {
     cmd_rejects_.reject(c.rejection.reason, c.rejection.detail);
     return;
   }
-  if (c.value->command != mission::Command::kStart || !c.value->box) return;
+  if (c.value->command != mission::Command::kStart) return;
+  std::vector<Eigen::AlignedBox3d> zones;
+  for (const auto& b : c.value->keep_out) zones.emplace_back(b.min_m, b.max_m);
+  if (!zones.empty() || safety_.keep_out_zones() > 0) {
+    log_->info("keep-out: {} zones from mission '{}'", zones.size(), c.value->mission_id);
+  }
+  safety_.set_keep_out(std::move(zones));
+  if (!c.value->box) return;
   const Eigen::Vector3d lo = c.value->box->min_m, hi = c.value->box->max_m;
   safety_.set_geofence(lo, hi);
   log_->info("geofence: task box [{:.2f}, {:.2f}, {:.2f}] - [{:.2f}, {:.2f}, {:.2f}] m + {} m",

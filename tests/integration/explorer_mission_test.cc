@@ -1,6 +1,6 @@
 // sage-explorer as a process: driven by sage-mission over DDS, alone (commands, refusals,
-// stop), with sage-clip-server (SAGE query and SET_QUERY) and against the lockstep simulator (a whole FALCON mission started from the CLI,
-// the map written as an OctoMap .bt that loads back).
+// stop), with sage-clip-server (SAGE query and SET_QUERY) and against the lockstep simulator (a
+// whole FALCON mission started from the CLI, the map written as an OctoMap .bt that loads back).
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -63,8 +63,36 @@ TEST(ExplorerProcess, CommandsRefusalsAndStop) {
   EXPECT_EQ(s["state"], 1) << s.dump();  // INIT
   EXPECT_EQ(run(g, {"stop", "--id", "m1", "--timeout-s", "10"}), 0);
   ASSERT_TRUE(ex.wait_for_output("STOPPED", std::chrono::seconds(20))) << ex.stderr_text();
-  EXPECT_EQ(status(g)["state"], 6);  // STOPPED
+  EXPECT_EQ(status(g)["state"], 6);                                   // STOPPED
   EXPECT_FALSE(ex.wait(std::chrono::milliseconds(100)).has_value());  // still running
+}
+
+// Keep-out zones travel with START over DDS and become map obstacles; a malformed one is
+// refused by the CLI before anything is sent.
+TEST(ExplorerProcess, KeepOutZonesArriveWithStart) {
+  ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  auto& ex = g.start("sage-explorer", {});
+  ASSERT_TRUE(ex.wait_for_output("waiting for a START command", std::chrono::seconds(20)))
+      << ex.stderr_text();
+  std::string err;
+  EXPECT_EQ(run(g,
+                {"start", "--planner", "falcon", "--box", "0,0,0,6,6,3", "--keep-out",
+                 "1,1,0,2,1,3", "--timeout-s", "10"},
+                &err),
+            2);
+  EXPECT_NE(err.find("--keep-out: "), std::string::npos) << err;
+  EXPECT_EQ(
+      run(g, {"start", "--planner", "falcon", "--id", "k1", "--box", "0,0,0,6,6,3", "--keep-out",
+              "1,1,0,2,2,3", "--keep-out", "4,4,0,5,5,1.5", "--timeout-s", "10"}),
+      0);
+  ASSERT_TRUE(ex.wait_for_output("keep-out box 2: [4.00, 4.00, 0.00] - [5.00, 5.00, 1.50] m",
+                                 std::chrono::seconds(20)))
+      << ex.stderr_text();
+  // 10 x 10 x 30 + 10 x 10 x 15 voxels of 0.1 m.
+  ASSERT_TRUE(ex.wait_for_output("keep-out: 2 zones, 4500 map voxels held as obstacles",
+                                 std::chrono::seconds(5)))
+      << ex.stderr_text();
+  EXPECT_EQ(run(g, {"stop", "--id", "k1", "--timeout-s", "10"}), 0);
 }
 
 TEST(ExplorerProcess, CliStartsAFalconMissionAgainstTheSimulator) {
@@ -77,22 +105,22 @@ TEST(ExplorerProcess, CliStartsAFalconMissionAgainstTheSimulator) {
   ASSERT_TRUE(loaded.ok());
   const auto& b = loaded->task_box;
   std::ostringstream box;
-  box << b.min.x() << "," << b.min.y() << "," << b.min.z() << "," << b.max.x() << ","
-      << b.max.y() << "," << b.max.z();
+  box << b.min.x() << "," << b.min.y() << "," << b.min.z() << "," << b.max.x() << "," << b.max.y()
+      << "," << b.max.z();
   const auto result = dir / "run.json";
   const auto map = dir / "map.bt";
-  auto& simp = g.start("sage-sim", {"--scene", scene, "--planner", "falcon", "--lockstep",
-                                    "--require", "sage-explorer", "--max-mission-s", "400",
-                                    "--result-out", result.string()});
-  auto& ex = g.start("sage-explorer",
-                     {"--lockstep", "--exit-when-done", "--map-out", map.string()});
+  auto& simp = g.start(
+      "sage-sim", {"--scene", scene, "--planner", "falcon", "--lockstep", "--require",
+                   "sage-explorer", "--max-mission-s", "400", "--result-out", result.string()});
+  auto& ex =
+      g.start("sage-explorer", {"--lockstep", "--exit-when-done", "--map-out", map.string()});
   ASSERT_TRUE(ex.wait_for_output("waiting for a START command", std::chrono::seconds(30)));
   std::string out;
   const int rc = run(g,
                      {"start", "--query", "chair", "--planner", "falcon", "--id", "cli", "--box",
                       box.str(), "--wait", "--timeout-s", "30"},
                      &out, std::chrono::minutes(5));  // ~30 s alone; a loaded CI machine is slower
-  EXPECT_EQ(rc, 0) << out;  // 0 = FINISHED
+  EXPECT_EQ(rc, 0) << out;                            // 0 = FINISHED
   auto sr = simp.wait(std::chrono::minutes(5));
   ASSERT_TRUE(sr.has_value());
   EXPECT_EQ(sr->exit_code, 0) << simp.stderr_text();
@@ -158,14 +186,14 @@ TEST(ExplorerProcess, RealTimeModeFlies) {
   ASSERT_TRUE(loaded.ok());
   const auto& b = loaded->task_box;
   std::ostringstream box;
-  box << b.min.x() << "," << b.min.y() << "," << b.min.z() << "," << b.max.x() << ","
-      << b.max.y() << "," << b.max.z();
+  box << b.min.x() << "," << b.min.y() << "," << b.min.z() << "," << b.max.x() << "," << b.max.y()
+      << "," << b.max.z();
   auto& ex = g.start("sage-explorer", {"--start", "--box", box.str(), "--planner", "falcon",
                                        "--setpoint-rate-hz", "10"});
   ASSERT_TRUE(ex.wait_for_output("starts at the first odometry", std::chrono::seconds(30)));
   // Sampled setpoints of the flown trajectory come out too.
-  auto& echo = g.start("sage-topic", {"echo", "rt/sage/planner/setpoint", "--count", "3",
-                                      "--json", "--timeout-s", "60"});
+  auto& echo = g.start("sage-topic", {"echo", "rt/sage/planner/setpoint", "--count", "3", "--json",
+                                      "--timeout-s", "60"});
   const auto result = dir / "run.json";
   auto& simp = g.start("sage-sim", {"--scene", "builtin:apartment", "--planner", "falcon",
                                     "--max-mission-s", "20", "--result-out", result.string()});
