@@ -39,7 +39,7 @@ static_assert(sage_msgs_msg_dds__MissionStatus_Constants_FINISHED == 5 &&
 constexpr const char* kHelp =
     R"(usage: sage-mission start [--query TEXT] [--planner sage|sage-paper|falcon|semantics|ftu]
                           [--box xmin,ymin,zmin,xmax,ymax,zmax] [--keep-out BOX ...]
-                          [--id NAME] [--wait]
+                          [--budget-s S] [--id NAME] [--wait]
        sage-mission stop [--id NAME]
        sage-mission query TEXT
        sage-mission status [--follow] [--json]
@@ -50,7 +50,10 @@ start   send START to the explorer: the query (needed by every planner but falco
         box in metres, world ENU (default: the explorer's configured box). --keep-out
         xmin,ymin,zmin,xmax,ymax,zmax (repeatable, at most 16) adds a keep-out zone: never
         planned or flown into (the explorer's map holds it as an obstacle, the VOXL
-        bridge's geofence refuses trajectories through it; docs/missions.md). --id names
+        bridge's geofence refuses trajectories through it; docs/missions.md). --budget-s S
+        is the mission's time budget: the explorer flies back to where the mission started
+        when the time left only covers the way home (the path over known free space), and
+        hovers there (FINISHED). --id names
         the mission (default mission-<unix time>). --wait then follows the status until
         the mission ends (exit 0 when FINISHED, 1 when STOPPED or FAILED).
 stop    send STOP (the vehicle holds position); --id only stops that mission.
@@ -215,6 +218,8 @@ bool parse_flag(common::ArgCursor& a, Options& o, std::vector<std::string>& posi
     auto b = mission::parse_task_box(a.value());
     if (!b.ok()) throw std::invalid_argument("--keep-out: " + b.error().message);
     r.keep_out.push_back(*b);
+  } else if (a.is("--budget-s")) {
+    r.time_budget_s = std::stod(a.value());
   } else if (a.is("--id")) {
     r.mission_id = a.value();
   } else if (a.is("--wait")) {

@@ -106,6 +106,10 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
           "escape_safety_radius_m must be <= trajectory.collision.safety_radius_m");
   d.field("max_tracking_error_m", c.max_tracking_error_m, "m").greater_than(0.0);
   d.field("mission_time_limit_s", c.mission_time_limit_s, "s").at_least(0.0);
+  d.field("return_margin", c.return_margin).in_range(1.0, 10.0);
+  d.field("return_reserve_s", c.return_reserve_s, "s").in_range(0.0, 3600.0);
+  d.field("return_check_interval_s", c.return_check_interval_s, "s").in_range(0.05, 60.0);
+  d.field("home_tolerance_m", c.home_tolerance_m, "m").in_range(0.05, 5.0);
   d.nested("semantics", c.semantics);
   d.nested("sage_policy", c.sage_policy);
   d.nested("semantics_policy", c.semantics_policy);
@@ -217,6 +221,16 @@ Status Explorer::start(const mission::MissionRequest& request,
   policy_ = std::move(policy);
   semantics_ = std::move(pipeline);
   keep_out_ = std::move(zones);
+  home_m_.reset();
+  home_astar_.reset();
+  next_home_check_ = Time();
+  if (request.time_budget_s > 0.0) {
+    planning::VoxelAstarConfig ac;
+    ac.grid_step_m = 0.2;  // as the goal paths
+    auto a = planning::VoxelAstar::create(ac, clock_);
+    if (!a.ok()) return Error{"time budget: " + a.error().message};
+    home_astar_ = std::make_unique<planning::VoxelAstar>(std::move(*a));
+  }
   ftu_planner_ = std::move(ftu_planner);
   ftu_objects_ = std::move(ftu_objects);
   ftu_history_.reset();  // built at the first depth frame (it needs the camera)
@@ -245,6 +259,7 @@ Status Explorer::start(const mission::MissionRequest& request,
   status_.query = request.query;
   status_.keep_out_boxes = static_cast<uint32_t>(keep_out_.size());
   status_.keep_out_voxels = map_->locked_voxel_count();
+  status_.time_budget_s = request.time_budget_s;
   status_.state = State::kInit;
   status_.message = semantics_ ? "waiting for odometry, camera info, depth and the query embedding"
                                : "waiting for odometry, camera info and depth";
@@ -533,6 +548,10 @@ ExplorerStep Explorer::step(Time now) {
     set_state(State::kFailed, "mission time limit reached", out);
     return out;
   }
+  if (status_.time_budget_s > 0.0) {
+    check_budget(now, out);
+    if (!running()) return out;
+  }
   if (status_.state == State::kInit) {
     if (!odom_ || !K_ || status_.frames_integrated == 0) return out;
     if (semantics_ && !semantics_->has_query()) return out;  // the query embedding first
@@ -558,6 +577,108 @@ ExplorerStep Explorer::step(Time now) {
   out.reason = *why;
   replan(now, out, std::move(stages));
   return out;
+}
+
+std::optional<std::vector<Eigen::Vector3d>> Explorer::home_path(const Eigen::Vector3d& from) {
+  if (!home_m_ || !home_astar_) return std::nullopt;
+  if ((from - *home_m_).norm() < 1e-6) return std::vector<Eigen::Vector3d>{from, from};
+  for (double clearance : {config_.exploration.goal_clearance_m, 0.0}) {
+    planning::AstarRequest rq;
+    rq.start_m = from;
+    rq.goal_m = *home_m_;
+    rq.mode = planning::Traversable::kFree;
+    if (clearance > 0.0) rq.min_clearance_m = clearance;
+    auto r = home_astar_->search(*map_, rq);
+    if (!r.ok() || !r->found()) continue;
+    return planning::shorten_path(*map_, r->path, rq);
+  }
+  return std::nullopt;
+}
+
+void Explorer::check_budget(Time now, ExplorerStep& out) {
+  if (!home_m_ && odom_) home_m_ = odom_->T_world_body.position;  // where the mission started
+  const double left_s = status_.time_budget_s - status_.elapsed_s;
+  if (left_s <= 0.0) {
+    const bool home = home_m_ && odom_ &&
+                      (odom_->T_world_body.position - *home_m_).norm() <= config_.home_tolerance_m;
+    if (trajectory_ || odom_) out.trajectory = stop_trajectory(now);
+    if (home) {
+      set_state(State::kFinished, "time budget used up, at the start", out);
+    } else {
+      set_state(State::kFailed, "time budget used up before the vehicle was back at the start",
+                out);
+    }
+    return;
+  }
+  if (status_.returning || !home_m_ || !odom_ || status_.state == State::kInit ||
+      now < next_home_check_) {
+    return;
+  }
+  next_home_check_ = now + common::Duration::from_seconds(config_.return_check_interval_s);
+  const auto path = home_path(odom_->T_world_body.position);
+  const double v = config_.trajectory.limits.max_velocity_m_s;
+  status_.home_time_s = path ? planning::polyline_length_m(*path) / v : -1.0;
+  // No path home known (yet): the reserve alone decides.
+  const double need_s =
+      config_.return_margin * std::max(0.0, status_.home_time_s) + config_.return_reserve_s;
+  if (left_s > need_s) return;
+  status_.returning = true;
+  pending_trigger_ = "time budget: returning to the start";
+  next_retry_ = now;
+}
+
+void Explorer::return_home(Time now, Time t0, const trajectory::BoundaryState& start, double yaw,
+                           double yaw_rate, ExplorerStep& out) {
+  if ((start.position - *home_m_).norm() <= config_.home_tolerance_m) {
+    out.trajectory = stop_trajectory(now);
+    if (start.velocity.norm() > 0.1) {  // brake, then finish at the next cycle
+      next_retry_ = now + common::Duration::from_seconds(config_.retry_interval_s);
+      pending_trigger_ = "time budget: at the start";
+      set_state(State::kPlanTraj, "time budget: braking at the start", out);
+      return;
+    }
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "returned to the start for the time budget (%.1f of %.1f s)",
+                  status_.elapsed_s, status_.time_budget_s);
+    set_state(State::kFinished, buf, out);
+    return;
+  }
+  auto retry = [&](const std::string& why) {
+    out.trajectory = stop_trajectory(now);
+    next_retry_ = now + common::Duration::from_seconds(config_.retry_interval_s);
+    pending_trigger_ = "time budget: returning to the start";
+    set_state(State::kPlanTraj, "time budget: " + why, out);
+  };
+  const auto path = home_path(start.position);
+  if (!path) return retry("no path to the start over known free space");
+  trajectory::PlanRequest rq;
+  rq.t0 = t0;
+  rq.id = next_trajectory_id_;
+  rq.start = start;
+  rq.start_yaw_rad = yaw;
+  rq.start_yaw_rate_rad_s = yaw_rate;
+  rq.path = *path;
+  rq.path.front() = start.position;
+  rq.goal_yaw_rad = yaw;
+  auto plan = planner_->plan(rq, *map_);
+  if (plan.ok() && plan->status != trajectory::PlanStatus::kStop) {
+    if (auto e = trajectory::first_keep_out_entry(plan->trajectory, keep_out_)) {
+      ++status_.keep_out_refusals;
+      return retry("trajectory home " + e->describe());
+    }
+  }
+  if (!plan.ok() || plan->status == trajectory::PlanStatus::kStop) {
+    return retry("trajectory home refused: " + (plan.ok() ? plan->reason : plan.error().message));
+  }
+  ++next_trajectory_id_;
+  trajectory_ = plan->trajectory;
+  out.trajectory = plan->trajectory;
+  goal_frontiers_.clear();
+  goal_tag_.reset();
+  char buf[160];
+  std::snprintf(buf, sizeof(buf), "time budget: returning to the start (%.1f m, %.1f s left)",
+                planning::polyline_length_m(*path), status_.time_budget_s - status_.elapsed_s);
+  set_state(State::kExecTraj, buf, out);
 }
 
 void Explorer::look_around(Time now, Time t0, const trajectory::BoundaryState& start, double yaw,
@@ -849,6 +970,10 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
                   "in a keep-out zone",
                   k + 1, start.position.x(), start.position.y(), start.position.z());
     set_state(State::kFailed, buf, out);
+    return;
+  }
+  if (status_.returning) {
+    return_home(now, t0, start, yaw, yaw_rate, out);
     return;
   }
   planning::RobotState robot;

@@ -93,6 +93,14 @@ struct ExplorerConfig {
   // vehicle can leave), and the predicted-collision replan trigger uses it.
   double escape_safety_radius_m = 0.15;
   double mission_time_limit_s = 0.0;  // 0 = none; FAILED past this
+  // A mission's time budget (MissionRequest.time_budget_s): every return_check_interval_s
+  // the way home (A* over known free space from the vehicle to where the mission started,
+  // at trajectory.limits.max_velocity_m_s) is costed; when the time left is <=
+  // return_margin x that + return_reserve_s, the vehicle flies home and hovers (FINISHED).
+  double return_margin = 1.3;
+  double return_reserve_s = 5.0;
+  double return_check_interval_s = 1.0;
+  double home_tolerance_m = 0.3;
   // A replan starts from the running trajectory at t0, unless the vehicle is farther than
   // this from where that trajectory says it is now (a HOLD by the vehicle, a disturbance, a
   // slow simulator): then it starts from the odometry (position and velocity).
@@ -184,6 +192,9 @@ struct ExplorerStatus {
   uint32_t keep_out_boxes = 0;                       // the mission's keep-out zones
   int64_t keep_out_voxels = 0;                       // ... as locked map voxels
   uint64_t keep_out_refusals = 0;                    // trajectories refused for crossing one
+  double time_budget_s = 0.0;                        // the mission's (0 = none)
+  double home_time_s = -1.0;           // the latest cost of the way home (-1: none yet / no path)
+  bool returning = false;              // flying home for the budget
   uint64_t replans_from_odometry = 0;  // the vehicle was off its trajectory (max_tracking_error_m)
 };
 
@@ -346,7 +357,16 @@ class Explorer {
   std::optional<double> ftu_turn_;             // the chosen goal is a turn in place by this
   std::optional<uint64_t> ftu_goal_object_;    // the running goal was chosen for this object
   std::vector<Eigen::AlignedBox3d> keep_out_;  // the mission's keep-out zones (world, m)
-  std::optional<common::Time> last_depth_;     // stamp of the last integrated depth frame
+  // Time budget: where the mission started, the next check, the A* for the way home.
+  std::optional<Eigen::Vector3d> home_m_;
+  common::Time next_home_check_;
+  std::unique_ptr<planning::VoxelAstar> home_astar_;
+  std::optional<std::vector<Eigen::Vector3d>> home_path(const Eigen::Vector3d& from);
+  void check_budget(common::Time now, ExplorerStep& out);
+  // Plans the way home from `start` (replan() while returning).
+  void return_home(common::Time now, common::Time t0, const trajectory::BoundaryState& start,
+                   double yaw, double yaw_rate, ExplorerStep& out);
+  std::optional<common::Time> last_depth_;  // stamp of the last integrated depth frame
   void update_reach(const Eigen::Vector3d& position_m);
 };
 

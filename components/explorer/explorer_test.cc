@@ -154,7 +154,7 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
                    const mapping::testing::Box& target = {Vector3d::Zero(), Vector3d::Zero()},
                    double hover_from_s = -1.0, double hover_s = 0.0,
                    std::optional<ExplorerConfig> config = std::nullopt,
-                   const std::vector<mission::TaskBox>& keep_out = {}) {
+                   const std::vector<mission::TaskBox>& keep_out = {}, double budget_s = 0.0) {
   common::ManualClock clock(Time::from_seconds(100));
   auto cfg = config.value_or(test_config());
   auto e = std::move(Explorer::create(cfg, clock)).value();
@@ -166,6 +166,7 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
   m.planner = mission::parse_planner(planner).value();
   if (mission::is_semantic(m.planner)) m.query = "table";
   m.keep_out = keep_out;
+  m.time_budget_s = budget_s;
   const Time t_start = Time::from_seconds(100);
   EXPECT_TRUE(e.start(m).ok());
   EXPECT_TRUE(e.on_camera_info(K, Time()).ok());
@@ -320,6 +321,30 @@ TEST(ExplorerMission, AKeepOutZoneIsNeverEnteredAndTheRestIsMapped) {
   EXPECT_GT(r.min_keep_out_distance_m, 0.25);  // outside it by about the safety radius
   EXPECT_GT(r.min_clearance_m, 0.2);
   EXPECT_GE(r.known_free_m3, 0.95 * r.free_m3);  // the free space outside the zone
+}
+
+// A 12 s budget on the two rooms (the whole map takes about 17 s): the vehicle explores,
+// turns back in time and finishes hovering at the start, within the budget.
+TEST(ExplorerMission, ATimeBudgetBringsTheVehicleBackToTheStartInTime) {
+  const Vector3d start(2, 2, 1.2);
+  const auto r =
+      fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8), start, 60.0, "falcon",
+          {Vector3d::Zero(), Vector3d::Zero()}, -1.0, 0.0, std::nullopt, {}, 12.0);
+  std::printf("budget: %s after %.1f s sim: %s; %.2f m from the start, explored %.1f m^3\n",
+              std::string(to_string(r.state)).c_str(), r.sim_s, r.message.c_str(),
+              (r.final_position - start).norm(), r.explored_m3);
+  EXPECT_EQ(r.state, State::kFinished) << r.message;
+  EXPECT_NE(r.message.find("returned to the start for the time budget"), std::string::npos)
+      << r.message;
+  EXPECT_LE(r.sim_s, 12.0);
+  EXPECT_LT((r.final_position - start).norm(), 0.3);
+  EXPECT_GT(r.explored_m3, 30.0);  // it did explore before turning back
+  EXPECT_GT(r.min_clearance_m, 0.2);
+  // Without a budget the same mission maps everything and ends elsewhere.
+  const auto free =
+      fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8), start, 60.0);
+  EXPECT_GT(free.sim_s, 12.0);
+  EXPECT_GT(free.explored_m3, r.explored_m3);
 }
 
 TEST(ExplorerMission, StartingInsideAKeepOutZoneFailsWithTheReason) {

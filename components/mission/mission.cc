@@ -96,6 +96,9 @@ Status validate(const MissionRequest& r) {
       if (r.box && (!r.box->min_m.allFinite() || !r.box->max_m.allFinite() || r.box->empty())) {
         return Error("the task box must be finite with min < max on every axis");
       }
+      if (!std::isfinite(r.time_budget_s) || r.time_budget_s < 0.0 || r.time_budget_s > 86400.0) {
+        return Error("the time budget must be between 0 (none) and 86400 s");
+      }
       if (r.keep_out.size() > kMaxKeepOutBoxes) {
         return Error("at most " + std::to_string(kMaxKeepOutBoxes) + " keep-out boxes (got " +
                      std::to_string(r.keep_out.size()) + ")");

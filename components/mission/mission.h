@@ -56,10 +56,13 @@ struct MissionRequest {
   // flown into (the explorer's map holds them as obstacles; the VOXL bridge's geofence
   // refuses trajectories through them). docs/missions.md.
   std::vector<TaskBox> keep_out;
+  // START: the mission's time budget (s, 0 = none): the explorer flies back to where the
+  // mission started when the time left only covers the way home, and hovers there.
+  double time_budget_s = 0.0;
 };
 inline constexpr size_t kMaxKeepOutBoxes = 16;
 // START: a finite, non-empty box when one is set, at most kMaxKeepOutBoxes keep-out boxes
-// (each finite, non-empty), and a query (non-empty, <= 256 bytes, no
+// (each finite, non-empty), a time budget in [0, 86400] s, and a query (non-empty, <= 256 bytes, no
 // control characters) for every planner that needs_query(); falcon flies without one (a
 // query given to it must have the same form; falcon ignores it); SET_QUERY: a query; STOP:
 // nothing. The error says what to fix.

@@ -101,6 +101,19 @@ TEST(Mission, KeepOutBoxesAreBoundedFiniteAndNonEmpty) {
   EXPECT_NE(s.error().message.find("at most 16 keep-out boxes"), std::string::npos);
 }
 
+TEST(Mission, ATimeBudgetIsFiniteAndNotNegative) {
+  MissionRequest r;
+  r.query = "chair";
+  r.time_budget_s = 120.0;
+  EXPECT_TRUE(validate(r).ok());
+  for (double bad : {-1.0, std::nan(""), 1e9}) {
+    r.time_budget_s = bad;
+    auto s = validate(r);
+    ASSERT_FALSE(s.ok()) << bad;
+    EXPECT_NE(s.error().message.find("time budget"), std::string::npos);
+  }
+}
+
 TEST(Mission, StateNamesMatchTheIdlConstants) {
   EXPECT_EQ(state_name(0), "IDLE");
   EXPECT_EQ(state_name(4), "EXEC_TRAJ");

@@ -479,6 +479,7 @@ Checked<mission::MissionRequest> from_msg(const sage_msgs_msg_dds__MissionComman
     for (const auto& b : boxes) {
       r.keep_out.push_back(mission::TaskBox{vec(b.min_corner), vec(b.max_corner)});
     }
+    r.time_budget_s = m.time_budget_s;
   }
   if (auto s = mission::validate(r); !s.ok()) {
     return R::reject(
@@ -505,6 +506,7 @@ MissionCommandMsg::MissionCommandMsg(const mission::MissionRequest& r, common::T
     keep_out_.push_back({point(b.min_m), point(b.max_m)});
   }
   borrow(msg_.keep_out, keep_out_.data(), keep_out_.size());
+  msg_.time_budget_s = r.time_budget_s;
 }
 
 // ---- text queries and their embeddings ----

@@ -335,6 +335,10 @@ TEST(ConvertMissionCommand, RoundTripOfTheMissionModel) {
   ASSERT_EQ(kb.value->keep_out.size(), 2u);
   EXPECT_EQ(kb.value->keep_out[0].max_m, Eigen::Vector3d(2, 3, 3));
   EXPECT_EQ(kb.value->keep_out[1].min_m, Eigen::Vector3d(-1, 0, 0));
+  r.time_budget_s = 90.0;
+  const MissionCommandMsg budget(r, common::Time());
+  EXPECT_DOUBLE_EQ(from_msg(budget.get()).value->time_budget_s, 90.0);
+  r.time_budget_s = 0.0;
   r.keep_out.clear();
   // No box: all zeros on the wire, unset after.
   r.box.reset();
@@ -380,6 +384,9 @@ TEST(ConvertMissionCommand, RejectsWhatTheMissionModelRefuses) {
   borrow(m.keep_out, zones.data(), zones.size());
   EXPECT_NE(from_msg(m).rejection.detail.find("at most 16 keep-out boxes"), std::string::npos);
   borrow(m.keep_out, zones.data(), 0);
+  m.time_budget_s = -5.0;
+  EXPECT_NE(from_msg(m).rejection.detail.find("time budget"), std::string::npos);
+  m.time_budget_s = 0.0;
   m.command = 9;
   EXPECT_EQ(from_msg(m).rejection.reason, "unknown command");
   m.command = sage_msgs_msg_dds__MissionCommand_Constants_SET_QUERY;  // an empty query
