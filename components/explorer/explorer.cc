@@ -110,6 +110,7 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
   d.field("return_reserve_s", c.return_reserve_s, "s").in_range(0.0, 3600.0);
   d.field("return_check_interval_s", c.return_check_interval_s, "s").in_range(0.05, 60.0);
   d.field("home_tolerance_m", c.home_tolerance_m, "m").in_range(0.05, 5.0);
+  d.field("home_path_clearance_m", c.home_path_clearance_m, "m").in_range(0.0, 2.0);
   d.nested("semantics", c.semantics);
   d.nested("sage_policy", c.sage_policy);
   d.nested("semantics_policy", c.semantics_policy);
@@ -130,10 +131,11 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
   d.check(c.map.esdf_max_distance_m >= c.trajectory.optimizer.clearance_m &&
               c.map.esdf_max_distance_m >= c.exploration.decomposition.free_clearance_m &&
               c.map.esdf_max_distance_m >= c.exploration.goal_clearance_m &&
-              c.map.esdf_max_distance_m >= c.ftu.path_clearance_m,
+              c.map.esdf_max_distance_m >= c.ftu.path_clearance_m &&
+              c.map.esdf_max_distance_m >= c.home_path_clearance_m,
           "map.esdf_max_distance_m must cover every clearance the planner asks for "
           "(trajectory.optimizer.clearance_m, exploration.decomposition.free_clearance_m, "
-          "exploration.goal_clearance_m, ftu.path_clearance_m)");
+          "exploration.goal_clearance_m, ftu.path_clearance_m, home_path_clearance_m)");
 }
 
 Result<Explorer> Explorer::create(const ExplorerConfig& config, const common::Clock& clock) {
@@ -501,10 +503,12 @@ void Explorer::set_state(State s, const std::string& message, ExplorerStep& out)
 std::optional<std::string> Explorer::replan_trigger(Time now) const {
   if (!trajectory_ || !have_plan_) return "first plan";
   if (pending_trigger_) return *pending_trigger_;
-  if (ftu_planner_) return ftu_trigger(now);
+  if (ftu_planner_ && !status_.returning) return ftu_trigger(now);
   const double since = (now - last_plan_).seconds();
+  // Flying home for the time budget: the same path until it ends (or a collision is predicted).
+  const bool returning = status_.returning;
   if ((trajectory_->end_time() - now).seconds() < config_.end_margin_s) return "trajectory end";
-  const bool committed = goal_tag_ && config_.commit_to_object_goals && !paper_;
+  const bool committed = (goal_tag_ && config_.commit_to_object_goals && !paper_) || returning;
   if (since >= config_.replan_period_s && !committed) return "period";
   if (since >= config_.min_replan_interval_s && !committed) {
     for (const auto& [id, count] : goal_frontiers_) {
@@ -579,20 +583,23 @@ ExplorerStep Explorer::step(Time now) {
   return out;
 }
 
-std::optional<std::vector<Eigen::Vector3d>> Explorer::home_path(const Eigen::Vector3d& from) {
+std::vector<double> Explorer::home_clearances() const {
+  // The widest berth first: the smoothed trajectory cuts the corners of a tight path.
+  return {config_.home_path_clearance_m, config_.exploration.goal_clearance_m, 0.0};
+}
+
+std::optional<std::vector<Eigen::Vector3d>> Explorer::home_path(const Eigen::Vector3d& from,
+                                                                double clearance_m) {
   if (!home_m_ || !home_astar_) return std::nullopt;
   if ((from - *home_m_).norm() < 1e-6) return std::vector<Eigen::Vector3d>{from, from};
-  for (double clearance : {config_.exploration.goal_clearance_m, 0.0}) {
-    planning::AstarRequest rq;
-    rq.start_m = from;
-    rq.goal_m = *home_m_;
-    rq.mode = planning::Traversable::kFree;
-    if (clearance > 0.0) rq.min_clearance_m = clearance;
-    auto r = home_astar_->search(*map_, rq);
-    if (!r.ok() || !r->found()) continue;
-    return planning::shorten_path(*map_, r->path, rq);
-  }
-  return std::nullopt;
+  planning::AstarRequest rq;
+  rq.start_m = from;
+  rq.goal_m = *home_m_;
+  rq.mode = planning::Traversable::kFree;
+  if (clearance_m > 0.0) rq.min_clearance_m = clearance_m;
+  auto r = home_astar_->search(*map_, rq);
+  if (!r.ok() || !r->found()) return std::nullopt;
+  return planning::shorten_path(*map_, r->path, rq);
 }
 
 void Explorer::check_budget(Time now, ExplorerStep& out) {
@@ -615,7 +622,10 @@ void Explorer::check_budget(Time now, ExplorerStep& out) {
     return;
   }
   next_home_check_ = now + common::Duration::from_seconds(config_.return_check_interval_s);
-  const auto path = home_path(odom_->T_world_body.position);
+  std::optional<std::vector<Eigen::Vector3d>> path;
+  for (double c : home_clearances()) {
+    if ((path = home_path(odom_->T_world_body.position, c))) break;
+  }
   const double v = config_.trajectory.limits.max_velocity_m_s;
   status_.home_time_s = path ? planning::polyline_length_m(*path) / v : -1.0;
   // No path home known (yet): the reserve alone decides.
@@ -649,27 +659,35 @@ void Explorer::return_home(Time now, Time t0, const trajectory::BoundaryState& s
     pending_trigger_ = "time budget: returning to the start";
     set_state(State::kPlanTraj, "time budget: " + why, out);
   };
-  const auto path = home_path(start.position);
-  if (!path) return retry("no path to the start over known free space");
-  trajectory::PlanRequest rq;
-  rq.t0 = t0;
-  rq.id = next_trajectory_id_;
-  rq.start = start;
-  rq.start_yaw_rad = yaw;
-  rq.start_yaw_rate_rad_s = yaw_rate;
-  rq.path = *path;
-  rq.path.front() = start.position;
-  rq.goal_yaw_rad = yaw;
-  auto plan = planner_->plan(rq, *map_);
-  if (plan.ok() && plan->status != trajectory::PlanStatus::kStop) {
-    if (auto e = trajectory::first_keep_out_entry(plan->trajectory, keep_out_)) {
-      ++status_.keep_out_refusals;
-      return retry("trajectory home " + e->describe());
+  // The widest path home first; when its trajectory is refused, the next narrower one.
+  std::optional<std::vector<Eigen::Vector3d>> path;
+  common::Result<trajectory::PlanResult> plan = common::Error{"no path"};
+  std::string why = "no path to the start over known free space";
+  for (double c : home_clearances()) {
+    path = home_path(start.position, c);
+    if (!path) continue;
+    trajectory::PlanRequest rq;
+    rq.t0 = t0;
+    rq.id = next_trajectory_id_;
+    rq.start = start;
+    rq.start_yaw_rad = yaw;
+    rq.start_yaw_rate_rad_s = yaw_rate;
+    rq.path = *path;
+    rq.path.front() = start.position;
+    rq.goal_yaw_rad = yaw;
+    plan = planner_->plan(rq, *map_);
+    if (plan.ok() && plan->status != trajectory::PlanStatus::kStop) {
+      if (auto e = trajectory::first_keep_out_entry(plan->trajectory, keep_out_)) {
+        ++status_.keep_out_refusals;
+        plan->status = trajectory::PlanStatus::kStop;
+        plan->reason = e->describe();
+      }
     }
+    if (plan.ok() && plan->status != trajectory::PlanStatus::kStop) break;
+    why = "trajectory home refused: " + (plan.ok() ? plan->reason : plan.error().message);
+    path.reset();
   }
-  if (!plan.ok() || plan->status == trajectory::PlanStatus::kStop) {
-    return retry("trajectory home refused: " + (plan.ok() ? plan->reason : plan.error().message));
-  }
+  if (!path) return retry(why);
   ++next_trajectory_id_;
   trajectory_ = plan->trajectory;
   out.trajectory = plan->trajectory;

@@ -101,6 +101,7 @@ struct ExplorerConfig {
   double return_reserve_s = 5.0;
   double return_check_interval_s = 1.0;
   double home_tolerance_m = 0.3;
+  double home_path_clearance_m = 0.6;  // tried first (then exploration.goal_clearance_m, 0)
   // A replan starts from the running trajectory at t0, unless the vehicle is farther than
   // this from where that trajectory says it is now (a HOLD by the vehicle, a disturbance, a
   // slow simulator): then it starts from the odometry (position and velocity).
@@ -361,7 +362,9 @@ class Explorer {
   std::optional<Eigen::Vector3d> home_m_;
   common::Time next_home_check_;
   std::unique_ptr<planning::VoxelAstar> home_astar_;
-  std::optional<std::vector<Eigen::Vector3d>> home_path(const Eigen::Vector3d& from);
+  std::vector<double> home_clearances() const;
+  std::optional<std::vector<Eigen::Vector3d>> home_path(const Eigen::Vector3d& from,
+                                                        double clearance_m);
   void check_budget(common::Time now, ExplorerStep& out);
   // Plans the way home from `start` (replan() while returning).
   void return_home(common::Time now, common::Time t0, const trajectory::BoundaryState& start,

@@ -30,6 +30,8 @@ object map and flies FTU's next-best views, stop and go. Missions start by a Mis
     --query Q        text query (required by all but falcon; falcon ignores it; for ftu one
                      of its detector's classes)
     --id NAME        mission id (default "mission")
+    --keep-out X0,Y0,Z0,X1,Y1,Z1   a keep-out zone, m, world ENU (repeatable; docs/missions.md)
+    --budget-s S     the mission's time budget: fly back to the start in time (0 = none)
   --lockstep         take part in the simulator's lockstep protocol
   --exit-when-done   exit when the mission has ended (in lockstep: once the sim has gone)
   --map-out FILE.bt  write the occupancy map as an OctoMap .bt when the mission ends
@@ -63,6 +65,12 @@ int main(int argc, char** argv) {
           request.query = a.value();
         } else if (a.is("--id")) {
           request.mission_id = a.value();
+        } else if (a.is("--keep-out")) {
+          auto b = mission::parse_task_box(a.value());
+          if (!b.ok()) throw std::invalid_argument("--keep-out: " + b.error().message);
+          request.keep_out.push_back(*b);
+        } else if (a.is("--budget-s")) {
+          request.time_budget_s = std::stod(a.value());
         } else if (a.is("--lockstep")) {
           o.lockstep = true;
         } else if (a.is("--exit-when-done")) {
@@ -88,11 +96,12 @@ int main(int argc, char** argv) {
           if (!b.ok()) throw std::invalid_argument("--box: " + b.error().message);
           request.box = *b;
           if (auto s = mission::validate(request); !s.ok()) {
-            throw std::invalid_argument(s.error().message + " (--query)");
+            throw std::invalid_argument(s.error().message);
           }
           o.start = request;
-        } else if (!box.empty()) {
-          throw std::invalid_argument("--box is only used with --start");
+        } else if (!box.empty() || !request.keep_out.empty() || request.time_budget_s != 0.0) {
+          throw std::invalid_argument(
+              "--box, --keep-out and --budget-s are only used with --start");
         }
         return explorer::run_explorer_node(o, dds);
       });

@@ -95,6 +95,38 @@ TEST(ExplorerProcess, KeepOutZonesArriveWithStart) {
   EXPECT_EQ(run(g, {"stop", "--id", "k1", "--timeout-s", "10"}), 0);
 }
 
+// A lockstep FALCON mission on the apartment with a keep-out zone in a corner and a 25 s
+// time budget (the whole map takes about 54 s): the vehicle turns back in time and the
+// mission FINISHES at the start within the budget, without a collision.
+TEST(ExplorerProcess, ABudgetedMissionWithAKeepOutZoneEndsAtTheStartInTime) {
+  ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto result = dir / "run.json";
+  auto& simp = g.start(
+      "sage-sim", {"--scene", "builtin:apartment", "--planner", "falcon", "--lockstep", "--require",
+                   "sage-explorer", "--max-mission-s", "60", "--result-out", result.string()});
+  auto& ex = g.start("sage-explorer",
+                     {"--lockstep", "--exit-when-done", "--start", "--box", "0,0,0,11.2,10,2.6",
+                      "--planner", "falcon", "--keep-out", "0,0,0,2,2,2.6", "--budget-s", "25"});
+  auto sr = simp.wait(std::chrono::minutes(5));
+  ASSERT_TRUE(sr.has_value()) << simp.stderr_text();
+  auto er = ex.wait(std::chrono::seconds(30));
+  ASSERT_TRUE(er.has_value()) << "explorer did not exit after the mission";
+  const std::string log = ex.stderr_text() + ex.stdout_text();
+  EXPECT_NE(log.find("keep-out: 1 zones"), std::string::npos) << log;
+  EXPECT_NE(log.find("FINISHED: returned to the start for the time budget"), std::string::npos)
+      << log;
+  std::ifstream f(result);
+  ASSERT_TRUE(f.good());
+  const auto run_json = nlohmann::json::parse(f)["runs"][0];
+  EXPECT_TRUE(run_json["completed"].get<bool>()) << run_json.dump();
+  EXPECT_LE(run_json["duration_s"].get<double>(), 25.0) << run_json.dump();
+  EXPECT_EQ(run_json["collisions"], 0);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(ExplorerProcess, CliStartsAFalconMissionAgainstTheSimulator) {
   ProcessGroup g(DdsTestEnv::make_private(test_name()));
   const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
