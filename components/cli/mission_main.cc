@@ -39,7 +39,8 @@ static_assert(sage_msgs_msg_dds__MissionStatus_Constants_FINISHED == 5 &&
 constexpr const char* kHelp =
     R"(usage: sage-mission start [--query TEXT] [--planner sage|sage-paper|falcon|semantics|ftu]
                           [--box xmin,ymin,zmin,xmax,ymax,zmax] [--keep-out BOX ...]
-                          [--budget-s S] [--id NAME] [--wait]
+                          [--budget-s S] [--mode map|search] [--count N]
+                          [--id NAME] [--wait]
        sage-mission stop [--id NAME]
        sage-mission query TEXT
        sage-mission status [--follow] [--json]
@@ -53,7 +54,9 @@ start   send START to the explorer: the query (needed by every planner but falco
         bridge's geofence refuses trajectories through it; docs/missions.md). --budget-s S
         is the mission's time budget: the explorer flies back to where the mission started
         when the time left only covers the way home (the path over known free space), and
-        hovers there (FINISHED). --id names
+        hovers there (FINISHED). --mode search --count N ends the mission (FINISHED) as
+        soon as N instances matching the query were reached within 1 m (sage, sage-paper,
+        semantics; default map: cover everything). --id names
         the mission (default mission-<unix time>). --wait then follows the status until
         the mission ends (exit 0 when FINISHED, 1 when STOPPED or FAILED).
 stop    send STOP (the vehicle holds position); --id only stops that mission.
@@ -218,6 +221,12 @@ bool parse_flag(common::ArgCursor& a, Options& o, std::vector<std::string>& posi
     auto b = mission::parse_task_box(a.value());
     if (!b.ok()) throw std::invalid_argument("--keep-out: " + b.error().message);
     r.keep_out.push_back(*b);
+  } else if (a.is("--mode")) {
+    auto m = mission::parse_mode(a.value());
+    if (!m.ok()) throw std::invalid_argument(m.error().message);
+    r.mode = *m;
+  } else if (a.is("--count")) {
+    r.search_count = static_cast<uint32_t>(std::stoul(a.value()));
   } else if (a.is("--budget-s")) {
     r.time_budget_s = std::stod(a.value());
   } else if (a.is("--id")) {

@@ -111,6 +111,9 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
   d.field("return_check_interval_s", c.return_check_interval_s, "s").in_range(0.05, 60.0);
   d.field("home_tolerance_m", c.home_tolerance_m, "m").in_range(0.05, 5.0);
   d.field("home_path_clearance_m", c.home_path_clearance_m, "m").in_range(0.0, 2.0);
+  d.field("search_min_normalized", c.search_min_normalized).in_range(0.0, 1.0);
+  d.field("search_min_similarity", c.search_min_similarity).in_range(-1.0, 1.0);
+  d.field("search_reach_m", c.search_reach_m, "m").in_range(0.1, 10.0);
   d.nested("semantics", c.semantics);
   d.nested("sage_policy", c.sage_policy);
   d.nested("semantics_policy", c.semantics_policy);
@@ -225,6 +228,7 @@ Status Explorer::start(const mission::MissionRequest& request,
   keep_out_ = std::move(zones);
   home_m_.reset();
   home_astar_.reset();
+  search_reached_.clear();
   next_home_check_ = Time();
   if (request.time_budget_s > 0.0) {
     planning::VoxelAstarConfig ac;
@@ -262,6 +266,8 @@ Status Explorer::start(const mission::MissionRequest& request,
   status_.keep_out_boxes = static_cast<uint32_t>(keep_out_.size());
   status_.keep_out_voxels = map_->locked_voxel_count();
   status_.time_budget_s = request.time_budget_s;
+  status_.mode = request.mode;
+  status_.search_count = request.search_count;
   status_.state = State::kInit;
   status_.message = semantics_ ? "waiting for odometry, camera info, depth and the query embedding"
                                : "waiting for odometry, camera info and depth";
@@ -555,6 +561,31 @@ ExplorerStep Explorer::step(Time now) {
   if (status_.time_budget_s > 0.0) {
     check_budget(now, out);
     if (!running()) return out;
+  }
+  if (status_.mode == mission::Mode::kSearch && semantics_ && odom_ &&
+      status_.state != State::kInit) {
+    uint32_t found = 0;
+    const Eigen::Vector3d p = odom_->T_world_body.position;
+    for (const auto& inst : semantics_->memory().instances()) {
+      if (static_cast<double>(inst.normalized_similarity) < config_.search_min_normalized ||
+          static_cast<double>(inst.similarity) < config_.search_min_similarity) {
+        continue;
+      }
+      auto& reached = search_reached_[inst.id];
+      const Eigen::Vector3d d =
+          (inst.box_m.min - p).cwiseMax(p - inst.box_m.max).cwiseMax(Eigen::Vector3d::Zero());
+      reached = reached || d.norm() <= config_.search_reach_m;
+      found += reached ? 1 : 0;
+    }
+    status_.search_found = found;
+    if (found >= status_.search_count) {
+      out.trajectory = stop_trajectory(now);
+      set_state(State::kFinished,
+                "search: " + std::to_string(found) + " instance" + (found == 1 ? "" : "s") +
+                    " matching '" + status_.query + "' reached",
+                out);
+      return out;
+    }
   }
   if (status_.state == State::kInit) {
     if (!odom_ || !K_ || status_.frames_integrated == 0) return out;

@@ -102,6 +102,17 @@ struct ExplorerConfig {
   double return_check_interval_s = 1.0;
   double home_tolerance_m = 0.3;
   double home_path_clearance_m = 0.6;  // tried first (then exploration.goal_clearance_m, 0)
+  // Search mode (MissionRequest.mode): an instance counts as found when the vehicle came
+  // within search_reach_m of its box (the paper's looser reach threshold) and it matches:
+  // normalised similarity (to the running max) >= search_min_normalized AND raw similarity
+  // >= search_min_similarity. The absolute floor is needed: the running max alone makes the
+  // first thing seen a perfect match (0 would end every search at once). 0.25 sits between
+  // a true match's instances (0.27-0.30 in the objects reports of the dev-set missions) and
+  // related furniture (~0.21) at CLIP ViT-B/32's cosine levels, which the oracle models
+  // (docs/clip.md); calibrate it for another encoder (docs/missions.md).
+  double search_min_normalized = 0.75;
+  double search_min_similarity = 0.25;
+  double search_reach_m = 1.5;
   // A replan starts from the running trajectory at t0, unless the vehicle is farther than
   // this from where that trajectory says it is now (a HOLD by the vehicle, a disturbance, a
   // slow simulator): then it starts from the odometry (position and velocity).
@@ -194,8 +205,11 @@ struct ExplorerStatus {
   int64_t keep_out_voxels = 0;                       // ... as locked map voxels
   uint64_t keep_out_refusals = 0;                    // trajectories refused for crossing one
   double time_budget_s = 0.0;                        // the mission's (0 = none)
-  double home_time_s = -1.0;           // the latest cost of the way home (-1: none yet / no path)
-  bool returning = false;              // flying home for the budget
+  double home_time_s = -1.0;  // the latest cost of the way home (-1: none yet / no path)
+  bool returning = false;     // flying home for the budget
+  mission::Mode mode = mission::Mode::kMap;
+  uint32_t search_count = 1;           // search: instances to reach
+  uint32_t search_found = 0;           // search: matching instances reached so far
   uint64_t replans_from_odometry = 0;  // the vehicle was off its trajectory (max_tracking_error_m)
 };
 
@@ -360,6 +374,7 @@ class Explorer {
   std::vector<Eigen::AlignedBox3d> keep_out_;  // the mission's keep-out zones (world, m)
   // Time budget: where the mission started, the next check, the A* for the way home.
   std::optional<Eigen::Vector3d> home_m_;
+  std::map<uint64_t, bool> search_reached_;  // search mode: instance id -> reached (sticky)
   common::Time next_home_check_;
   std::unique_ptr<planning::VoxelAstar> home_astar_;
   std::vector<double> home_clearances() const;

@@ -154,7 +154,8 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
                    const mapping::testing::Box& target = {Vector3d::Zero(), Vector3d::Zero()},
                    double hover_from_s = -1.0, double hover_s = 0.0,
                    std::optional<ExplorerConfig> config = std::nullopt,
-                   const std::vector<mission::TaskBox>& keep_out = {}, double budget_s = 0.0) {
+                   const std::vector<mission::TaskBox>& keep_out = {}, double budget_s = 0.0,
+                   mission::Mode mode = mission::Mode::kMap) {
   common::ManualClock clock(Time::from_seconds(100));
   auto cfg = config.value_or(test_config());
   auto e = std::move(Explorer::create(cfg, clock)).value();
@@ -167,6 +168,7 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
   if (mission::is_semantic(m.planner)) m.query = "table";
   m.keep_out = keep_out;
   m.time_budget_s = budget_s;
+  m.mode = mode;
   const Time t_start = Time::from_seconds(100);
   EXPECT_TRUE(e.start(m).ok());
   EXPECT_TRUE(e.on_camera_info(K, Time()).ok());
@@ -345,6 +347,34 @@ TEST(ExplorerMission, ATimeBudgetBringsTheVehicleBackToTheStartInTime) {
       fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8), start, 60.0);
   EXPECT_GT(free.sim_s, 12.0);
   EXPECT_GT(free.explored_m3, r.explored_m3);
+}
+
+// Search mode: SAGE ends the mission once it has reached the table (the only instance whose
+// patches match the query), well before the map is complete; with nothing matching in the
+// rooms the same search covers the whole map and finishes as a map mission does.
+TEST(ExplorerMission, ASearchEndsWhenTheTargetIsReachedOrTheMapIsComplete) {
+  const mapping::testing::Box table{Vector3d(7.5, 1.0, 0), Vector3d(8.3, 1.8, 0.8)};
+  const auto map_mode = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
+                            Vector3d(2, 2, 1.2), 300.0, "sage", table);
+  const auto search =
+      fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8), Vector3d(2, 2, 1.2),
+          300.0, "sage", table, -1.0, 0.0, std::nullopt, {}, 0.0, mission::Mode::kSearch);
+  std::printf("search: %s after %.1f s (map mode %.1f s): %s\n",
+              std::string(to_string(search.state)).c_str(), search.sim_s, map_mode.sim_s,
+              search.message.c_str());
+  EXPECT_EQ(search.state, State::kFinished) << search.message;
+  EXPECT_NE(search.message.find("search: 1 instance matching 'table' reached"), std::string::npos)
+      << search.message;
+  EXPECT_LT(search.sim_s, map_mode.sim_s);
+  EXPECT_LT(search.explored_m3, map_mode.explored_m3);
+  // Nothing in the rooms matches: the search maps everything.
+  const mapping::testing::Box nowhere{Vector3d(-9, -9, -9), Vector3d(-8, -8, -8)};
+  const auto none =
+      fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8), Vector3d(2, 2, 1.2),
+          300.0, "sage", nowhere, -1.0, 0.0, std::nullopt, {}, 0.0, mission::Mode::kSearch);
+  EXPECT_EQ(none.state, State::kFinished) << none.message;
+  EXPECT_EQ(none.message.find("search:"), std::string::npos) << none.message;
+  EXPECT_GE(none.known_free_m3, 0.95 * none.free_m3);
 }
 
 TEST(ExplorerMission, StartingInsideAKeepOutZoneFailsWithTheReason) {

@@ -32,6 +32,8 @@ object map and flies FTU's next-best views, stop and go. Missions start by a Mis
     --id NAME        mission id (default "mission")
     --keep-out X0,Y0,Z0,X1,Y1,Z1   a keep-out zone, m, world ENU (repeatable; docs/missions.md)
     --budget-s S     the mission's time budget: fly back to the start in time (0 = none)
+    --mode M         map (default) | search: end once --count N (1) matching instances
+                     were reached (sage, sage-paper, semantics)
   --lockstep         take part in the simulator's lockstep protocol
   --exit-when-done   exit when the mission has ended (in lockstep: once the sim has gone)
   --map-out FILE.bt  write the occupancy map as an OctoMap .bt when the mission ends
@@ -69,6 +71,12 @@ int main(int argc, char** argv) {
           auto b = mission::parse_task_box(a.value());
           if (!b.ok()) throw std::invalid_argument("--keep-out: " + b.error().message);
           request.keep_out.push_back(*b);
+        } else if (a.is("--mode")) {
+          auto m = mission::parse_mode(a.value());
+          if (!m.ok()) throw std::invalid_argument("--mode: " + m.error().message);
+          request.mode = *m;
+        } else if (a.is("--count")) {
+          request.search_count = static_cast<uint32_t>(std::stoul(a.value()));
         } else if (a.is("--budget-s")) {
           request.time_budget_s = std::stod(a.value());
         } else if (a.is("--lockstep")) {

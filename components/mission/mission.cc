@@ -99,6 +99,15 @@ Status validate(const MissionRequest& r) {
       if (!std::isfinite(r.time_budget_s) || r.time_budget_s < 0.0 || r.time_budget_s > 86400.0) {
         return Error("the time budget must be between 0 (none) and 86400 s");
       }
+      if (r.mode == Mode::kSearch && !is_semantic(r.planner)) {
+        return Error(
+            "search mode needs a planner that scores instances by CLIP similarity "
+            "(sage, sage-paper, semantics), not '" +
+            std::string(to_string(r.planner)) + "'");
+      }
+      if (r.search_count < 1 || r.search_count > 100) {
+        return Error("the search count must be between 1 and 100");
+      }
       if (r.keep_out.size() > kMaxKeepOutBoxes) {
         return Error("at most " + std::to_string(kMaxKeepOutBoxes) + " keep-out boxes (got " +
                      std::to_string(r.keep_out.size()) + ")");
@@ -125,6 +134,14 @@ Status validate(const MissionRequest& r) {
       return Status();
   }
   return Error("unknown command");
+}
+
+std::string_view to_string(Mode m) { return m == Mode::kSearch ? "search" : "map"; }
+
+common::Result<Mode> parse_mode(std::string_view name) {
+  if (name == "map") return Mode::kMap;
+  if (name == "search") return Mode::kSearch;
+  return Error("unknown mission mode '" + std::string(name) + "' (map | search)");
 }
 
 std::string state_name(uint8_t state) {

@@ -17,6 +17,12 @@ namespace sage::mission {
 
 enum class Command : uint8_t { kStart = 0, kStop = 1, kSetQuery = 2 };  // = IDL constants
 
+// map: cover the whole task box (the default); search: stop as soon as search_count
+// instances that match the query were reached (docs/missions.md), or the map is complete.
+enum class Mode : uint8_t { kMap = 0, kSearch = 1 };  // = IDL MODE_MAP / MODE_SEARCH
+std::string_view to_string(Mode m);                   // "map" | "search"
+common::Result<Mode> parse_mode(std::string_view name);
+
 // sage: SAGE with the project's defaults; sage-paper: SAGE exactly as the paper describes it
 // (the parts the paper leaves open at their first-implementation values, docs/sage.md), kept
 // so that every change is measured against it; falcon: geometric only; semantics: the
@@ -59,12 +65,15 @@ struct MissionRequest {
   // START: the mission's time budget (s, 0 = none): the explorer flies back to where the
   // mission started when the time left only covers the way home, and hovers there.
   double time_budget_s = 0.0;
+  Mode mode = Mode::kMap;     // START
+  uint32_t search_count = 1;  // START, search: matching instances to reach, 1..100
 };
 inline constexpr size_t kMaxKeepOutBoxes = 16;
 // START: a finite, non-empty box when one is set, at most kMaxKeepOutBoxes keep-out boxes
-// (each finite, non-empty), a time budget in [0, 86400] s, and a query (non-empty, <= 256 bytes, no
-// control characters) for every planner that needs_query(); falcon flies without one (a
-// query given to it must have the same form; falcon ignores it); SET_QUERY: a query; STOP:
+// (each finite, non-empty), a time budget in [0, 86400] s, search only with a CLIP
+// planner (sage, sage-paper, semantics) and a search count in 1..100, and a query (non-empty, <=
+// 256 bytes, no control characters) for every planner that needs_query(); falcon flies without one
+// (a query given to it must have the same form; falcon ignores it); SET_QUERY: a query; STOP:
 // nothing. The error says what to fix.
 common::Status validate(const MissionRequest& r);
 // A query's form alone: non-empty, <= 256 bytes, no control characters.

@@ -114,6 +114,23 @@ TEST(Mission, ATimeBudgetIsFiniteAndNotNegative) {
   }
 }
 
+TEST(Mission, SearchModeNeedsAClipPlannerAndACount) {
+  EXPECT_EQ(parse_mode("search").value(), Mode::kSearch);
+  EXPECT_EQ(parse_mode("map").value(), Mode::kMap);
+  EXPECT_FALSE(parse_mode("find").ok());
+  MissionRequest r;
+  r.query = "chair";
+  r.mode = Mode::kSearch;
+  EXPECT_TRUE(validate(r).ok());
+  r.search_count = 0;
+  EXPECT_FALSE(validate(r).ok());
+  r.search_count = 2;
+  r.planner = Planner::kFalcon;
+  auto s = validate(r);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("search mode needs"), std::string::npos);
+}
+
 TEST(Mission, StateNamesMatchTheIdlConstants) {
   EXPECT_EQ(state_name(0), "IDLE");
   EXPECT_EQ(state_name(4), "EXEC_TRAJ");

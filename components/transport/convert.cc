@@ -480,6 +480,12 @@ Checked<mission::MissionRequest> from_msg(const sage_msgs_msg_dds__MissionComman
       r.keep_out.push_back(mission::TaskBox{vec(b.min_corner), vec(b.max_corner)});
     }
     r.time_budget_s = m.time_budget_s;
+    if (m.mode == sage_msgs_msg_dds__MissionCommand_Constants_MODE_SEARCH) {
+      r.mode = mission::Mode::kSearch;
+    } else if (m.mode != sage_msgs_msg_dds__MissionCommand_Constants_MODE_MAP) {
+      return R::reject("START refused", "unknown mission mode " + std::to_string(m.mode));
+    }
+    r.search_count = m.search_count == 0 ? 1 : m.search_count;  // 0: unset
   }
   if (auto s = mission::validate(r); !s.ok()) {
     return R::reject(
@@ -507,6 +513,8 @@ MissionCommandMsg::MissionCommandMsg(const mission::MissionRequest& r, common::T
   }
   borrow(msg_.keep_out, keep_out_.data(), keep_out_.size());
   msg_.time_budget_s = r.time_budget_s;
+  msg_.mode = static_cast<uint8_t>(r.mode);
+  msg_.search_count = r.search_count;
 }
 
 // ---- text queries and their embeddings ----

@@ -339,6 +339,15 @@ TEST(ConvertMissionCommand, RoundTripOfTheMissionModel) {
   const MissionCommandMsg budget(r, common::Time());
   EXPECT_DOUBLE_EQ(from_msg(budget.get()).value->time_budget_s, 90.0);
   r.time_budget_s = 0.0;
+  r.mode = mission::Mode::kSearch;
+  r.search_count = 3;
+  const MissionCommandMsg search(r, common::Time());
+  auto sb = from_msg(search.get());
+  ASSERT_TRUE(sb.ok()) << sb.rejection.detail;
+  EXPECT_EQ(sb.value->mode, mission::Mode::kSearch);
+  EXPECT_EQ(sb.value->search_count, 3u);
+  r.mode = mission::Mode::kMap;
+  r.search_count = 1;
   r.keep_out.clear();
   // No box: all zeros on the wire, unset after.
   r.box.reset();
@@ -387,6 +396,11 @@ TEST(ConvertMissionCommand, RejectsWhatTheMissionModelRefuses) {
   m.time_budget_s = -5.0;
   EXPECT_NE(from_msg(m).rejection.detail.find("time budget"), std::string::npos);
   m.time_budget_s = 0.0;
+  m.mode = 7;
+  EXPECT_NE(from_msg(m).rejection.detail.find("unknown mission mode 7"), std::string::npos);
+  m.mode = sage_msgs_msg_dds__MissionCommand_Constants_MODE_SEARCH;  // falcon cannot search
+  EXPECT_NE(from_msg(m).rejection.detail.find("search mode needs"), std::string::npos);
+  m.mode = 0;
   m.command = 9;
   EXPECT_EQ(from_msg(m).rejection.reason, "unknown command");
   m.command = sage_msgs_msg_dds__MissionCommand_Constants_SET_QUERY;  // an empty query

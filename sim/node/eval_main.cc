@@ -64,6 +64,10 @@ headings, through the real processes over DDS, and scores them as the paper does
   --realtime       fly in real time (simulator paced 1:1 to the wall clock, no lockstep) instead:
                    what a vehicle sees (patches late, dropped frames); not repeatable; run
                    one at a time (--jobs 1) or the machine's load is in the figures
+  --mode M, --count N, --keep-out BOX (repeatable), --budget-s S
+                   mission options for every explorer mission, as `sage-mission start` takes
+                   them (docs/missions.md; search mode: sage, sage-paper, semantics only); the
+                   runs' names do not say so: give such a run its own --out
   --compare P      the planner the pairwise and paired tables compare with every other one
                    (sage)
   --resume         reuse the results in FILE_runs/ from an earlier (interrupted) run with the
@@ -172,6 +176,10 @@ struct Options {
   bool resume = false;
   bool report_only = false;
   uint64_t seed = 0;
+  // Mission options for every explorer mission (--mode, --count, --keep-out, --budget-s),
+  // as sage-explorer --start flags, and the request they describe (validated up front).
+  std::vector<std::string> mission_args;
+  sage::mission::MissionRequest mission;
 };
 
 // Everything after the flags: the checks before anything flies, the missions, the report.
@@ -179,7 +187,8 @@ int run(Options& o) {
   using namespace sage;  // NOLINT: a short main
   auto log = common::logger("sage-eval");
   auto& [scenes, queries, planners, targets, out, max_mission_s, explorer_config, color_every_n,
-         compare, oracle_profile, realtime, trials, jobs_n, resume, report_only, seed] = o;
+         compare, oracle_profile, realtime, trials, jobs_n, resume, report_only, seed, mission_args,
+         mission] = o;
   if (scenes.empty()) scenes.push_back("builtin:apartment");
   if (queries.empty()) queries.push_back("chair");
   if (planners.empty()) planners.push_back("falcon");
@@ -213,7 +222,7 @@ int run(Options& o) {
     if (!planner.ok())
       throw std::invalid_argument("--planner " + label + ": " + planner.error().message);
     for (const auto& q : queries) {
-      sage::mission::MissionRequest r;
+      sage::mission::MissionRequest r = mission;
       r.planner = *planner;
       r.query = q;
       if (auto s = sage::mission::validate(r); !s.ok()) {
@@ -374,6 +383,8 @@ int run(Options& o) {
     auto pargs =
         planner_args(spec.name, j.scene, scene_boxes.at(j.scene), j.query, j.name, s, !realtime);
     const std::string& config = spec.config.empty() ? explorer_config : spec.config;
+    if (pp.binary == "sage-explorer")
+      pargs.insert(pargs.end(), mission_args.begin(), mission_args.end());
     if (!config.empty() && pp.binary == "sage-explorer") {
       pargs.push_back("--config");
       pargs.push_back(config);
@@ -531,7 +542,8 @@ int main(int argc, char** argv) {
   using namespace sage;  // NOLINT: a short main
   Options o;
   auto& [scenes, queries, planners, targets, out, max_mission_s, explorer_config, color_every_n,
-         compare, oracle_profile, realtime, trials, jobs_n, resume, report_only, seed] = o;
+         compare, oracle_profile, realtime, trials, jobs_n, resume, report_only, seed, mission_args,
+         mission] = o;
   return common::tool_main(
       argc, argv,
       {"sage-eval", kHelp, common::kExitUsage, common::kExitUsage,
@@ -577,6 +589,22 @@ int main(int argc, char** argv) {
           seed = std::stoull(a.value());
         } else if (a.is("--max-mission-s")) {
           max_mission_s = a.value();
+        } else if (a.is("--mode")) {
+          auto m = sage::mission::parse_mode(a.value());
+          if (!m.ok()) throw std::invalid_argument("--mode: " + m.error().message);
+          mission.mode = *m;
+          mission_args.insert(mission_args.end(), {"--mode", a.current()});
+        } else if (a.is("--count")) {
+          mission.search_count = static_cast<uint32_t>(std::stoul(a.value()));
+          mission_args.insert(mission_args.end(), {"--count", a.current()});
+        } else if (a.is("--keep-out")) {
+          auto b = sage::mission::parse_task_box(a.value());
+          if (!b.ok()) throw std::invalid_argument("--keep-out: " + b.error().message);
+          mission.keep_out.push_back(*b);
+          mission_args.insert(mission_args.end(), {"--keep-out", a.current()});
+        } else if (a.is("--budget-s")) {
+          mission.time_budget_s = std::stod(a.value());
+          mission_args.insert(mission_args.end(), {"--budget-s", a.current()});
         } else if (a.is("--out")) {
           out = a.value();
         } else {

@@ -185,6 +185,32 @@ TEST(SimEval, FtuRefusesAQueryOutsideItsClosedSet) {
   std::filesystem::remove_all(dir);
 }
 
+// A search-mode SAGE mission stops once it has reached a matching instance (the simulator's
+// ground truth confirms a bed within 1.5 m), long before the map is complete (about 62 s).
+TEST(SimEval, ASearchMissionStopsEarlyAtATarget) {
+  ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
+  std::filesystem::create_directories(dir);
+  const auto out = (dir / "s.json").string();
+  auto& p = g.start("sage-eval", {"--scene", "builtin:house", "--query", "bed", "--planner", "sage",
+                                  "--mode", "search", "--trials", "1", "--out", out});
+  auto r = p.wait(std::chrono::minutes(5));
+  ASSERT_TRUE(r.has_value());
+  ASSERT_EQ(r->exit_code, 0) << p.stderr_text();
+  std::ifstream f(out);
+  const auto run = nlohmann::json::parse(f)["runs"][0];
+  EXPECT_TRUE(run["completed"].get<bool>()) << run.dump();
+  EXPECT_LT(run["duration_s"].get<double>(), 30.0) << run.dump();
+  EXPECT_GE(run["reached"]["1.5"].get<int>(), 1) << run.dump();
+  EXPECT_EQ(run["collisions"], 0);
+  std::ifstream log(dir / "s_pictures" / "builtin_house_bed_sage_0.log");
+  std::stringstream ss;
+  ss << log.rdbuf();
+  EXPECT_NE(ss.str().find("FINISHED: search: 1 instance matching 'bed' reached"),
+            std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(SimEval, UnknownPlannerAndSceneAreClearErrors) {
   ProcessGroup g(DdsTestEnv::make_private(test_name()));
   auto& p = g.start("sage-eval", {"--planner", "astar", "--out", "/tmp/never.json"});
