@@ -49,6 +49,7 @@
 #include "components/planning/frontiers.h"
 #include "components/planning/space_decomposition.h"
 #include "sim/core/depth_tour.h"
+#include "sim/core/images.h"
 #include "sim/core/simulator.h"
 #include "sim/oracle/oracle_detector.h"
 
@@ -111,28 +112,6 @@ struct Series {
   std::string note;
 };
 
-common::Image to_common(const sim::render::Image& in, common::Encoding e, common::Time stamp) {
-  common::Image img = common::Image::create(static_cast<uint32_t>(in.width),
-                                            static_cast<uint32_t>(in.height), e, stamp);
-  const size_t row = std::min(static_cast<size_t>(img.step), static_cast<size_t>(in.step));
-  for (int y = 0; y < in.height; ++y) {
-    std::memcpy(img.row_bytes(static_cast<uint32_t>(y)).data(),
-                in.data.data() + static_cast<size_t>(y) * static_cast<size_t>(in.step), row);
-  }
-  return img;
-}
-
-common::PinholeIntrinsics intrinsics(const sim::render::PinholeCamera& cam) {
-  common::PinholeIntrinsics K;
-  K.width = cam.width;
-  K.height = cam.height;
-  K.fx = cam.fx;
-  K.fy = cam.fy;
-  K.cx = cam.cx;
-  K.cy = cam.cy;
-  return K;
-}
-
 struct MissionTimes {
   std::map<std::string, std::vector<double>> stages;
   std::vector<std::string> order;
@@ -168,7 +147,7 @@ MissionTimes run_mission(const std::string& spec, double max_s, mission::Planner
   m.planner = planner;
   if (mission::needs_query(planner)) m.query = query;
   m.box = mission::TaskBox{box.min, box.max};
-  const common::PinholeIntrinsics K = intrinsics(simulator->rig().depth);
+  const common::PinholeIntrinsics K = sim::intrinsics(simulator->rig().depth);
   const auto& color_cam = simulator->rig().color;
   MissionTimes out;
   const std::string name(mission::to_string(planner));
@@ -184,18 +163,20 @@ MissionTimes run_mission(const std::string& spec, double max_s, mission::Planner
         throw std::runtime_error("mission: " + st.error().message);
       }
       (void)ex.on_camera_info(K, common::Time());
-      if (detector) (void)ex.on_color_camera_info(intrinsics(color_cam));
+      if (detector) (void)ex.on_color_camera_info(sim::intrinsics(color_cam));
       started = true;
     }
     (void)ex.on_odometry(f.odometry);
     if (f.has_camera) {
-      (void)ex.on_depth(to_common(f.images.depth.depth_mm, common::Encoding::kDepth16UC1, f.stamp),
-                        f.stamp);
+      (void)ex.on_depth(
+          sim::to_common_image(f.images.depth.depth_mm, common::Encoding::kDepth16UC1, f.stamp),
+          f.stamp);
     }
     if (detector && f.has_color) {
-      const common::Image rgb = to_common(f.images.color.rgb, common::Encoding::kRgb8, f.stamp);
+      const common::Image rgb =
+          sim::to_common_image(f.images.color.rgb, common::Encoding::kRgb8, f.stamp);
       const common::Image inst =
-          to_common(f.images.color.instance, common::Encoding::kInstance32SC1, f.stamp);
+          sim::to_common_image(f.images.color.instance, common::Encoding::kInstance32SC1, f.stamp);
       common::SimulatedPerception sp;
       sp.instance = &inst;
       const common::Pose& T = f.odometry.T_world_body;

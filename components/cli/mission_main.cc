@@ -14,6 +14,7 @@
 #include "components/common/clock.h"
 #include "components/common/stop_signal.h"
 #include "components/mission/mission.h"
+#include "components/mission/mission_flags.h"
 #include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
 #include "components/transport/node_main.h"
@@ -217,18 +218,7 @@ bool parse_flag(common::ArgCursor& a, Options& o, std::vector<std::string>& posi
     auto b = mission::parse_task_box(a.value());
     if (!b.ok()) throw std::invalid_argument(b.error().message);
     r.box = *b;
-  } else if (a.is("--keep-out")) {
-    auto b = mission::parse_task_box(a.value());
-    if (!b.ok()) throw std::invalid_argument("--keep-out: " + b.error().message);
-    r.keep_out.push_back(*b);
-  } else if (a.is("--mode")) {
-    auto m = mission::parse_mode(a.value());
-    if (!m.ok()) throw std::invalid_argument(m.error().message);
-    r.mode = *m;
-  } else if (a.is("--count")) {
-    r.search_count = static_cast<uint32_t>(std::stoul(a.value()));
-  } else if (a.is("--budget-s")) {
-    r.time_budget_s = std::stod(a.value());
+  } else if (mission::parse_mission_option(a, r)) {
   } else if (a.is("--id")) {
     r.mission_id = a.value();
   } else if (a.is("--wait")) {

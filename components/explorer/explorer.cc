@@ -15,6 +15,11 @@ using common::Status;
 using common::Time;
 
 namespace {
+
+// Distance from p to the box (0 inside).
+double distance_to_box(const common::AxisAlignedBox& b, const Eigen::Vector3d& p) {
+  return (b.min - p).cwiseMax(p - b.max).cwiseMax(Eigen::Vector3d::Zero()).norm();
+}
 double ms_since(Time t0) { return (common::WallClock::steady_now() - t0).milliseconds(); }
 }  // namespace
 
@@ -283,10 +288,7 @@ Status Explorer::on_query_embedding(const clip::TextEmbedding& query) {
 
 void Explorer::update_reach(const Eigen::Vector3d& p) {
   for (const auto& inst : semantics_->memory().instances()) {
-    // Distance from the vehicle to the box (0 inside).
-    const Eigen::Vector3d d =
-        (inst.box_m.min - p).cwiseMax(p - inst.box_m.max).cwiseMax(Eigen::Vector3d::Zero());
-    const double dist = d.norm();
+    const double dist = distance_to_box(inst.box_m, p);
     InstanceReach& r = reach_[inst.id];
     r.within_1m = r.within_1m || dist <= 1.0;
     r.within_1_5m = r.within_1_5m || dist <= 1.5;
@@ -572,9 +574,7 @@ ExplorerStep Explorer::step(Time now) {
         continue;
       }
       auto& reached = search_reached_[inst.id];
-      const Eigen::Vector3d d =
-          (inst.box_m.min - p).cwiseMax(p - inst.box_m.max).cwiseMax(Eigen::Vector3d::Zero());
-      reached = reached || d.norm() <= config_.search_reach_m;
+      reached = reached || distance_to_box(inst.box_m, p) <= config_.search_reach_m;
       found += reached ? 1 : 0;
     }
     status_.search_found = found;
@@ -697,14 +697,7 @@ void Explorer::return_home(Time now, Time t0, const trajectory::BoundaryState& s
   for (double c : home_clearances()) {
     path = home_path(start.position, c);
     if (!path) continue;
-    trajectory::PlanRequest rq;
-    rq.t0 = t0;
-    rq.id = next_trajectory_id_;
-    rq.start = start;
-    rq.start_yaw_rad = yaw;
-    rq.start_yaw_rate_rad_s = yaw_rate;
-    rq.path = *path;
-    rq.path.front() = start.position;
+    trajectory::PlanRequest rq = plan_request(t0, start, yaw, yaw_rate, *path);
     rq.goal_yaw_rad = yaw;
     plan = planner_->plan(rq, *map_);
     if (plan.ok() && plan->status != trajectory::PlanStatus::kStop) {
@@ -728,6 +721,20 @@ void Explorer::return_home(Time now, Time t0, const trajectory::BoundaryState& s
   std::snprintf(buf, sizeof(buf), "time budget: returning to the start (%.1f m, %.1f s left)",
                 planning::polyline_length_m(*path), status_.time_budget_s - status_.elapsed_s);
   set_state(State::kExecTraj, buf, out);
+}
+
+trajectory::PlanRequest Explorer::plan_request(Time t0, const trajectory::BoundaryState& start,
+                                               double yaw, double yaw_rate,
+                                               std::vector<Eigen::Vector3d> path) const {
+  trajectory::PlanRequest rq;
+  rq.t0 = t0;
+  rq.id = next_trajectory_id_;
+  rq.start = start;
+  rq.start_yaw_rad = yaw;
+  rq.start_yaw_rate_rad_s = yaw_rate;
+  rq.path = std::move(path);
+  rq.path.front() = start.position;
+  return rq;
 }
 
 void Explorer::look_around(Time now, Time t0, const trajectory::BoundaryState& start, double yaw,
@@ -1109,14 +1116,7 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
     return;
   }
   const auto t_traj = common::WallClock::steady_now();
-  trajectory::PlanRequest rq;
-  rq.t0 = t0;
-  rq.id = next_trajectory_id_;
-  rq.start = start;
-  rq.start_yaw_rad = yaw;
-  rq.start_yaw_rate_rad_s = yaw_rate;
-  rq.path = cycle->path;
-  rq.path.front() = start.position;
+  trajectory::PlanRequest rq = plan_request(t0, start, yaw, yaw_rate, cycle->path);
   // Unwrap the goal yaw next to the start yaw (the yaw polynomial is not wrapped).
   rq.goal_yaw_rad = yaw + std::remainder(cycle->goal_yaw_rad - yaw, 2.0 * M_PI);
   const auto start_clearance = map_->distance(start.position);

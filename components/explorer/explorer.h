@@ -384,6 +384,10 @@ class Explorer {
   // Plans the way home from `start` (replan() while returning).
   void return_home(common::Time now, common::Time t0, const trajectory::BoundaryState& start,
                    double yaw, double yaw_rate, ExplorerStep& out);
+  // A trajectory request from `start` along `path` (its first point replaced by the start).
+  trajectory::PlanRequest plan_request(common::Time t0, const trajectory::BoundaryState& start,
+                                       double yaw, double yaw_rate,
+                                       std::vector<Eigen::Vector3d> path) const;
   std::optional<common::Time> last_depth_;  // stamp of the last integrated depth frame
   void update_reach(const Eigen::Vector3d& position_m);
 };

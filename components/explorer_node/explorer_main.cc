@@ -5,6 +5,7 @@
 
 #include "components/explorer_node/explorer_node.h"
 #include "components/mission/mission.h"
+#include "components/mission/mission_flags.h"
 #include "components/transport/node_main.h"
 
 namespace {
@@ -67,18 +68,7 @@ int main(int argc, char** argv) {
           request.query = a.value();
         } else if (a.is("--id")) {
           request.mission_id = a.value();
-        } else if (a.is("--keep-out")) {
-          auto b = mission::parse_task_box(a.value());
-          if (!b.ok()) throw std::invalid_argument("--keep-out: " + b.error().message);
-          request.keep_out.push_back(*b);
-        } else if (a.is("--mode")) {
-          auto m = mission::parse_mode(a.value());
-          if (!m.ok()) throw std::invalid_argument("--mode: " + m.error().message);
-          request.mode = *m;
-        } else if (a.is("--count")) {
-          request.search_count = static_cast<uint32_t>(std::stoul(a.value()));
-        } else if (a.is("--budget-s")) {
-          request.time_budget_s = std::stod(a.value());
+        } else if (mission::parse_mission_option(a, request)) {
         } else if (a.is("--lockstep")) {
           o.lockstep = true;
         } else if (a.is("--exit-when-done")) {

@@ -1,4 +1,5 @@
 # sage_mission: mission requests (validated) and state names; core (no DDS). The operator's
 # CLI over DDS, sage-mission, lives in components/cli (adapters may use DDS).
-sage_library(NAME sage_mission CORE SOURCES mission.cc goal_decision.cc DEPS sage_common)
+sage_library(NAME sage_mission CORE SOURCES mission.cc mission_flags.cc goal_decision.cc
+  DEPS sage_common)
 sage_test(NAME mission_test SOURCES mission_test.cc DEPS sage_mission)

@@ -90,10 +90,14 @@ Status validate_query(std::string_view q) {
   return Status();
 }
 
+namespace {
+bool is_valid(const TaskBox& b) { return b.min_m.allFinite() && b.max_m.allFinite() && !b.empty(); }
+}  // namespace
+
 Status validate(const MissionRequest& r) {
   switch (r.command) {
     case Command::kStart:
-      if (r.box && (!r.box->min_m.allFinite() || !r.box->max_m.allFinite() || r.box->empty())) {
+      if (r.box && !is_valid(*r.box)) {
         return Error("the task box must be finite with min < max on every axis");
       }
       if (!std::isfinite(r.time_budget_s) || r.time_budget_s < 0.0 || r.time_budget_s > 86400.0) {
@@ -114,7 +118,7 @@ Status validate(const MissionRequest& r) {
       }
       for (size_t k = 0; k < r.keep_out.size(); ++k) {
         const TaskBox& b = r.keep_out[k];
-        if (!b.min_m.allFinite() || !b.max_m.allFinite() || b.empty()) {
+        if (!is_valid(b)) {
           return Error("keep-out box " + std::to_string(k + 1) +
                        " must be finite with min < max on every axis");
         }

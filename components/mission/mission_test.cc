@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "components/mission/mission_flags.h"
+
 namespace sage::mission {
 namespace {
 
@@ -129,6 +131,35 @@ TEST(Mission, SearchModeNeedsAClipPlannerAndACount) {
   auto s = validate(r);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.error().message.find("search mode needs"), std::string::npos);
+}
+
+TEST(MissionFlags, TheOptionsParseAndWriteBackExactly) {
+  const std::vector<std::string> args{
+      "--keep-out", "0.1,0.2,0,1.5,2,2.6", "--budget-s", "90.5", "--mode", "search", "--count", "3",
+      "--id"};
+  MissionRequest r;
+  common::ArgCursor a(args);
+  int taken = 0;
+  while (a.next()) taken += parse_mission_option(a, r) ? 1 : 0;
+  EXPECT_EQ(taken, 4);  // --id is not a mission option
+  ASSERT_EQ(r.keep_out.size(), 1u);
+  EXPECT_EQ(r.keep_out[0].min_m, Eigen::Vector3d(0.1, 0.2, 0));
+  EXPECT_EQ(r.time_budget_s, 90.5);
+  EXPECT_EQ(r.mode, Mode::kSearch);
+  EXPECT_EQ(r.search_count, 3u);
+  const auto flags = mission_option_flags(r);
+  MissionRequest back;
+  common::ArgCursor b(flags);
+  while (b.next()) EXPECT_TRUE(parse_mission_option(b, back)) << b.current();
+  EXPECT_EQ(back.keep_out[0].max_m, r.keep_out[0].max_m);
+  EXPECT_EQ(back.time_budget_s, r.time_budget_s);
+  EXPECT_EQ(back.mode, r.mode);
+  EXPECT_EQ(back.search_count, r.search_count);
+  EXPECT_TRUE(mission_option_flags(MissionRequest{}).empty());  // defaults: no flags
+  const std::vector<std::string> bad{"--keep-out", "1,2,3"};
+  common::ArgCursor c(bad);
+  c.next();
+  EXPECT_THROW(parse_mission_option(c, r), std::invalid_argument);
 }
 
 TEST(Mission, StateNamesMatchTheIdlConstants) {

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "components/mapping/testing/reference_voxel_map.h"
+#include "components/trajectory/testing/lines.h"
 #include "components/trajectory/testing/reference_maps.h"
 
 namespace sage::trajectory {
@@ -14,18 +15,7 @@ namespace {
 
 using Eigen::Vector3d;
 
-// Straight line at constant velocity v from p0 for T seconds.
-PolyTrajectory line(const Vector3d& p0, const Vector3d& v, double T) {
-  PolyTrajectory t;
-  PolySegment s;
-  s.duration_s = T;
-  s.cx = {p0.x(), v.x()};
-  s.cy = {p0.y(), v.y()};
-  s.cz = {p0.z(), v.z()};
-  s.cyaw = {0.0};
-  t.segments = {s};
-  return t;
-}
+using testing::line;
 
 TEST(CollisionCheck, FindsAPlantedObstacleAtTheRightTime) {
   // Wall x in [5, 5.5]; fly +x at 1 m/s from x = 1. With the ESDF between voxel centres,

@@ -4,23 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include "components/trajectory/testing/lines.h"
+
 namespace sage::trajectory {
 namespace {
 
 using Eigen::Vector3d;
 
-// Straight line at constant velocity v from p0 for T seconds.
-PolyTrajectory line(const Vector3d& p0, const Vector3d& v, double T) {
-  PolyTrajectory t;
-  PolySegment s;
-  s.duration_s = T;
-  s.cx = {p0.x(), v.x()};
-  s.cy = {p0.y(), v.y()};
-  s.cz = {p0.z(), v.z()};
-  s.cyaw = {0.0};
-  t.segments = {s};
-  return t;
-}
+using testing::line;
 
 TEST(KeepOut, TheFirstSampleInsideAZoneIsReportedWithItsZone) {
   // +x at 1 m/s from x = 0 for 6 s; zones at x in [2.5, 3] (off the line) and [4, 5].

@@ -3,6 +3,7 @@
 #include <string>
 #include <utility>
 
+#include "sim/core/images.h"
 #include "sim/core/scripted_tour.h"
 #include "sim/core/simulator.h"
 #include "sim/render/camera.h"
@@ -33,12 +34,7 @@ common::Result<DepthTour> render_depth_tour(const std::string& scene_spec,
                     std::to_string(static_cast<int>(out.duration_s + 0.5)) + " s), " +
                     std::to_string(options.frames) + " frames";
   const render::PinholeCamera cam = render::epee_camera();
-  out.K.width = cam.width;
-  out.K.height = cam.height;
-  out.K.fx = cam.fx;
-  out.K.fy = cam.fy;
-  out.K.cx = cam.cx;
-  out.K.cy = cam.cy;
+  out.K = intrinsics(cam);
   out.task_box_min_m = scene->task_box.min;
   out.task_box_max_m = scene->task_box.max;
   render::RendererConfig rc;
@@ -61,15 +57,7 @@ common::Result<DepthTour> render_depth_tour(const std::string& scene_spec,
         Eigen::AngleAxisd(sp.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     f.T_world_body.translation() = sp.position;
     const render::DepthImages d = renderer.render_depth(cam, f.T_world_body, 0);
-    f.depth = common::Image::create(static_cast<uint32_t>(d.depth_m.width),
-                                    static_cast<uint32_t>(d.depth_m.height),
-                                    common::Encoding::kDepth32FC1);
-    for (int v = 0; v < d.depth_m.height; ++v) {
-      for (int u = 0; u < d.depth_m.width; ++u) {
-        f.depth.set<float>(static_cast<uint32_t>(u), static_cast<uint32_t>(v),
-                           d.depth_m.at<float>(u, v));
-      }
-    }
+    f.depth = to_common_image(d.depth_m, common::Encoding::kDepth32FC1);
     f.T_world_camera = f.T_world_body * cam.T_body_camera;
     out.frames.push_back(std::move(f));
     if (options.progress) options.progress(i + 1, n);

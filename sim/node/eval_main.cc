@@ -22,6 +22,7 @@
 #include "components/common/tool_main.h"
 #include "components/ftu/planner.h"
 #include "components/mission/mission.h"
+#include "components/mission/mission_flags.h"
 #include "components/process/process_group.h"
 #include "sim/eval/goal_trace.h"
 #include "sim/eval/paired.h"
@@ -177,8 +178,7 @@ struct Options {
   bool report_only = false;
   uint64_t seed = 0;
   // Mission options for every explorer mission (--mode, --count, --keep-out, --budget-s),
-  // as sage-explorer --start flags, and the request they describe (validated up front).
-  std::vector<std::string> mission_args;
+  // validated up front, passed on as sage-explorer --start flags (mission_option_flags).
   sage::mission::MissionRequest mission;
 };
 
@@ -187,8 +187,7 @@ int run(Options& o) {
   using namespace sage;  // NOLINT: a short main
   auto log = common::logger("sage-eval");
   auto& [scenes, queries, planners, targets, out, max_mission_s, explorer_config, color_every_n,
-         compare, oracle_profile, realtime, trials, jobs_n, resume, report_only, seed, mission_args,
-         mission] = o;
+         compare, oracle_profile, realtime, trials, jobs_n, resume, report_only, seed, mission] = o;
   if (scenes.empty()) scenes.push_back("builtin:apartment");
   if (queries.empty()) queries.push_back("chair");
   if (planners.empty()) planners.push_back("falcon");
@@ -383,8 +382,10 @@ int run(Options& o) {
     auto pargs =
         planner_args(spec.name, j.scene, scene_boxes.at(j.scene), j.query, j.name, s, !realtime);
     const std::string& config = spec.config.empty() ? explorer_config : spec.config;
-    if (pp.binary == "sage-explorer")
-      pargs.insert(pargs.end(), mission_args.begin(), mission_args.end());
+    if (pp.binary == "sage-explorer") {
+      const auto flags = mission::mission_option_flags(mission);
+      pargs.insert(pargs.end(), flags.begin(), flags.end());
+    }
     if (!config.empty() && pp.binary == "sage-explorer") {
       pargs.push_back("--config");
       pargs.push_back(config);
@@ -542,8 +543,7 @@ int main(int argc, char** argv) {
   using namespace sage;  // NOLINT: a short main
   Options o;
   auto& [scenes, queries, planners, targets, out, max_mission_s, explorer_config, color_every_n,
-         compare, oracle_profile, realtime, trials, jobs_n, resume, report_only, seed, mission_args,
-         mission] = o;
+         compare, oracle_profile, realtime, trials, jobs_n, resume, report_only, seed, mission] = o;
   return common::tool_main(
       argc, argv,
       {"sage-eval", kHelp, common::kExitUsage, common::kExitUsage,
@@ -589,22 +589,7 @@ int main(int argc, char** argv) {
           seed = std::stoull(a.value());
         } else if (a.is("--max-mission-s")) {
           max_mission_s = a.value();
-        } else if (a.is("--mode")) {
-          auto m = sage::mission::parse_mode(a.value());
-          if (!m.ok()) throw std::invalid_argument("--mode: " + m.error().message);
-          mission.mode = *m;
-          mission_args.insert(mission_args.end(), {"--mode", a.current()});
-        } else if (a.is("--count")) {
-          mission.search_count = static_cast<uint32_t>(std::stoul(a.value()));
-          mission_args.insert(mission_args.end(), {"--count", a.current()});
-        } else if (a.is("--keep-out")) {
-          auto b = sage::mission::parse_task_box(a.value());
-          if (!b.ok()) throw std::invalid_argument("--keep-out: " + b.error().message);
-          mission.keep_out.push_back(*b);
-          mission_args.insert(mission_args.end(), {"--keep-out", a.current()});
-        } else if (a.is("--budget-s")) {
-          mission.time_budget_s = std::stod(a.value());
-          mission_args.insert(mission_args.end(), {"--budget-s", a.current()});
+        } else if (sage::mission::parse_mission_option(a, mission)) {
         } else if (a.is("--out")) {
           out = a.value();
         } else {

@@ -17,6 +17,7 @@
 #include "components/transport/endpoint.h"
 #include "components/transport/sequence.h"
 #include "components/transport/waitset.h"
+#include "sim/core/images.h"
 #include "sim/eval/goal_trace.h"
 #include "sim/eval/results.h"
 #include "sim/eval/topdown.h"
@@ -46,10 +47,6 @@ sensor_msgs_msg_dds__Image_ image_msg(const render::Image& img, common::Time sta
   m.encoding = borrow(img.encoding);
   borrow(m.data, img.data.data(), img.data.size());
   return m;
-}
-
-common::PinholeIntrinsics intrinsics(const render::PinholeCamera& c) {
-  return {c.width, c.height, c.fx, c.fy, c.cx, c.cy};
 }
 
 Setpoint from_msg(const sage_msgs_msg_dds__Setpoint_& m) {
@@ -315,14 +312,7 @@ void SimNode::publish_frame(const SimFrame& f) {
   if (f.has_color) {
     color_w_.write(image_msg(f.images.color.rgb, f.stamp, kColorFrame));
     if (jpeg_w_) {
-      const render::Image& rgb = f.images.color.rgb;
-      common::Image img =
-          common::Image::create(static_cast<uint32_t>(rgb.width), static_cast<uint32_t>(rgb.height),
-                                common::Encoding::kRgb8);
-      for (int v = 0; v < rgb.height; ++v) {
-        std::memcpy(img.data.data() + static_cast<size_t>(v) * img.step,
-                    rgb.data.data() + static_cast<size_t>(v) * rgb.step, img.step);
-      }
+      const common::Image img = to_common_image(f.images.color.rgb, common::Encoding::kRgb8);
       auto bytes = codec::encode(img, codec::ImageFormat::kJpeg, o_.color_jpeg_quality);
       if (!bytes.ok()) {
         log_->warn("JPEG: {}", bytes.error().message);
