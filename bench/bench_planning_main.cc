@@ -145,7 +145,7 @@ MissionTimes run_mission(const std::string& spec, double max_s, mission::Planner
   auto ex = must(explorer::Explorer::create(ec, clock), "explorer");
   mission::MissionRequest m;
   m.planner = planner;
-  if (mission::needs_query(planner)) m.query = query;
+  if (mission::needs_query(planner)) m.queries = {{query, 1.0}};
   m.box = mission::TaskBox{box.min, box.max};
   const common::PinholeIntrinsics K = sim::intrinsics(simulator->rig().depth);
   const auto& color_cam = simulator->rig().color;

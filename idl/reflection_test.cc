@@ -66,6 +66,8 @@ const std::set<std::string> kExpectedTypes = {
     "sage_msgs::msg::dds_::PolySegment_",
     "sage_msgs::msg::dds_::PolyTrajectory_",
     "sage_msgs::msg::dds_::QueryEmbedding_",
+    "sage_msgs::msg::dds_::QueryStatus_",
+    "sage_msgs::msg::dds_::Query_",
     "sage_msgs::msg::dds_::ReasonCount_",
     "sage_msgs::msg::dds_::Setpoint_",
     "sage_msgs::msg::dds_::SimGroundTruth_",

@@ -33,21 +33,30 @@ static_assert(sage_msgs_msg_dds__MissionCommand_Constants_STOP ==
               static_cast<uint8_t>(mission::Command::kStop));
 static_assert(sage_msgs_msg_dds__MissionCommand_Constants_SET_QUERY ==
               static_cast<uint8_t>(mission::Command::kSetQuery));
+static_assert(sage_msgs_msg_dds__MissionCommand_Constants_ADD_QUERY ==
+              static_cast<uint8_t>(mission::Command::kAddQuery));
+static_assert(sage_msgs_msg_dds__MissionCommand_Constants_REMOVE_QUERY ==
+              static_cast<uint8_t>(mission::Command::kRemoveQuery));
 static_assert(sage_msgs_msg_dds__MissionStatus_Constants_FINISHED == 5 &&
               sage_msgs_msg_dds__MissionStatus_Constants_STOPPED == 6 &&
               sage_msgs_msg_dds__MissionStatus_Constants_FAILED == 7);
 
 constexpr const char* kHelp =
-    R"(usage: sage-mission start [--query TEXT] [--planner sage|sage-paper|falcon|semantics|ftu]
+    R"(usage: sage-mission start [--query TEXT[:WEIGHT] ...]
+                          [--planner sage|sage-paper|falcon|semantics|ftu]
                           [--box xmin,ymin,zmin,xmax,ymax,zmax] [--keep-out BOX ...]
                           [--budget-s S] [--mode map|search] [--count N]
                           [--id NAME] [--wait]
        sage-mission stop [--id NAME]
-       sage-mission query TEXT
+       sage-mission query TEXT[:WEIGHT] ...
+       sage-mission add TEXT[:WEIGHT] ...
+       sage-mission remove TEXT ...
        sage-mission status [--follow] [--json]
        sage-mission objects [--json] [--min-similarity F]
-start   send START to the explorer: the query (needed by every planner but falcon), the
-        planner (default sage; sage-paper = the paper's method without the rules
+start   send START to the explorer: the queries (--query, repeatable, at most 8; needed
+        by every planner but falcon; "fire extinguisher:2" gives that query weight 2, the
+        default is 1: the SAGE costs read the weighted max over the queries of each one's
+        similarity normalised by its own running max, docs/missions.md), the planner (default sage; sage-paper = the paper's method without the rules
         docs/sage.md adds; ftu = the FTU-style baseline, docs/ftu.md) and the task
         box in metres, world ENU (default: the explorer's configured box). --keep-out
         xmin,ymin,zmin,xmax,ymax,zmax (repeatable, at most 16) adds a keep-out zone: never
@@ -56,13 +65,19 @@ start   send START to the explorer: the query (needed by every planner but falco
         is the mission's time budget: the explorer flies back to where the mission started
         when the time left only covers the way home (the path over known free space), and
         hovers there (FINISHED). --mode search --count N ends the mission (FINISHED) as
-        soon as N instances matching the query were reached within 1 m (sage, sage-paper,
+        soon as every query has N matching instances reached within 1.5 m (sage, sage-paper,
         semantics; default map: cover everything). --id names
         the mission (default mission-<unix time>). --wait then follows the status until
         the mission ends (exit 0 when FINISHED, 1 when STOPPED or FAILED).
 stop    send STOP (the vehicle holds position); --id only stops that mission.
-query   change the query of the running mission (SET_QUERY).
-status  print the latest MissionStatus (state, explored volume, frontiers, replans);
+query   replace every query of the running mission (SET_QUERY; the running maxes restart).
+add     add queries to the running mission, or change the weight of one it has
+        (ADD_QUERY; the other queries keep their running max).
+remove  remove queries from the running mission by text (REMOVE_QUERY; the last one
+        cannot go: use query).
+status  print the latest MissionStatus (state, explored volume, frontiers, replans, each
+        query with its weight, running max and instances above its gate, the time budget
+        and the search progress);
         --follow prints every change until the mission ends; --json prints JSON lines.
 objects print the explorer's object instances (rt/sage/semantics/objects): id, centroid,
         box, voxels, similarity to the query (raw and normalised by the running max),
@@ -105,6 +120,14 @@ int objects(const transport::Participant& p, const Options& o) {
       std::cout << std::fixed << std::setprecision(3) << "query '"
                 << transport::view_string(m.query) << "'  running max similarity "
                 << m.running_max_similarity << "  instances " << inst.size() << "\n";
+      const auto texts = transport::view(m.queries);
+      const bool several = texts.size() > 1;
+      if (several) {
+        std::cout << "several queries: sim / norm are of the best-matching query (weighted); "
+                     "per query (raw/normalised):";
+        for (const auto* t : texts) std::cout << " '" << t << "'";
+        std::cout << "\n";
+      }
       std::cout << "   id   centroid (m)            size (m)             voxels  sim    norm   "
                    "first(s) last(s)  1m  1.5m\n";
       for (const auto& i : inst) {
@@ -118,8 +141,16 @@ int objects(const transport::Participant& p, const Options& o) {
                   << std::setprecision(1) << "  " << std::setw(7)
                   << transport::from_msg(i.first_seen).seconds() << " " << std::setw(7)
                   << transport::from_msg(i.last_seen).seconds() << "  "
-                  << (i.reached_1m ? "yes" : "no ") << " " << (i.reached_1_5m ? "yes" : "no")
-                  << "\n";
+                  << (i.reached_1m ? "yes" : "no ") << " " << (i.reached_1_5m ? "yes" : "no");
+        if (several) {
+          const auto raw = transport::view(i.query_similarities);
+          const auto nrm = transport::view(i.query_similarities_normalized);
+          std::cout << std::setprecision(2);
+          for (size_t k = 0; k < raw.size() && k < nrm.size(); ++k) {
+            std::cout << (k ? " " : "  ") << raw[k] << "/" << nrm[k];
+          }
+        }
+        std::cout << "\n";
       }
     });
   }
@@ -138,6 +169,30 @@ std::string status_line(const sage_msgs_msg_dds__MissionStatus_& m) {
      << "  query '" << transport::view_string(m.query) << "'  t " << m.elapsed_s << " s  explored "
      << m.explored_m3 << " m^3  frontiers " << m.frontier_count << "  replans " << m.replan_count
      << "  last replan " << m.last_replan_ms << " ms";
+  const auto queries = transport::view(m.queries);
+  if (!queries.empty()) {
+    os << "  queries [";
+    for (size_t k = 0; k < queries.size(); ++k) {
+      const auto& q = queries[k];
+      os << (k ? ", " : "") << transport::view_string(q.text) << " w " << std::setprecision(2)
+         << q.weight;
+      if (q.embedded) {
+        os << std::setprecision(3) << " max " << q.running_max_similarity << " gate "
+           << q.instances_above_gate;
+      } else {
+        os << " (embedding awaited)";
+      }
+      if (m.mode == sage_msgs_msg_dds__MissionCommand_Constants_MODE_SEARCH) {
+        os << " found " << q.search_found << "/" << m.search_count;
+      }
+    }
+    os << "]" << std::setprecision(1);
+  }
+  if (m.time_budget_s > 0.0) {
+    os << "  budget " << m.time_budget_s << " s";
+    if (m.home_time_s >= 0.0) os << " (home " << m.home_time_s << " s)";
+    if (m.returning) os << " returning";
+  }
   if (m.patches_fused + m.patches_rejected > 0) {
     os << "  patches fused " << m.patches_fused << " / rejected " << m.patches_rejected;
     std::string sep = " (";
@@ -209,7 +264,9 @@ int watch(const transport::Participant& p, const Options& o, bool follow,
 bool parse_flag(common::ArgCursor& a, Options& o, std::vector<std::string>& positional) {
   auto& r = o.request;
   if (a.is("--query")) {
-    r.query = a.value();
+    auto q = mission::parse_query(a.value());
+    if (!q.ok()) throw std::invalid_argument("--query: " + q.error().message);
+    r.queries.push_back(*q);
   } else if (a.is("--planner")) {
     auto pl = mission::parse_planner(a.value());
     if (!pl.ok()) throw std::invalid_argument(pl.error().message);
@@ -255,12 +312,20 @@ int run(std::vector<std::string> positional, Options& o, const transport::Domain
     }
   } else if (verb == "stop") {
     r.command = mission::Command::kStop;
-  } else if (verb == "query") {
-    r.command = mission::Command::kSetQuery;
-    if (positional.size() == 1)
-      r.query = positional[0];
-    else if (!positional.empty())
-      throw std::invalid_argument("query takes one TEXT (quote it)");
+  } else if (verb == "query" || verb == "add" || verb == "remove") {
+    r.command = verb == "query" ? mission::Command::kSetQuery
+                : verb == "add" ? mission::Command::kAddQuery
+                                : mission::Command::kRemoveQuery;
+    if (positional.empty()) {
+      throw std::invalid_argument(
+          verb + " takes one or more queries (quote each: \"fire extinguisher:2\")");
+    }
+    for (const std::string& spec : positional) {
+      auto q = mission::parse_query(spec);
+      if (!q.ok()) throw std::invalid_argument(q.error().message);
+      if (verb == "remove") q->weight = 1.0;
+      r.queries.push_back(*q);
+    }
     positional.clear();
   } else if (verb == "status") {
     transport::Participant p(dds);

@@ -2,8 +2,9 @@
 # trajectory planner, replan triggers); core (no DDS). The DDS process is in
 # components/explorer_node.
 sage_library(NAME sage_explorer CORE
-  SOURCES explorer.cc input_sync.cc
+  SOURCES explorer.cc found_objects.cc input_sync.cc
   DEPS
+    sage_codec
     sage_lockstep
     sage_ftu
     sage_detection
@@ -15,5 +16,5 @@ sage_library(NAME sage_explorer CORE
     sage_common)
 
 sage_test(NAME explorer_test
-  SOURCES explorer_test.cc input_sync_test.cc
+  SOURCES explorer_test.cc found_objects_test.cc input_sync_test.cc
   DEPS sage_explorer)

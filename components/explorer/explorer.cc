@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "components/codec/image_codec.h"
 #include "components/common/config.h"
 #include "components/common/geometry.h"
 #include "components/trajectory/keep_out.h"
@@ -130,6 +131,10 @@ void declare_config(ExplorerConfig& c, common::ConfigDeclarer& d) {
   d.field("patch_max_motion_m", c.patch_max_motion_m, "m").at_least(0.0);
   d.field("patch_max_rotation_deg", c.patch_max_rotation_deg, "deg").in_range(0.0, 180.0);
   d.field("depth_history_frames", c.depth_history_frames, "frames").in_range(1, 300);
+  d.field("found_color_frames", c.found_color_frames, "frames").in_range(0, 300);
+  d.field("found_crop_pad", c.found_crop_pad, "1").in_range(0.0, 2.0);
+  d.field("found_crop_min_px", c.found_crop_min_px, "px").in_range(1, 4096);
+  d.field("found_jpeg_quality", c.found_jpeg_quality, "1").in_range(1, 100);
   d.field("color_camera_same_as_depth", c.color_camera_same_as_depth);
   d.field("color_camera_position_body_m", c.color_camera_position_body_m, "m")
       .in_range(-10.0, 10.0);
@@ -187,7 +192,9 @@ Status Explorer::start(const mission::MissionRequest& request,
   std::unique_ptr<ftu::FtuPlanner> ftu_planner;
   std::unique_ptr<ftu::ObjectMap> ftu_objects;
   if (planner == mission::Planner::kFtu) {
-    if (auto s = ftu::check_query(config_.ftu, request.query); !s.ok()) return s;
+    for (const auto& q : request.queries) {
+      if (auto s = ftu::check_query(config_.ftu, q.text); !s.ok()) return s;
+    }
     auto fp = ftu::FtuPlanner::create(config_.ftu, *clock_);
     if (!fp.ok()) return Error{"ftu: " + fp.error().message};
     auto om = ftu::ObjectMap::create(config_.ftu.objects);
@@ -234,6 +241,8 @@ Status Explorer::start(const mission::MissionRequest& request,
   home_m_.reset();
   home_astar_.reset();
   search_reached_.clear();
+  found_.reset();
+  color_frames_.clear();
   next_home_check_ = Time();
   if (request.time_budget_s > 0.0) {
     planning::VoxelAstarConfig ac;
@@ -267,7 +276,9 @@ Status Explorer::start(const mission::MissionRequest& request,
   status_ = ExplorerStatus{};
   status_.mission_id = request.mission_id;
   status_.planner = std::string(mission::to_string(planner));
-  status_.query = request.query;
+  queries_ = request.queries;
+  stale_.clear();
+  refresh_query_status();
   status_.keep_out_boxes = static_cast<uint32_t>(keep_out_.size());
   status_.keep_out_voxels = map_->locked_voxel_count();
   status_.time_budget_s = request.time_budget_s;
@@ -281,9 +292,131 @@ Status Explorer::start(const mission::MissionRequest& request,
 
 Status Explorer::on_query_embedding(const clip::TextEmbedding& query) {
   if (!semantics_) return {};
-  if (auto s = semantics_->set_query(query); !s.ok()) return s;
-  if (!query.text.empty()) status_.query = query.text;
+  const auto it = std::find_if(queries_.begin(), queries_.end(),
+                               [&](const mission::Query& q) { return q.text == query.text; });
+  if (it == queries_.end()) {
+    return Error{"an embedding for '" + query.text + "', which is not a query of the mission (" +
+                 mission::query_label(queries_) + ")"};
+  }
+  if (auto s = semantics_->add_query(query, it->weight); !s.ok()) return s;
+  stale_.erase(query.text);
+  // After a SET_QUERY / REMOVE_QUERY: the queries the mission no longer has go (they steered
+  // until this embedding arrived).
+  std::vector<std::string> gone;
+  for (const auto& q : semantics_->memory().queries()) {
+    const bool wanted = std::any_of(queries_.begin(), queries_.end(),
+                                    [&](const mission::Query& w) { return w.text == q.text; });
+    if (!wanted) gone.push_back(q.text);
+  }
+  for (const std::string& t : gone) (void)semantics_->remove_query(t);
+  refresh_query_status();
   return {};
+}
+
+std::vector<std::string> Explorer::pending_queries() const {
+  std::vector<std::string> out;
+  if (!semantics_ || !running()) return out;
+  for (const auto& q : queries_) {
+    if (stale_.count(q.text) != 0 || !semantics_->memory().query_index(q.text)) {
+      out.push_back(q.text);
+    }
+  }
+  return out;
+}
+
+common::Result<std::vector<std::string>> Explorer::change_queries(
+    const mission::MissionRequest& r) {
+  if (!running()) return Error{"no mission runs"};
+  if (auto s = mission::validate(r); !s.ok()) return s.error();
+  if (!semantics_ && !ftu_planner_) {
+    return Error{"the " + status_.planner + " planner is query-agnostic"};
+  }
+  std::vector<mission::Query> next = queries_;
+  std::vector<std::string> embed;
+  switch (r.command) {
+    case mission::Command::kSetQuery:
+      next = r.queries;
+      for (const auto& q : next) embed.push_back(q.text);  // every one anew (running max restarts)
+      break;
+    case mission::Command::kAddQuery:
+      for (const auto& q : r.queries) {
+        auto it = std::find_if(next.begin(), next.end(),
+                               [&](const mission::Query& w) { return w.text == q.text; });
+        if (it != next.end()) {
+          it->weight = q.weight;  // a query it has: only the weight changes
+        } else {
+          next.push_back(q);
+          embed.push_back(q.text);
+        }
+      }
+      break;
+    case mission::Command::kRemoveQuery:
+      for (const auto& q : r.queries) {
+        auto it = std::find_if(next.begin(), next.end(),
+                               [&](const mission::Query& w) { return w.text == q.text; });
+        if (it == next.end()) {
+          return Error{"no query '" + q.text + "' (the mission's: " + mission::query_label(next) +
+                       ")"};
+        }
+        next.erase(it);
+      }
+      break;
+    default:
+      return Error{"not a query command"};
+  }
+  if (next.empty()) {
+    return Error{"a " + status_.planner +
+                 " mission needs at least one query (SET_QUERY replaces them)"};
+  }
+  if (next.size() > mission::kMaxQueries) {
+    return Error{"at most " + std::to_string(mission::kMaxQueries) + " queries"};
+  }
+  if (ftu_planner_) {
+    for (const auto& q : next) {
+      if (auto s = ftu::check_query(config_.ftu, q.text); !s.ok()) return s.error();
+    }
+    embed.clear();  // ftu: the detector's classes, nothing to embed
+  }
+  queries_ = std::move(next);
+  if (semantics_) {
+    if (r.command == mission::Command::kSetQuery) semantics_->forget_visits();
+    for (const std::string& t : embed) stale_.insert(t);
+    for (const auto& q : queries_) {
+      if (semantics_->memory().query_index(q.text) && stale_.count(q.text) == 0) {
+        (void)semantics_->set_weight(q.text, q.weight);
+      }
+    }
+    if (r.command == mission::Command::kRemoveQuery) {
+      for (const auto& q : r.queries) {
+        if (semantics_->memory().query_index(q.text)) (void)semantics_->remove_query(q.text);
+      }
+    }
+  }
+  refresh_query_status();
+  return embed;
+}
+
+void Explorer::refresh_query_status() {
+  status_.query = mission::query_label(queries_);
+  status_.queries.clear();
+  for (const auto& q : queries_) {
+    QueryStatus qs;
+    qs.text = q.text;
+    qs.weight = q.weight;
+    if (semantics_) {
+      const auto& mem = semantics_->memory();
+      if (auto k = mem.query_index(q.text); k && stale_.count(q.text) == 0) {
+        qs.embedded = true;
+        qs.running_max = mem.running_max(*k);
+        for (const auto& inst : mem.instances()) {
+          qs.instances_above_gate +=
+              *k < inst.normalized_similarities.size() && inst.normalized_similarities[*k] >= 0.5f;
+        }
+      }
+    }
+    if (auto f = search_found_.find(q.text); f != search_found_.end()) qs.search_found = f->second;
+    status_.queries.push_back(std::move(qs));
+  }
 }
 
 void Explorer::update_reach(const Eigen::Vector3d& p) {
@@ -293,6 +426,51 @@ void Explorer::update_reach(const Eigen::Vector3d& p) {
     r.within_1m = r.within_1m || dist <= 1.0;
     r.within_1_5m = r.within_1_5m || dist <= 1.5;
   }
+}
+
+Status Explorer::on_color_image(const common::Image& image) {
+  if (!semantics_ || !running() || config_.found_color_frames == 0) return {};
+  if (auto s = image.validate(); !s.ok()) return Error{"colour image: " + s.error().message};
+  if (image.encoding != common::Encoding::kRgb8 && image.encoding != common::Encoding::kBgr8 &&
+      image.encoding != common::Encoding::kMono8) {
+    return Error{"colour image: encoding " + std::string(common::to_string(image.encoding)) +
+                 " (rgb8, bgr8 or mono8 expected)"};
+  }
+  color_frames_.push_back(image);
+  while (color_frames_.size() > static_cast<size_t>(config_.found_color_frames)) {
+    color_frames_.pop_front();
+  }
+  return {};
+}
+
+void Explorer::attach_crop(FoundEvent& e) const {
+  const common::Image* best = nullptr;
+  double best_dt = 0.25;  // s: the frame the patches came from, or one this near it
+  for (const auto& f : color_frames_) {
+    const double dt = std::abs((f.stamp - e.seen).seconds());
+    if (dt <= best_dt) {
+      best_dt = dt;
+      best = &f;
+    }
+  }
+  if (best == nullptr) return;
+  const common::PinholeIntrinsics* K = color_K_ ? &*color_K_ : (K_ ? &*K_ : nullptr);
+  if (K == nullptr || K->width != static_cast<int>(best->width) ||
+      K->height != static_cast<int>(best->height)) {
+    return;
+  }
+  auto T_world_body = poses_.lookup(best->stamp);
+  if (!T_world_body.ok()) return;
+  const auto rect = box_in_image(e.box_m, *T_world_body * T_body_color_, *K, config_.found_crop_pad,
+                                 static_cast<uint32_t>(config_.found_crop_min_px));
+  if (!rect) return;
+  auto patch = crop(*best, *rect);
+  if (!patch.ok()) return;
+  auto jpeg = codec::encode(*patch, codec::ImageFormat::kJpeg, config_.found_jpeg_quality);
+  if (!jpeg.ok()) return;
+  e.crop_jpeg = std::move(*jpeg);
+  e.crop_width = rect->width;
+  e.crop_height = rect->height;
 }
 
 Status Explorer::on_color_camera_info(const common::PinholeIntrinsics& K) {
@@ -491,7 +669,7 @@ Status Explorer::on_detections(std::shared_ptr<const detection::DetectionFrame> 
   if (!frame) return Error{why.first + ": " + why.second};
   // FTU's filters, the class of interest = the query.
   detection::DetectionFilterConfig filters;
-  filters.classes = {status_.query};
+  for (const auto& q : queries_) filters.classes.push_back(q.text);
   filters.min_confidence = config_.ftu.min_confidence;
   filters.min_mask_fraction = config_.ftu.min_mask_fraction;
   detection::DetectionFrame kept = *detections;
@@ -554,6 +732,13 @@ ExplorerStep Explorer::step(Time now) {
   if (semantics_ && odom_) {
     update_reach(odom_->T_world_body.position);
     semantics_->on_vehicle_position(odom_->T_world_body.position);
+    for (FoundEvent& e :
+         found_.update(semantics_->memory(), odom_->T_world_body.position, status_.elapsed_s,
+                       config_.search_min_normalized, config_.search_min_similarity)) {
+      attach_crop(e);
+      ++status_.found_events;
+      out.found.push_back(std::move(e));
+    }
   }
   if (config_.mission_time_limit_s > 0.0 && status_.elapsed_s > config_.mission_time_limit_s) {
     if (trajectory_ || odom_) out.trajectory = stop_trajectory(now);
@@ -566,30 +751,55 @@ ExplorerStep Explorer::step(Time now) {
   }
   if (status_.mode == mission::Mode::kSearch && semantics_ && odom_ &&
       status_.state != State::kInit) {
-    uint32_t found = 0;
+    // Per query: the reached instances that match it (its own normalised similarity and the
+    // absolute floor). Done when every query of the mission has search_count of them.
+    const auto& mem = semantics_->memory();
     const Eigen::Vector3d p = odom_->T_world_body.position;
-    for (const auto& inst : semantics_->memory().instances()) {
-      if (static_cast<double>(inst.normalized_similarity) < config_.search_min_normalized ||
-          static_cast<double>(inst.similarity) < config_.search_min_similarity) {
-        continue;
+    std::vector<uint32_t> found(mem.queries().size(), 0);
+    for (const auto& inst : mem.instances()) {
+      bool matches = false;
+      for (size_t q = 0; q < found.size() && q < inst.similarities.size(); ++q) {
+        matches = matches || is_search_match(inst, q);
       }
+      if (!matches) continue;
       auto& reached = search_reached_[inst.id];
       reached = reached || distance_to_box(inst.box_m, p) <= config_.search_reach_m;
-      found += reached ? 1 : 0;
+      if (!reached) continue;
+      for (size_t q = 0; q < found.size() && q < inst.similarities.size(); ++q) {
+        found[q] += is_search_match(inst, q) ? 1 : 0;
+      }
     }
-    status_.search_found = found;
-    if (found >= status_.search_count) {
+    search_found_.clear();
+    bool done = !queries_.empty() && pending_queries().empty();
+    uint32_t least = found.empty() ? 0 : found[0];
+    std::string per_query;
+    for (size_t q = 0; q < found.size(); ++q) {
+      search_found_[mem.queries()[q].text] = found[q];
+      least = std::min(least, found[q]);
+      done = done && found[q] >= status_.search_count;
+      per_query +=
+          (per_query.empty() ? "" : ", ") + mem.queries()[q].text + " " + std::to_string(found[q]);
+    }
+    status_.search_found = least;
+    refresh_query_status();
+    if (done) {
       out.trajectory = stop_trajectory(now);
+      const uint32_t n = least;
       set_state(State::kFinished,
-                "search: " + std::to_string(found) + " instance" + (found == 1 ? "" : "s") +
-                    " matching '" + status_.query + "' reached",
+                found.size() == 1
+                    ? "search: " + std::to_string(n) + " instance" + (n == 1 ? "" : "s") +
+                          " matching '" + status_.query + "' reached"
+                    : "search: every query has " + std::to_string(status_.search_count) +
+                          " reached instance" + (status_.search_count == 1 ? "" : "s") + " (" +
+                          per_query + ")",
                 out);
       return out;
     }
   }
   if (status_.state == State::kInit) {
     if (!odom_ || !K_ || status_.frames_integrated == 0) return out;
-    if (semantics_ && !semantics_->has_query()) return out;  // the query embedding first
+    // Every query's embedding first (later ones, ADD_QUERY, arrive while the vehicle flies).
+    if (semantics_ && (!semantics_->has_query() || !pending_queries().empty())) return out;
     set_state(State::kPlanTraj, "planning", out);
   }
   std::vector<planning::StageTime> stages;

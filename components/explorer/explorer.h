@@ -37,6 +37,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,7 @@
 #include "components/common/result.h"
 #include "components/common/time.h"
 #include "components/detection/detection.h"
+#include "components/explorer/found_objects.h"
 #include "components/ftu/object_map.h"
 #include "components/ftu/planner.h"
 #include "components/mapping/depth_integrator.h"
@@ -147,6 +149,13 @@ struct ExplorerConfig {
   double patch_max_motion_m = 0.3;
   double patch_max_rotation_deg = 15.0;
   int depth_history_frames = 20;  // integrated frames kept for fusion (patches arrive later)
+  // Found-object reports (found_objects.h; sage / semantics): colour frames kept for the crops
+  // (at 5 Hz, 16 frames are about 3 s: longer than a patch grid takes to come back), the
+  // crop's margin around the projected box, its smallest side, its JPEG quality.
+  int found_color_frames = 16;
+  double found_crop_pad = 0.15;
+  int found_crop_min_px = 24;
+  int found_jpeg_quality = 85;
   // The colour camera's mount in the body (FLU position, pitch down; the depth camera's model,
   // integrator.camera_*). color_camera_same_as_depth: the depth camera's mount (one RGB-D
   // camera, or depth aligned to colour).
@@ -186,9 +195,21 @@ enum class State : uint8_t {
 };
 std::string_view to_string(State s);
 
+// One query of the running mission.
+struct QueryStatus {
+  std::string text;
+  double weight = 1.0;
+  bool embedded = false;              // its CLIP embedding arrived (sage / semantics)
+  float running_max = 0.0f;           // of patch-query similarity since it was set
+  uint32_t instances_above_gate = 0;  // instances with its normalised similarity >= 0.5
+  uint32_t search_found = 0;          // search: matching instances reached
+};
+
 struct ExplorerStatus {
   State state = State::kIdle;
+  // query: the mission's queries as mission::query_label ("chair, door:2"); queries: each.
   std::string mission_id, planner, query, message;
+  std::vector<QueryStatus> queries;
   double elapsed_s = 0.0;
   double explored_m3 = 0.0;
   uint32_t frontier_count = 0;
@@ -209,8 +230,9 @@ struct ExplorerStatus {
   bool returning = false;     // flying home for the budget
   mission::Mode mode = mission::Mode::kMap;
   uint32_t search_count = 1;           // search: instances to reach
-  uint32_t search_found = 0;           // search: matching instances reached so far
+  uint32_t search_found = 0;           // search: the least of the queries' search_found
   uint64_t replans_from_odometry = 0;  // the vehicle was off its trajectory (max_tracking_error_m)
+  uint32_t found_events = 0;           // found-object events so far (found_objects.h)
 };
 
 // Whether the vehicle has come within 1 m / 1.5 m of an object instance's box (the paper's
@@ -227,7 +249,8 @@ struct ExplorerStep {
   // What the replan decided (set when replanned): the goal trace.
   std::optional<mission::GoalDecision> decision;
   bool state_changed = false;
-  std::string reason;  // replan trigger, for logs
+  std::string reason;             // replan trigger, for logs
+  std::vector<FoundEvent> found;  // found-object events of this step, with their crops
 };
 
 class Explorer {
@@ -257,11 +280,26 @@ class Explorer {
   // Integrates the frame when a mission runs (else ignored). Rejections (stamp mismatch, no
   // pose, ...) are errors and leave the map unchanged.
   common::Status on_depth(const common::Image& depth, common::Time stamp);
-  // The query's CLIP embedding (sage / semantics; ignored by falcon). A new one during a
-  // mission re-scores the memory and restarts the running max (SET_QUERY).
+  // The CLIP embedding of one of the mission's queries, by its text (sage / semantics;
+  // ignored by falcon and ftu): the query joins the semantic memory with its weight (a query
+  // it has is replaced: its running max restarts). The first plan waits for every START
+  // query's embedding. Error: a text that is not a query of the mission.
   common::Status on_query_embedding(const clip::TextEmbedding& query);
+  // SET_QUERY (every query replaced), ADD_QUERY (new ones added, the weight of known ones
+  // changed) and REMOVE_QUERY of the running mission: the texts whose CLIP embedding the
+  // caller must now request (none for ftu, whose queries are detector classes). Queries the
+  // mission drops keep steering until the next embedding arrives. Errors (nothing changes):
+  // no mission, falcon (query-agnostic), what mission::validate() refuses, an unknown text to
+  // remove, no query left, more than mission::kMaxQueries, an ftu class outside its set.
+  common::Result<std::vector<std::string>> change_queries(const mission::MissionRequest& r);
+  // The mission's queries whose embedding has not arrived yet (sage / semantics).
+  std::vector<std::string> pending_queries() const;
+  const std::vector<mission::Query>& queries() const { return queries_; }
   // The colour camera the patches were computed on (default: the depth camera: one camera).
   common::Status on_color_camera_info(const common::PinholeIntrinsics& K);
+  // A colour frame (rgb8 / bgr8 / mono8; sage / semantics missions keep the last
+  // found_color_frames for the found-object crops; ignored otherwise).
+  common::Status on_color_image(const common::Image& image);
   // A PatchEmbeddings_ stamped with its colour frame: fused (semantic memory + temporal
   // cache) with the integrated depth frame nearest that stamp. Ignored by falcon.
   common::Status on_patches(std::shared_ptr<const clip::PatchEmbeddings> patches,
@@ -291,10 +329,8 @@ class Explorer {
   // An ftu mission: its perception is the detector (components/ftu).
   bool ftu() const { return ftu_planner_ != nullptr; }
   const ftu::ObjectMap* ftu_objects() const { return ftu_objects_.get(); }
-  // sage / semantics mission waiting for its (first) query embedding.
-  bool waiting_for_query() const {
-    return semantics_ != nullptr && running() && !semantics_->has_query();
-  }
+  // sage / semantics mission waiting for a query embedding (START or ADD_QUERY / SET_QUERY).
+  bool waiting_for_query() const { return !pending_queries().empty(); }
   // Reach flags by instance id (instances of the semantic memory; empty for falcon).
   const std::map<uint64_t, InstanceReach>& instance_reach() const { return reach_; }
 
@@ -374,7 +410,17 @@ class Explorer {
   std::vector<Eigen::AlignedBox3d> keep_out_;  // the mission's keep-out zones (world, m)
   // Time budget: where the mission started, the next check, the A* for the way home.
   std::optional<Eigen::Vector3d> home_m_;
-  std::map<uint64_t, bool> search_reached_;  // search mode: instance id -> reached (sticky)
+  std::map<uint64_t, bool> search_reached_;       // search mode: instance id -> reached (sticky)
+  std::map<std::string, uint32_t> search_found_;  // search mode: query text -> found
+  std::vector<mission::Query> queries_;           // the mission's queries
+  std::set<std::string> stale_;  // queries whose new embedding is awaited (SET_QUERY)
+  void refresh_query_status();
+  // Search mode: whether the instance matches query index q (its own normalised similarity
+  // >= search_min_normalized and its raw similarity >= search_min_similarity).
+  bool is_search_match(const semantics::ObjectInstance& inst, size_t q) const {
+    return static_cast<double>(inst.normalized_similarities[q]) >= config_.search_min_normalized &&
+           static_cast<double>(inst.similarities[q]) >= config_.search_min_similarity;
+  }
   common::Time next_home_check_;
   std::unique_ptr<planning::VoxelAstar> home_astar_;
   std::vector<double> home_clearances() const;
@@ -389,6 +435,10 @@ class Explorer {
                                        double yaw, double yaw_rate,
                                        std::vector<Eigen::Vector3d> path) const;
   std::optional<common::Time> last_depth_;  // stamp of the last integrated depth frame
+  FoundObjectTracker found_;
+  std::deque<common::Image> color_frames_;  // the latest colour frames, for the crops
+  // The JPEG crop of the event's box in the colour frame it was last fused from.
+  void attach_crop(FoundEvent& e) const;
   void update_reach(const Eigen::Vector3d& position_m);
 };
 

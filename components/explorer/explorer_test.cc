@@ -102,6 +102,15 @@ struct MissionOutcome {
 
 // Simulated patches for the semantic planners: a 7x7 grid over the centre crop whose patch
 // is the query direction (e0) where the patch's centre ray hits `target`, else e1.
+// The test encoder's text embeddings: "table" is the target's direction e0, "wall" that of
+// every other surface (e1), "lamp" matches nothing (e2), anything else e3.
+std::vector<float> test_embedding(const std::string& text) {
+  if (text == "table") return {1, 0, 0, 0};
+  if (text == "wall") return {0, 1, 0, 0};
+  if (text == "lamp") return {0, 0, 1, 0};
+  return {0, 0, 0, 1};
+}
+
 std::shared_ptr<const clip::PatchEmbeddings> test_patches(const common::Image& depth,
                                                           const common::PinholeIntrinsics& K,
                                                           const Eigen::Isometry3d& T_wc,
@@ -155,7 +164,8 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
                    double hover_from_s = -1.0, double hover_s = 0.0,
                    std::optional<ExplorerConfig> config = std::nullopt,
                    const std::vector<mission::TaskBox>& keep_out = {}, double budget_s = 0.0,
-                   mission::Mode mode = mission::Mode::kMap) {
+                   mission::Mode mode = mission::Mode::kMap,
+                   std::vector<mission::Query> queries = {{"table", 1.0}}) {
   common::ManualClock clock(Time::from_seconds(100));
   auto cfg = config.value_or(test_config());
   auto e = std::move(Explorer::create(cfg, clock)).value();
@@ -165,7 +175,7 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
   mission::MissionRequest m;
   m.box = mission::TaskBox{box_min, box_max};
   m.planner = mission::parse_planner(planner).value();
-  if (mission::is_semantic(m.planner)) m.query = "table";
+  if (mission::is_semantic(m.planner)) m.queries = queries;
   m.keep_out = keep_out;
   m.time_budget_s = budget_s;
   m.mode = mode;
@@ -205,7 +215,9 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
         // The query embedding arrives a little after START; until then the mission waits.
         if (tick == 8) {
           EXPECT_EQ(e.state(), State::kInit);
-          EXPECT_TRUE(e.on_query_embedding({"test-model", "table", {1, 0, 0, 0}}).ok());
+          for (const auto& q : m.queries) {  // the test patches: the target e0, the rest e1
+            EXPECT_TRUE(e.on_query_embedding({"test-model", q.text, test_embedding(q.text)}).ok());
+          }
         }
         auto ps = e.on_patches(test_patches(img, K, T_wb * T_body_camera, target), t);
         EXPECT_TRUE(ps.ok() || tick < 8) << ps.error().message;
@@ -377,6 +389,124 @@ TEST(ExplorerMission, ASearchEndsWhenTheTargetIsReachedOrTheMapIsComplete) {
   EXPECT_GE(none.known_free_m3, 0.95 * none.free_m3);
 }
 
+// Search with several queries ends only when every query has its instances: table + wall
+// (every surface) ends at the table; table + lamp (nothing is a lamp) maps everything.
+TEST(ExplorerMission, ASearchForSeveralQueriesNeedsEveryOne) {
+  const mapping::testing::Box table{Vector3d(7.5, 1.0, 0), Vector3d(8.3, 1.8, 0.8)};
+  const auto both = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
+                        Vector3d(2, 2, 1.2), 300.0, "sage", table, -1.0, 0.0, std::nullopt, {}, 0.0,
+                        mission::Mode::kSearch, {{"table", 1.0}, {"wall", 0.5}});
+  std::printf("search table + wall: %s after %.1f s: %s\n",
+              std::string(to_string(both.state)).c_str(), both.sim_s, both.message.c_str());
+  EXPECT_EQ(both.state, State::kFinished) << both.message;
+  EXPECT_NE(both.message.find("search: every query has 1 reached instance (table 1, wall"),
+            std::string::npos)
+      << both.message;
+  const auto lamp = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
+                        Vector3d(2, 2, 1.2), 300.0, "sage", table, -1.0, 0.0, std::nullopt, {}, 0.0,
+                        mission::Mode::kSearch, {{"table", 1.0}, {"lamp", 1.0}});
+  std::printf("search table + lamp: %s after %.1f s: %s\n",
+              std::string(to_string(lamp.state)).c_str(), lamp.sim_s, lamp.message.c_str());
+  EXPECT_EQ(lamp.state, State::kFinished) << lamp.message;
+  EXPECT_EQ(lamp.message.find("search:"), std::string::npos) << lamp.message;
+  EXPECT_GE(lamp.known_free_m3, 0.95 * lamp.free_m3);
+  EXPECT_GT(lamp.sim_s, both.sim_s);
+}
+
+// The queries of a mission: the first plan waits for every START query's embedding; ADD_QUERY,
+// REMOVE_QUERY and SET_QUERY change them while it flies; bad changes change nothing.
+TEST(ExplorerQueries, QueriesJoinWithTheirEmbeddingsAndChangeWhileItFlies) {
+  common::ManualClock clock(Time::from_seconds(10));
+  auto e = std::move(Explorer::create(test_config(), clock)).value();
+  mission::MissionRequest m;
+  m.box = mission::TaskBox{Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8)};
+  m.planner = mission::Planner::kSage;
+  m.queries = {{"table", 1.0}, {"lamp", 2.0}};
+  ASSERT_TRUE(e.start(m).ok());
+  EXPECT_EQ(e.pending_queries(), (std::vector<std::string>{"table", "lamp"}));
+  EXPECT_TRUE(e.waiting_for_query());
+  EXPECT_EQ(e.status().query, "table, lamp:2");
+  ASSERT_EQ(e.status().queries.size(), 2u);
+  EXPECT_FALSE(e.status().queries[1].embedded);
+  const auto K = small_camera();
+  ASSERT_TRUE(e.on_camera_info(K, Time()).ok());
+  const Eigen::Isometry3d T_body_camera =
+      std::move(mapping::DepthIntegrator::create(test_config().integrator)).value().T_body_camera();
+  auto feed = [&](double t_s) {
+    const Time t = Time::from_seconds(t_s);
+    clock.set(t);
+    EXPECT_TRUE(e.on_odometry(odom_at(t, Vector3d(2, 2, 1.2), 0.0)).ok());
+    Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
+    T_wb.translation() = Vector3d(2, 2, 1.2);
+    EXPECT_TRUE(
+        e.on_depth(mapping::testing::render_depth(two_rooms(), K, T_wb * T_body_camera), t).ok());
+    return e.step(t);
+  };
+  EXPECT_TRUE(e.on_query_embedding({"test-model", "table", test_embedding("table")}).ok());
+  EXPECT_FALSE(e.on_query_embedding({"test-model", "sofa", test_embedding("sofa")}).ok())
+      << "not a query of the mission";
+  feed(10.0);
+  feed(10.1);
+  EXPECT_EQ(e.state(), State::kInit) << "the lamp's embedding is still awaited";
+  EXPECT_TRUE(e.on_query_embedding({"test-model", "lamp", test_embedding("lamp")}).ok());
+  EXPECT_FALSE(e.waiting_for_query());
+  feed(10.2);
+  EXPECT_NE(e.state(), State::kInit);
+  const auto& mem = e.semantics()->memory();
+  ASSERT_EQ(mem.queries().size(), 2u);
+  EXPECT_FLOAT_EQ(mem.relative_weight(0), 0.5f);  // table 1 of lamp 2
+  EXPECT_TRUE(e.status().queries[1].embedded);
+
+  mission::MissionRequest c;
+  c.command = mission::Command::kAddQuery;
+  c.queries = {{"door", 3.0}, {"table", 6.0}};  // a new one, and the table reweighted
+  auto add = e.change_queries(c);
+  ASSERT_TRUE(add.ok()) << add.error().message;
+  EXPECT_EQ(*add, std::vector<std::string>{"door"});
+  EXPECT_EQ(e.pending_queries(), std::vector<std::string>{"door"});
+  EXPECT_FLOAT_EQ(mem.relative_weight(*mem.query_index("table")), 1.0f);  // 6 is now the top
+  EXPECT_EQ(e.status().query, "table:6, lamp:2, door:3");
+  feed(10.3);
+  EXPECT_NE(e.state(), State::kInit) << "a query added mid-flight does not hold the vehicle";
+  EXPECT_TRUE(e.on_query_embedding({"test-model", "door", test_embedding("door")}).ok());
+  EXPECT_EQ(mem.queries().size(), 3u);
+
+  c.command = mission::Command::kRemoveQuery;
+  c.queries = {{"table", 1.0}};
+  ASSERT_TRUE(e.change_queries(c).ok());
+  EXPECT_FALSE(mem.query_index("table"));
+  EXPECT_EQ(e.status().query, "lamp:2, door:3");
+  c.queries = {{"sofa", 1.0}};
+  EXPECT_NE(e.change_queries(c).error().message.find("no query 'sofa'"), std::string::npos);
+  c.queries = {{"lamp", 1.0}, {"door", 1.0}};
+  EXPECT_NE(e.change_queries(c).error().message.find("at least one query"), std::string::npos);
+  EXPECT_EQ(e.status().query, "lamp:2, door:3") << "a refused change changes nothing";
+  c.command = mission::Command::kAddQuery;
+  c.queries = {{"lamp", 0.0}};
+  EXPECT_FALSE(e.change_queries(c).ok());
+
+  // SET_QUERY: the old queries steer until the new embedding arrives, then go.
+  c.command = mission::Command::kSetQuery;
+  c.queries = {{"wall", 1.0}};
+  auto set = e.change_queries(c);
+  ASSERT_TRUE(set.ok());
+  EXPECT_EQ(*set, std::vector<std::string>{"wall"});
+  EXPECT_EQ(mem.queries().size(), 2u);
+  EXPECT_TRUE(e.on_query_embedding({"test-model", "wall", test_embedding("wall")}).ok());
+  ASSERT_EQ(mem.queries().size(), 1u);
+  EXPECT_EQ(mem.queries()[0].text, "wall");
+  EXPECT_EQ(e.status().query, "wall");
+
+  // falcon is query-agnostic: query changes are refused.
+  e.stop(clock.now(), "test");
+  mission::MissionRequest f;
+  f.box = m.box;
+  f.planner = mission::Planner::kFalcon;
+  ASSERT_TRUE(e.start(f).ok());
+  EXPECT_NE(e.change_queries(c).error().message.find("query-agnostic"), std::string::npos);
+  EXPECT_TRUE(e.pending_queries().empty());
+}
+
 TEST(ExplorerMission, StartingInsideAKeepOutZoneFailsWithTheReason) {
   const mission::TaskBox zone{Vector3d(1.0, 1.0, 0.0), Vector3d(3.0, 3.0, 2.6)};
   const auto r =
@@ -451,7 +581,7 @@ struct PatchFusionRig {
     mission::MissionRequest m;
     m.box = mission::TaskBox{Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8)};
     m.planner = mission::Planner::kSage;
-    m.query = "table";
+    m.queries = {{"table", 1.0}};
     EXPECT_TRUE(e.start(m).ok());
     EXPECT_TRUE(e.on_camera_info(K, Time()).ok());
     EXPECT_TRUE(e.on_query_embedding({"test-model", "table", {1, 0, 0, 0}}).ok());

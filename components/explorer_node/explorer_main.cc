@@ -18,7 +18,8 @@ into the semantic memory, steers by CLIP similarity (docs/sage.md) and publishes
 instances (rt/sage/semantics/objects). With the planner ftu (the FTU-style baseline,
 docs/ftu.md) it fuses sage-detector's closed-set detections (rt/sage/detections) into its
 object map and flies FTU's next-best views, stop and go. Missions start by a MissionCommand START
-(./sage mission start) or with --start at the first odometry; SET_QUERY changes the query.
+(./sage mission start) or with --start at the first odometry; SET_QUERY / ADD_QUERY /
+REMOVE_QUERY change the queries while it flies (./sage mission query / add / remove).
   --config FILE      explorer YAML (ExplorerConfig; unknown keys are errors); default: built-in
                      simulator values (EPEE camera, v 2 m/s, a 3 m/s^2)
   --section S        YAML section holding the config (default: the whole file)
@@ -28,13 +29,14 @@ object map and flies FTU's next-best views, stop and go. Missions start by a Mis
     --planner P      sage | sage-paper | falcon | semantics | ftu (default falcon); sage,
                      sage-paper and semantics need a running sage-clip-server, ftu a running
                      sage-detector (in lockstep: with --lockstep too)
-    --query Q        text query (required by all but falcon; falcon ignores it; for ftu one
-                     of its detector's classes)
+    --query Q[:W]    a text query with its weight W (default 1; repeatable, at most 8);
+                     required by all but falcon (falcon ignores it); for ftu each one of its
+                     detector's classes
     --id NAME        mission id (default "mission")
     --keep-out X0,Y0,Z0,X1,Y1,Z1   a keep-out zone, m, world ENU (repeatable; docs/missions.md)
     --budget-s S     the mission's time budget: fly back to the start in time (0 = none)
-    --mode M         map (default) | search: end once --count N (1) matching instances
-                     were reached (sage, sage-paper, semantics)
+    --mode M         map (default) | search: end once every query has --count N (1)
+                     matching instances reached (sage, sage-paper, semantics)
   --lockstep         take part in the simulator's lockstep protocol
   --exit-when-done   exit when the mission has ended (in lockstep: once the sim has gone)
   --map-out FILE.bt  write the occupancy map as an OctoMap .bt when the mission ends
@@ -65,7 +67,9 @@ int main(int argc, char** argv) {
           if (!p.ok()) throw std::invalid_argument("--planner: " + p.error().message);
           request.planner = *p;
         } else if (a.is("--query")) {
-          request.query = a.value();
+          auto q = mission::parse_query(a.value());
+          if (!q.ok()) throw std::invalid_argument("--query: " + q.error().message);
+          request.queries.push_back(*q);
         } else if (a.is("--id")) {
           request.mission_id = a.value();
         } else if (mission::parse_mission_option(a, request)) {

@@ -196,6 +196,17 @@ void ExplorerNode::publish_status(Time stamp) {
     rc.push_back({borrow(reason), static_cast<uint32_t>(count)});
   }
   transport::borrow(m.patch_rejections, rc.data(), rc.size());
+  std::vector<sage_msgs_msg_dds__QueryStatus_> qs;
+  for (const auto& q : s.queries) {
+    qs.push_back({borrow(q.text), q.weight, q.embedded, q.running_max, q.instances_above_gate,
+                  q.search_found});
+  }
+  transport::borrow(m.queries, qs.data(), qs.size());
+  m.mode = static_cast<uint8_t>(s.mode);
+  m.search_count = s.search_count;
+  m.time_budget_s = s.time_budget_s;
+  m.home_time_s = s.home_time_s;
+  m.returning = s.returning;
   status_w_.write(m);
   last_status_ = stamp;
   last_status_wall_ = std::chrono::steady_clock::now();
@@ -208,7 +219,10 @@ void ExplorerNode::publish_trajectory(const trajectory::PolyTrajectory& tr) {
 }
 
 void ExplorerNode::request_query(const std::string& text, Time stamp) {
-  const transport::TextQuery q{++query_id_, stamp, text};
+  // The latest request per text is the one answered (an older answer is dropped).
+  std::erase_if(query_ids_, [&](const auto& kv) { return kv.second == text; });
+  query_ids_[++query_id_] = text;
+  const transport::TextQuery q{query_id_, stamp, text};
   query_w_.write(transport::borrow_msg(q));
   log_->info("query '{}' (id {}) sent to the CLIP server", text, query_id_);
 }
@@ -219,6 +233,8 @@ void ExplorerNode::publish_objects(Time stamp) {
   const auto& mem = sem->memory();
   std::vector<sage_msgs_msg_dds__ObjectInstance_> v;
   v.reserve(mem.instances().size());
+  std::vector<char*> texts;
+  for (const auto& q : mem.queries()) texts.push_back(borrow(q.text));
   for (const auto& inst : mem.instances()) {
     auto oi = transport::zeroed<sage_msgs_msg_dds__ObjectInstance_>();
     oi.id = static_cast<uint32_t>(inst.id);
@@ -234,6 +250,9 @@ void ExplorerNode::publish_objects(Time stamp) {
       oi.reached_1m = it->second.within_1m;
       oi.reached_1_5m = it->second.within_1_5m;
     }
+    transport::borrow(oi.query_similarities, inst.similarities.data(), inst.similarities.size());
+    transport::borrow(oi.query_similarities_normalized, inst.normalized_similarities.data(),
+                      inst.normalized_similarities.size());
     v.push_back(oi);
   }
   const std::string query = ex_->status().query;
@@ -242,6 +261,7 @@ void ExplorerNode::publish_objects(Time stamp) {
   m.header.frame_id = borrow(kWorld);
   m.query = borrow(query);
   m.running_max_similarity = mem.running_max();
+  transport::borrow(m.queries, texts.data(), texts.size());
   transport::borrow(m.instances, v.data(), v.size());
   objects_w_.write(m);
 }
@@ -363,7 +383,9 @@ void ExplorerNode::on_color_camera_info(const sensor_msgs_msg_dds__CameraInfo_& 
 }
 
 void ExplorerNode::on_query_embedding(const sage_msgs_msg_dds__QueryEmbedding_& m) {
-  if (m.query_id != query_id_ || query_id_ == 0) return;  // an older query's answer
+  const auto pending = query_ids_.find(m.query_id);
+  if (pending == query_ids_.end()) return;  // an older request's answer, or not ours
+  query_ids_.erase(pending);
   auto c = transport::from_msg(m);
   if (!c.ok()) {
     query_rejects_.reject(c.rejection.reason, c.rejection.detail);
@@ -375,7 +397,8 @@ void ExplorerNode::on_query_embedding(const sage_msgs_msg_dds__QueryEmbedding_& 
     return;
   }
   log_->info("query embedding for '{}' ({}, {} values)", q.text, q.model_id, q.embedding.size());
-  publish_status(now_.value_or(c.value->stamp));  // the new query
+  publish_status(now_.value_or(c.value->stamp));   // the new query
+  publish_objects(now_.value_or(c.value->stamp));  // re-scored for it
 }
 
 void ExplorerNode::on_patches(const sage_msgs_msg_dds__PatchEmbeddings_& m) {
@@ -403,8 +426,8 @@ void ExplorerNode::on_detections(const sage_msgs_msg_dds__Detections_& m) {
 }
 
 void ExplorerNode::begin_mission(const mission::MissionRequest& r, Time stamp) {
-  log_->info("mission '{}' started ({}, query '{}')", r.mission_id, mission::to_string(r.planner),
-             r.query);
+  log_->info("mission '{}' started ({}, quer{} '{}')", r.mission_id, mission::to_string(r.planner),
+             r.queries.size() == 1 ? "y" : "ies", mission::query_label(r.queries));
   for (size_t k = 0; k < r.keep_out.size(); ++k) {
     const auto& b = r.keep_out[k];
     log_->info("keep-out box {}: [{:.2f}, {:.2f}, {:.2f}] - [{:.2f}, {:.2f}, {:.2f}] m", k + 1,
@@ -414,7 +437,8 @@ void ExplorerNode::begin_mission(const mission::MissionRequest& r, Time stamp) {
     log_->info("keep-out: {} zones, {} map voxels held as obstacles", r.keep_out.size(),
                ex_->status().keep_out_voxels);
   }
-  if (ex_->semantic()) request_query(r.query, stamp);
+  query_ids_.clear();
+  for (const std::string& t : ex_->pending_queries()) request_query(t, stamp);
   publish_status(stamp);
 }
 
@@ -445,14 +469,22 @@ void ExplorerNode::on_command(const sage_msgs_msg_dds__MissionCommand_& m) {
       return;
     }
     case mission::Command::kSetQuery:
-      if (!ex_->semantic() || !ex_->running()) {
-        log_->info("query '{}' ignored: {}", r.query,
-                   ex_->running() ? "the falcon planner is query-agnostic" : "no mission runs");
-      } else {
-        // The memory is re-scored when the embedding arrives (the running max restarts).
-        request_query(r.query, stamp);
+    case mission::Command::kAddQuery:
+    case mission::Command::kRemoveQuery: {
+      auto embed = ex_->change_queries(r);
+      if (!embed.ok()) {
+        log_->info("{} '{}' ignored: {}", mission::to_string(r.command),
+                   mission::query_label(r.queries), embed.error().message);
+        return;
       }
+      log_->info("{} '{}': the mission's queries are now '{}'", mission::to_string(r.command),
+                 mission::query_label(r.queries), ex_->status().query);
+      // Each new query joins the memory when its embedding arrives.
+      for (const std::string& t : *embed) request_query(t, stamp);
+      publish_status(stamp);
+      publish_objects(stamp);
       return;
+    }
   }
 }
 

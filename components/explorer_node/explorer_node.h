@@ -133,8 +133,9 @@ class ExplorerNode {
 
   InputSync inputs_;
   lockstep::LockstepClient lockstep_;
-  uint32_t query_id_ = 0;      // TextQuery_.query_id of the query the explorer waits for / uses
-  bool start_failed_ = false;  // a --start mission could not start: the node stops
+  uint32_t query_id_ = 0;                      // the last TextQuery_.query_id sent
+  std::map<uint32_t, std::string> query_ids_;  // requests not answered yet: id -> text
+  bool start_failed_ = false;                  // a --start mission could not start: the node stops
   bool ended_ = false;
   bool pending_start_ = false;
   std::optional<common::Time> now_;  // newest odometry stamp: the explorer's time line

@@ -1,5 +1,6 @@
 #include "components/mission/mission.h"
 
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -94,7 +95,89 @@ namespace {
 bool is_valid(const TaskBox& b) { return b.min_m.allFinite() && b.max_m.allFinite() && !b.empty(); }
 }  // namespace
 
+std::string_view to_string(Command c) {
+  switch (c) {
+    case Command::kStart:
+      return "start";
+    case Command::kStop:
+      return "stop";
+    case Command::kSetQuery:
+      return "set-query";
+    case Command::kAddQuery:
+      return "add-query";
+    case Command::kRemoveQuery:
+      return "remove-query";
+  }
+  return "?";
+}
+
+namespace {
+constexpr double kMaxWeight = 100.0;
+bool valid_weight(double w) { return std::isfinite(w) && w > 0.0 && w <= kMaxWeight; }
+
+// Shortest text that reads back as the same double.
+std::string weight_text(double w) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof(buf), w);
+  return std::string(buf, r.ptr);
+}
+}  // namespace
+
+Result<Query> parse_query(std::string_view spec) {
+  Query q{std::string(spec), 1.0};
+  if (const size_t colon = spec.rfind(':'); colon != std::string_view::npos) {
+    const std::string tail(spec.substr(colon + 1));
+    char* end = nullptr;
+    const double w = std::strtod(tail.c_str(), &end);
+    if (!tail.empty() && end == tail.c_str() + tail.size()) {
+      if (!valid_weight(w)) {
+        return Error("query '" + std::string(spec) + "': the weight after ':' must be in (0, " +
+                     weight_text(kMaxWeight) + "]");
+      }
+      q.text = std::string(spec.substr(0, colon));
+      q.weight = w;
+    }
+  }
+  if (auto s = validate_query(q.text); !s.ok()) {
+    return Error("query '" + std::string(spec) + "': " + s.error().message);
+  }
+  return q;
+}
+
+std::string to_string(const Query& q) {
+  return q.weight == 1.0 ? q.text : q.text + ":" + weight_text(q.weight);
+}
+
+std::string query_label(const std::vector<Query>& queries) {
+  std::string out;
+  for (const Query& q : queries) out += (out.empty() ? "" : ", ") + to_string(q);
+  return out;
+}
+
+namespace {
+Status validate_queries(const std::vector<Query>& qs) {
+  if (qs.size() > kMaxQueries) {
+    return Error("at most " + std::to_string(kMaxQueries) + " queries (got " +
+                 std::to_string(qs.size()) + ")");
+  }
+  for (size_t k = 0; k < qs.size(); ++k) {
+    if (auto s = validate_query(qs[k].text); !s.ok()) return s;
+    if (!valid_weight(qs[k].weight)) {
+      return Error("query '" + qs[k].text + "': the weight must be in (0, " +
+                   weight_text(kMaxWeight) + "]");
+    }
+    for (size_t j = 0; j < k; ++j) {
+      if (qs[j].text == qs[k].text) return Error("query '" + qs[k].text + "' is given twice");
+    }
+  }
+  return Status();
+}
+}  // namespace
+
 Status validate(const MissionRequest& r) {
+  if (r.command != Command::kStop) {
+    if (auto s = validate_queries(r.queries); !s.ok()) return s;
+  }
   switch (r.command) {
     case Command::kStart:
       if (r.box && !is_valid(*r.box)) {
@@ -125,15 +208,18 @@ Status validate(const MissionRequest& r) {
       }
       // The one place the rule is written: every planner but falcon steers by the query;
       // falcon ignores one (and flies without).
-      if (!needs_query(r.planner) && r.query.empty()) return Status();
-      if (auto s = validate_query(r.query); !s.ok()) {
-        return Error(needs_query(r.planner) ? "planner '" + std::string(to_string(r.planner)) +
-                                                  "' needs a query: " + s.error().message
-                                            : s.error().message);
+      if (needs_query(r.planner) && r.queries.empty()) {
+        return Error("planner '" + std::string(to_string(r.planner)) +
+                     "' needs a query: the query is empty (e.g. --query chair)");
       }
       return Status();
     case Command::kSetQuery:
-      return validate_query(r.query);
+    case Command::kAddQuery:
+    case Command::kRemoveQuery:
+      if (r.queries.empty()) {
+        return Error(std::string(to_string(r.command)) + " needs a query (e.g. chair)");
+      }
+      return Status();
     case Command::kStop:
       return Status();
   }

@@ -15,7 +15,16 @@
 
 namespace sage::mission {
 
-enum class Command : uint8_t { kStart = 0, kStop = 1, kSetQuery = 2 };  // = IDL constants
+// = IDL constants. SET_QUERY replaces every query of the running mission; ADD_QUERY adds
+// queries (or changes the weight of one it has); REMOVE_QUERY removes them by text.
+enum class Command : uint8_t {
+  kStart = 0,
+  kStop = 1,
+  kSetQuery = 2,
+  kAddQuery = 3,
+  kRemoveQuery = 4
+};
+std::string_view to_string(Command c);  // "start" | "stop" | "set-query" | ...
 
 // map: cover the whole task box (the default); search: stop as soon as search_count
 // instances that match the query were reached (docs/missions.md), or the map is complete.
@@ -50,12 +59,31 @@ struct TaskBox {
 // "xmin,ymin,zmin,xmax,ymax,zmax" in metres; finite, min < max on every axis.
 common::Result<TaskBox> parse_task_box(std::string_view text);
 
+// One query of a mission: the text the operator typed and its weight (priority; the SAGE
+// costs read the weighted max of the per-query similarities, docs/missions.md).
+struct Query {
+  std::string text;
+  double weight = 1.0;  // > 0, <= 100
+  bool operator==(const Query&) const = default;
+};
+// "chair" (weight 1) or "fire extinguisher:2" (text:weight; the last ':' splits when what
+// follows it is a number, so "a:b" is the text "a:b"). Errors: an empty text, a weight that is
+// not a finite number in (0, 100].
+common::Result<Query> parse_query(std::string_view spec);
+// What parse_query reads back: "chair", "fire extinguisher:2".
+std::string to_string(const Query& q);
+// "chair, fire extinguisher:2" ("" for none).
+std::string query_label(const std::vector<Query>& queries);
+inline constexpr size_t kMaxQueries = 8;
+
 // The one mission type: what the CLI sends (MissionCommand_, components/transport/convert),
 // what the explorer core starts, what the eval flies.
 struct MissionRequest {
   Command command = Command::kStart;
   std::string mission_id = "mission";  // START: a name (the CLI generates one); STOP: match
-  std::string query;                   // START / SET_QUERY: UTF-8 text
+  // START / SET_QUERY: every query of the mission (SET_QUERY replaces them all); ADD_QUERY:
+  // the ones to add or reweight; REMOVE_QUERY: the ones to remove (by text; weights unused).
+  std::vector<Query> queries;
   Planner planner = Planner::kSage;
   std::optional<TaskBox> box;  // START: unset = the explorer's configured box
   // START: keep-out zones (world ENU AABBs, m; at most kMaxKeepOutBoxes): never planned or
@@ -71,10 +99,11 @@ struct MissionRequest {
 inline constexpr size_t kMaxKeepOutBoxes = 16;
 // START: a finite, non-empty box when one is set, at most kMaxKeepOutBoxes keep-out boxes
 // (each finite, non-empty), a time budget in [0, 86400] s, search only with a CLIP
-// planner (sage, sage-paper, semantics) and a search count in 1..100, and a query (non-empty, <=
-// 256 bytes, no control characters) for every planner that needs_query(); falcon flies without one
-// (a query given to it must have the same form; falcon ignores it); SET_QUERY: a query; STOP:
-// nothing. The error says what to fix.
+// planner (sage, sage-paper, semantics) and a search count in 1..100, and at least one query
+// for every planner that needs_query(); falcon flies without one (queries given to it must
+// have the same form; falcon ignores them). Queries, whatever the command: at most kMaxQueries,
+// each of validate_query()'s form with a weight in (0, 100], no text twice. SET_QUERY,
+// ADD_QUERY, REMOVE_QUERY: at least one query; STOP: nothing. The error says what to fix.
 common::Status validate(const MissionRequest& r);
 // A query's form alone: non-empty, <= 256 bytes, no control characters.
 common::Status validate_query(std::string_view query);

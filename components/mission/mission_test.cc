@@ -41,17 +41,60 @@ TEST(Mission, ValidatesQueriesPerCommand) {
   MissionRequest r;
   r.command = Command::kStart;
   EXPECT_FALSE(validate(r).ok());
-  r.query = "chair";
+  r.queries = {{"chair"}};
   EXPECT_TRUE(validate(r).ok());
-  r.query = std::string("ch\nair");
+  r.queries = {{std::string("ch\nair")}};
   EXPECT_FALSE(validate(r).ok());
-  r.query = std::string(257, 'a');
+  r.queries = {{std::string(257, 'a')}};
   EXPECT_FALSE(validate(r).ok());
   r.command = Command::kStop;
   EXPECT_TRUE(validate(r).ok());
   r.command = Command::kSetQuery;
-  r.query = "";
+  r.queries = {{""}};
   EXPECT_FALSE(validate(r).ok());
+}
+
+TEST(Mission, QueriesParseWithTheirWeightsAndRoundTrip) {
+  EXPECT_EQ(parse_query("chair").value(), (Query{"chair", 1.0}));
+  EXPECT_EQ(parse_query("fire extinguisher:2").value(), (Query{"fire extinguisher", 2.0}));
+  EXPECT_EQ(parse_query("a:b").value(), (Query{"a:b", 1.0}));  // not a number: part of the text
+  EXPECT_EQ(parse_query("exit sign: 0.25").value(), (Query{"exit sign", 0.25}));
+  EXPECT_NE(parse_query("door:0").error().message.find("weight"), std::string::npos);
+  EXPECT_NE(parse_query("door:-1").error().message.find("weight"), std::string::npos);
+  EXPECT_NE(parse_query("door:101").error().message.find("weight"), std::string::npos);
+  EXPECT_NE(parse_query("door:nan").error().message.find("weight"), std::string::npos);
+  EXPECT_NE(parse_query(":2").error().message.find("empty"), std::string::npos);
+  EXPECT_FALSE(parse_query("").ok());
+  for (const Query& q :
+       {Query{"chair", 1.0}, Query{"tv", 0.1}, Query{"a b:c", 3.75}, Query{"x", 1.0 / 3.0}}) {
+    EXPECT_EQ(parse_query(to_string(q)).value(), q) << to_string(q);
+  }
+  EXPECT_EQ(query_label({{"chair", 1.0}, {"fire extinguisher", 2.0}}),
+            "chair, fire extinguisher:2");
+  EXPECT_EQ(query_label({}), "");
+}
+
+TEST(Mission, SeveralQueriesAreValidatedTogether) {
+  MissionRequest r;
+  r.queries = {{"chair", 1.0}, {"door", 2.0}};
+  EXPECT_TRUE(validate(r).ok());
+  r.queries.push_back({"chair", 3.0});
+  EXPECT_NE(validate(r).error().message.find("'chair' is given twice"), std::string::npos);
+  r.queries.pop_back();
+  r.queries[1].weight = 0.0;
+  EXPECT_NE(validate(r).error().message.find("weight"), std::string::npos);
+  r.queries[1].weight = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(validate(r).ok());
+  r.queries.clear();
+  for (size_t k = 0; k <= kMaxQueries; ++k) r.queries.push_back({"q" + std::to_string(k), 1.0});
+  EXPECT_NE(validate(r).error().message.find("at most 8 queries"), std::string::npos);
+  for (Command c : {Command::kSetQuery, Command::kAddQuery, Command::kRemoveQuery}) {
+    r.command = c;
+    r.queries = {{"door", 1.0}};
+    EXPECT_TRUE(validate(r).ok()) << to_string(c);
+    r.queries.clear();
+    EXPECT_NE(validate(r).error().message.find("needs a query"), std::string::npos) << to_string(c);
+  }
 }
 
 TEST(Mission, OnlyTheSemanticPlannersNeedAQuery) {
@@ -65,15 +108,15 @@ TEST(Mission, OnlyTheSemanticPlannersNeedAQuery) {
   }
   r.planner = Planner::kFalcon;
   EXPECT_TRUE(validate(r).ok());  // geometric: no query
-  r.query = "chair";
+  r.queries = {{"chair"}};
   EXPECT_TRUE(validate(r).ok());  // ignored by falcon, but well formed
-  r.query = "ch\nair";
+  r.queries = {{"ch\nair"}};
   EXPECT_FALSE(validate(r).ok());
 }
 
 TEST(Mission, ATaskBoxMustBeFiniteAndNonEmpty) {
   MissionRequest r;
-  r.query = "chair";
+  r.queries = {{"chair"}};
   r.box = TaskBox{Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 1, 1)};
   EXPECT_TRUE(validate(r).ok());
   r.box->max_m.z() = 0.0;
@@ -87,7 +130,7 @@ TEST(Mission, ATaskBoxMustBeFiniteAndNonEmpty) {
 
 TEST(Mission, KeepOutBoxesAreBoundedFiniteAndNonEmpty) {
   MissionRequest r;
-  r.query = "chair";
+  r.queries = {{"chair"}};
   r.keep_out.push_back(TaskBox{Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 1, 1)});
   EXPECT_TRUE(validate(r).ok());
   r.keep_out.push_back(TaskBox{Eigen::Vector3d(2, 0, 0), Eigen::Vector3d(1, 1, 1)});
@@ -105,7 +148,7 @@ TEST(Mission, KeepOutBoxesAreBoundedFiniteAndNonEmpty) {
 
 TEST(Mission, ATimeBudgetIsFiniteAndNotNegative) {
   MissionRequest r;
-  r.query = "chair";
+  r.queries = {{"chair"}};
   r.time_budget_s = 120.0;
   EXPECT_TRUE(validate(r).ok());
   for (double bad : {-1.0, std::nan(""), 1e9}) {
@@ -121,7 +164,7 @@ TEST(Mission, SearchModeNeedsAClipPlannerAndACount) {
   EXPECT_EQ(parse_mode("map").value(), Mode::kMap);
   EXPECT_FALSE(parse_mode("find").ok());
   MissionRequest r;
-  r.query = "chair";
+  r.queries = {{"chair"}};
   r.mode = Mode::kSearch;
   EXPECT_TRUE(validate(r).ok());
   r.search_count = 0;

@@ -1,10 +1,10 @@
 #include "components/semantics/object_frontiers.h"
 
-#include "components/common/config.h"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include "components/common/config.h"
 
 namespace sage::semantics {
 
@@ -94,21 +94,35 @@ std::vector<ZoneId> ObjectFrontiers::zones(const SpaceDecomposition& dec,
   return out;
 }
 
+bool ObjectFrontiers::above_gate(const ObjectInstance& inst,
+                                 std::span<const float> running_maxes) const {
+  for (size_t q = 0; q < running_maxes.size() && q < inst.similarities.size(); ++q) {
+    if (!(running_maxes[q] > 0.0f)) continue;
+    if (static_cast<double>(inst.similarities[q]) >=
+        config_.similarity_fraction * static_cast<double>(running_maxes[q])) {
+      return true;
+    }
+  }
+  return false;
+}
+
 std::vector<size_t> ObjectFrontiers::select(std::span<const ObjectInstance> instances,
-                                            float running_max, const Vector3d& centre_m) const {
+                                            std::span<const float> running_maxes,
+                                            const Vector3d& centre_m) const {
   std::vector<size_t> out;
-  if (!(running_max > 0.0f)) return out;
-  const double threshold = config_.similarity_fraction * static_cast<double>(running_max);
   std::vector<size_t> cand;
   for (size_t i = 0; i < instances.size(); ++i) {
     const ObjectInstance& inst = instances[i];
     if (!((inst.centroid_m - centre_m).norm() <= config_.r_obj_m)) continue;
-    if (!(static_cast<double>(inst.similarity) >= threshold)) continue;
+    if (!above_gate(inst, running_maxes)) continue;
     if (inst.voxel_count() < static_cast<size_t>(config_.min_instance_voxels)) continue;
     if (inst.observations < static_cast<uint32_t>(config_.min_instance_observations)) continue;
     cand.push_back(i);
   }
   std::sort(cand.begin(), cand.end(), [&](size_t a, size_t b) {
+    if (instances[a].normalized_similarity != instances[b].normalized_similarity) {
+      return instances[a].normalized_similarity > instances[b].normalized_similarity;
+    }
     if (instances[a].similarity != instances[b].similarity) {
       return instances[a].similarity > instances[b].similarity;
     }
@@ -243,12 +257,10 @@ std::string_view to_string(Withheld w) {
   return "?";
 }
 
-std::vector<ObjectViewpoint> ObjectFrontiers::compute(std::span<const ObjectInstance> instances,
-                                                      float running_max, const VoxelMap& map,
-                                                      const SpaceDecomposition& dec,
-                                                      std::span<const ZoneId> coverage_path,
-                                                      const Vector3d& robot_m,
-                                                      std::vector<Withheld>* withheld) const {
+std::vector<ObjectViewpoint> ObjectFrontiers::compute(
+    std::span<const ObjectInstance> instances, std::span<const float> running_maxes,
+    const VoxelMap& map, const SpaceDecomposition& dec, std::span<const ZoneId> coverage_path,
+    const Vector3d& robot_m, std::vector<Withheld>* withheld) const {
   std::vector<ObjectViewpoint> out;
   // Progress of each instance (the furthest stage over the zones), kOffered last.
   auto rank = [](Withheld w) { return w == Withheld::kOffered ? 100 : static_cast<int>(w); };
@@ -256,16 +268,15 @@ std::vector<ObjectViewpoint> ObjectFrontiers::compute(std::span<const ObjectInst
   auto note = [&](size_t idx, Withheld w) {
     if (withheld != nullptr && rank(w) > rank((*withheld)[idx])) (*withheld)[idx] = w;
   };
-  const double threshold = config_.similarity_fraction * static_cast<double>(running_max);
   for (ZoneId zid : zones(dec, coverage_path, robot_m)) {
     const Zone* zone = dec.zone(zid);
     const Vector3d centre = zone_centre(*zone);
-    const std::vector<size_t> chosen = select(instances, running_max, centre);
+    const std::vector<size_t> chosen = select(instances, running_maxes, centre);
     if (withheld != nullptr) {
       for (size_t i = 0; i < instances.size(); ++i) {
         const ObjectInstance& inst = instances[i];
         if (!((inst.centroid_m - centre).norm() <= config_.r_obj_m)) continue;
-        if (!(running_max > 0.0f) || !(static_cast<double>(inst.similarity) >= threshold)) {
+        if (!above_gate(inst, running_maxes)) {
           note(i, Withheld::kBelowGate);
         } else if (inst.voxel_count() < static_cast<size_t>(config_.min_instance_voxels) ||
                    inst.observations < static_cast<uint32_t>(config_.min_instance_observations)) {
@@ -409,9 +420,11 @@ std::vector<planning::ExtraViewpoint> ObjectFrontiers::viewpoints(
     const SemanticMemory& memory, const VoxelMap& map, const SpaceDecomposition& dec,
     std::span<const ZoneId> coverage_path, const Vector3d& robot_m) const {
   std::vector<planning::ExtraViewpoint> out;
-  const float running_max = memory.has_running_max() ? memory.running_max() : 0.0f;
+  std::vector<float> running_maxes;
+  for (size_t q = 0; q < memory.queries().size(); ++q)
+    running_maxes.push_back(memory.running_max(q));
   for (const ObjectViewpoint& ov :
-       compute(memory.instances(), running_max, map, dec, coverage_path, robot_m)) {
+       compute(memory.instances(), running_maxes, map, dec, coverage_path, robot_m)) {
     out.push_back(ov.viewpoint);
   }
   return out;

@@ -12,9 +12,12 @@
 // is not on the path, the first FREE zone of the path other than it). Unknown zones and ids the
 // decomposition no longer has are skipped.
 // Selection per zone. Centre = the zone's active centre when use_active_centre and the zone is
-// active, else its centre. Qualifying instances: centroid within r_obj_m of the centre and
-// similarity (raw cosine to the query) >= similarity_fraction x running max (none while the
-// running max is <= 0). Greedy: by decreasing similarity (ties: lower id), take an instance if
+// active, else its centre. Qualifying instances: centroid within r_obj_m of the centre and, for
+// at least one query q, similarity (raw cosine to q, ObjectInstance::similarities) >=
+// similarity_fraction x running max of q (no query whose running max is <= 0 qualifies
+// anything). Greedy: by decreasing combined normalised similarity, then decreasing raw
+// similarity (ObjectInstance::normalized_similarity, similarity: for one query the order of the
+// raw similarity alone; ties: lower id), take an instance if
 // its centroid is at least min_separation_m from every instance already taken, until
 // max_objects_per_zone are taken (instances too close to a better one are skipped, not taken
 // later).
@@ -142,14 +145,26 @@ class ObjectFrontiers {
                                                    const planning::SpaceDecomposition& dec,
                                                    std::span<const planning::ZoneId> coverage_path,
                                                    const Eigen::Vector3d& robot_m) const;
-  // The same with details, from any instances (sorted or not) and running max. With
-  // `withheld`, also why each instance got nothing (one entry per instance, same order).
-  std::vector<ObjectViewpoint> compute(std::span<const ObjectInstance> instances, float running_max,
+  // The same with details, from any instances (sorted or not) and the running max of every
+  // query (index = ObjectInstance::similarities index; 0 = none yet). With `withheld`, also why
+  // each instance got nothing (one entry per instance, same order).
+  std::vector<ObjectViewpoint> compute(std::span<const ObjectInstance> instances,
+                                       std::span<const float> running_maxes,
                                        const mapping::VoxelMap& map,
                                        const planning::SpaceDecomposition& dec,
                                        std::span<const planning::ZoneId> coverage_path,
                                        const Eigen::Vector3d& robot_m,
                                        std::vector<Withheld>* withheld = nullptr) const;
+  // One query.
+  std::vector<ObjectViewpoint> compute(std::span<const ObjectInstance> instances, float running_max,
+                                       const mapping::VoxelMap& map,
+                                       const planning::SpaceDecomposition& dec,
+                                       std::span<const planning::ZoneId> coverage_path,
+                                       const Eigen::Vector3d& robot_m,
+                                       std::vector<Withheld>* withheld = nullptr) const {
+    return compute(instances, std::span<const float>(&running_max, 1), map, dec, coverage_path,
+                   robot_m, withheld);
+  }
 
   // ---- the steps (for tests)
   // [current, next] as available (0, 1 or 2 distinct FREE zones).
@@ -157,8 +172,15 @@ class ObjectFrontiers {
                                       std::span<const planning::ZoneId> coverage_path,
                                       const Eigen::Vector3d& robot_m) const;
   // Indices into `instances` chosen for a zone centred at centre_m, in selection order.
-  std::vector<size_t> select(std::span<const ObjectInstance> instances, float running_max,
+  std::vector<size_t> select(std::span<const ObjectInstance> instances,
+                             std::span<const float> running_maxes,
                              const Eigen::Vector3d& centre_m) const;
+  std::vector<size_t> select(std::span<const ObjectInstance> instances, float running_max,
+                             const Eigen::Vector3d& centre_m) const {
+    return select(instances, std::span<const float>(&running_max, 1), centre_m);
+  }
+  // Whether the instance passes the similarity gate for at least one query.
+  bool above_gate(const ObjectInstance& instance, std::span<const float> running_maxes) const;
   // One ray of zone `zone` from the column of start_m at height z_m toward target_m (xy).
   std::optional<RayEnd> cast_ray(const mapping::VoxelMap& map,
                                  const planning::SpaceDecomposition& dec, planning::ZoneId zone,

@@ -58,6 +58,7 @@ ObjectInstance instance(uint64_t id, const Vector3d& centroid, double zmin, doub
   i.box_m.min = Vector3d(centroid.x() - 0.2, centroid.y() - 0.2, zmin);
   i.box_m.max = Vector3d(centroid.x() + 0.2, centroid.y() + 0.2, zmax);
   i.similarity = similarity;
+  i.similarities = {similarity};  // one query
   return i;
 }
 
@@ -505,4 +506,31 @@ TEST(ObjectFrontiers, WithheldReasonsNameTheStageEachInstanceStoppedAt) {
 }
 
 }  // namespace
+// Several queries: an instance qualifies when it passes the gate of any one query (each query
+// by its own running max); ranking is by the combined normalised similarity.
+TEST(ObjectFrontiers, AnInstanceQualifiesByAnyQuerysGate) {
+  const auto of = make();
+  const Vector3d centre(1, 1, 1);
+  ObjectInstance a = instance(1, Vector3d(1.2, 1, 1), 0.5, 1.0, 0.1f);
+  a.similarities = {0.1f, 0.5f};  // weak for query 0, 0.5 for query 1
+  const std::vector<ObjectInstance> inst{a};
+  const std::vector<float> both{1.0f, 0.6f};  // gates 0.5 and 0.3: query 1 passes it
+  EXPECT_TRUE(of.above_gate(a, both));
+  EXPECT_EQ(of.select(inst, both, centre), std::vector<size_t>{0});
+  const std::vector<float> strict{1.0f, 1.2f};  // gates 0.5 and 0.6: none
+  EXPECT_FALSE(of.above_gate(a, strict));
+  EXPECT_TRUE(of.select(inst, strict, centre).empty());
+  const std::vector<float> unset{1.0f, 0.0f};  // query 1 has no running max yet
+  EXPECT_FALSE(of.above_gate(a, unset));
+  // Ranking: the higher combined normalised similarity first, whatever the raw values.
+  ObjectInstance b = instance(2, Vector3d(-1, 1, 1), 0.5, 1.0, 0.9f);
+  b.similarities = {0.9f, 0.0f};
+  b.normalized_similarity = 0.45f;  // query 0 weighted 0.5
+  ObjectInstance c = instance(3, Vector3d(1, -1, 1), 0.5, 1.0, 0.5f);
+  c.similarities = {0.0f, 0.5f};
+  c.normalized_similarity = 0.8f;
+  const std::vector<ObjectInstance> two{b, c};
+  EXPECT_EQ(of.select(two, both, centre), (std::vector<size_t>{1, 0}));
+}
+
 }  // namespace sage::semantics

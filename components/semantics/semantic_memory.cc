@@ -1,7 +1,5 @@
 #include "components/semantics/semantic_memory.h"
 
-#include "components/common/config.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -9,6 +7,8 @@
 #include <limits>
 #include <string>
 #include <utility>
+
+#include "components/common/config.h"
 
 namespace sage::semantics {
 
@@ -150,26 +150,116 @@ Result<SemanticMemory> SemanticMemory::create(const SemanticMemoryConfig& config
   return SemanticMemory(config);
 }
 
-Status SemanticMemory::set_query(std::span<const float> query_embedding, std::string model_id) {
-  if (query_embedding.empty()) return Error{"set_query: empty embedding"};
-  if (model_id.empty()) return Error{"set_query: empty model id"};
-  std::vector<float> q(query_embedding.begin(), query_embedding.end());
+Status SemanticMemory::check_query(std::span<const float> embedding, const std::string& model_id,
+                                   std::vector<float>& q) const {
+  if (embedding.empty()) return Error{"empty embedding"};
+  if (model_id.empty()) return Error{"empty model id"};
+  q.assign(embedding.begin(), embedding.end());
   for (float x : q) {
-    if (!std::isfinite(x)) return Error{"set_query: non-finite embedding value"};
+    if (!std::isfinite(x)) return Error{"non-finite embedding value"};
   }
-  if (!clip::l2_normalize(q)) return Error{"set_query: zero embedding"};
+  if (!clip::l2_normalize(q)) return Error{"zero embedding"};
   if (!instances_.empty() && (model_id != model_id_ || q.size() != dim_)) {
-    return Error{"set_query: query model '" + model_id + "' (dim " + std::to_string(q.size()) +
+    return Error{"query model '" + model_id + "' (dim " + std::to_string(q.size()) +
                  ") differs from the stored instances' '" + model_id_ + "' (dim " +
                  std::to_string(dim_) + "); clear() first"};
   }
-  query_ = std::move(q);
-  model_id_ = std::move(model_id);
-  dim_ = static_cast<uint32_t>(query_.size());
-  running_max_.reset();
-  for (ObjectInstance& inst : instances_) inst.similarity = clip::dot(inst.embedding, query_);
-  rescore_all();
   return common::ok_status();
+}
+
+Status SemanticMemory::set_query(std::span<const float> query_embedding, std::string model_id) {
+  std::vector<float> q;
+  if (Status s = check_query(query_embedding, model_id, q); !s.ok()) {
+    return Error{"set_query: " + s.error().message};
+  }
+  queries_.clear();
+  queries_.push_back(MemoryQuery{"", std::move(q), 1.0, std::nullopt});
+  model_id_ = std::move(model_id);
+  dim_ = static_cast<uint32_t>(queries_[0].embedding.size());
+  resimilarize_all();
+  return common::ok_status();
+}
+
+Status SemanticMemory::add_query(std::string text, std::span<const float> query_embedding,
+                                 std::string model_id, double weight) {
+  if (!(weight > 0.0) || !std::isfinite(weight)) {
+    return Error{"add_query: weight " + std::to_string(weight) + " (must be > 0 and finite)"};
+  }
+  std::vector<float> q;
+  if (Status s = check_query(query_embedding, model_id, q); !s.ok()) {
+    return Error{"add_query: " + s.error().message};
+  }
+  const std::optional<size_t> at = query_index(text);
+  if (!queries_.empty() && (model_id != model_id_ || q.size() != dim_) &&
+      !(at && queries_.size() == 1)) {
+    return Error{"add_query: query model '" + model_id + "' (dim " + std::to_string(q.size()) +
+                 ") differs from the other queries' '" + model_id_ + "' (dim " +
+                 std::to_string(dim_) + ")"};
+  }
+  if (!at && queries_.size() >= kMaxQueries) {
+    return Error{"add_query: at most " + std::to_string(kMaxQueries) + " queries"};
+  }
+  if (at) {
+    queries_[*at] = MemoryQuery{std::move(text), std::move(q), weight, std::nullopt};
+  } else {
+    queries_.push_back(MemoryQuery{std::move(text), std::move(q), weight, std::nullopt});
+  }
+  model_id_ = std::move(model_id);
+  dim_ = static_cast<uint32_t>(queries_.back().embedding.size());
+  resimilarize_all();
+  return common::ok_status();
+}
+
+Status SemanticMemory::remove_query(std::string_view text) {
+  const std::optional<size_t> at = query_index(text);
+  if (!at) return Error{"remove_query: no query '" + std::string(text) + "'"};
+  queries_.erase(queries_.begin() + static_cast<std::ptrdiff_t>(*at));
+  resimilarize_all();
+  return common::ok_status();
+}
+
+Status SemanticMemory::set_weight(std::string_view text, double weight) {
+  if (!(weight > 0.0) || !std::isfinite(weight)) {
+    return Error{"set_weight: weight " + std::to_string(weight) + " (must be > 0 and finite)"};
+  }
+  const std::optional<size_t> at = query_index(text);
+  if (!at) return Error{"set_weight: no query '" + std::string(text) + "'"};
+  queries_[*at].weight = weight;
+  resimilarize_all();
+  return common::ok_status();
+}
+
+std::optional<size_t> SemanticMemory::query_index(std::string_view text) const {
+  for (size_t q = 0; q < queries_.size(); ++q) {
+    if (queries_[q].text == text) return q;
+  }
+  return std::nullopt;
+}
+
+const std::vector<float>& SemanticMemory::query() const {
+  static const std::vector<float> kNone;
+  return queries_.empty() ? kNone : queries_[0].embedding;
+}
+
+float SemanticMemory::relative_weight(size_t q) const {
+  return q < relative_weights_.size() ? relative_weights_[q] : 0.0f;
+}
+
+void SemanticMemory::resimilarize_all() {
+  double top = 0.0;
+  for (const MemoryQuery& q : queries_) top = std::max(top, q.weight);
+  relative_weights_.clear();
+  for (const MemoryQuery& q : queries_) {
+    // The highest weight is exactly 1 (one query: v = 1, every product exact).
+    relative_weights_.push_back(q.weight == top ? 1.0f : static_cast<float>(q.weight / top));
+  }
+  for (ObjectInstance& inst : instances_) {
+    inst.similarities.resize(queries_.size());
+    for (size_t q = 0; q < queries_.size(); ++q) {
+      inst.similarities[q] = clip::dot(inst.embedding, queries_[q].embedding);
+    }
+  }
+  rescore_all();
 }
 
 void SemanticMemory::clear() {
@@ -177,11 +267,11 @@ void SemanticMemory::clear() {
   instances_.shrink_to_fit();
   next_id_ = 1;
   layout_dims_.reset();
-  running_max_.reset();
+  for (MemoryQuery& q : queries_) q.running_max.reset();
 }
 
 Status SemanticMemory::check_patches(const clip::PatchEmbeddings& patches) const {
-  if (query_.empty()) return Error{"no query set (set_query first)"};
+  if (queries_.empty()) return Error{"no query set (set_query first)"};
   if (Status s = patches.validate(); !s.ok()) return Error{"patches: " + s.error().message};
   if (patches.model_id != model_id_) {
     return Error{"patches of model '" + patches.model_id + "' but the query is of '" + model_id_ +
@@ -258,32 +348,44 @@ Result<std::vector<PatchVoxel>> SemanticMemory::project(const clip::PatchEmbeddi
   return out;
 }
 
-float SemanticMemory::gate(const clip::PatchEmbeddings& patches, std::vector<uint8_t>& mask,
-                           IntegrationStats& stats) const {
+std::vector<float> SemanticMemory::gate(const clip::PatchEmbeddings& patches,
+                                        std::vector<uint8_t>& mask, IntegrationStats& stats) const {
   const size_t n = static_cast<size_t>(patches.rows) * patches.cols;
-  std::vector<float> sim(n);
-  float frame_max = -std::numeric_limits<float>::infinity();
-  for (size_t p = 0; p < n; ++p) {
-    sim[p] = clip::dot(
-        std::span<const float>(patches.patches.data() + p * patches.dim, patches.dim), query_);
-    frame_max = std::max(frame_max, sim[p]);
+  const size_t nq = queries_.size();
+  std::vector<float> sim(n * nq);
+  std::vector<float> new_max(nq);
+  float frame_max_all = -std::numeric_limits<float>::infinity();
+  for (size_t q = 0; q < nq; ++q) {
+    float frame_max = -std::numeric_limits<float>::infinity();
+    for (size_t p = 0; p < n; ++p) {
+      const float s =
+          clip::dot(std::span<const float>(patches.patches.data() + p * patches.dim, patches.dim),
+                    queries_[q].embedding);
+      sim[q * n + p] = s;
+      frame_max = std::max(frame_max, s);
+    }
+    const std::optional<float>& rm = queries_[q].running_max;
+    new_max[q] = rm ? std::max(*rm, frame_max) : frame_max;
+    frame_max_all = std::max(frame_max_all, frame_max);
   }
-  const float new_max = running_max_ ? std::max(*running_max_, frame_max) : frame_max;
-  const double threshold = config_.gate_fraction * static_cast<double>(new_max);
   stats.patches = static_cast<uint32_t>(n);
-  stats.frame_max_similarity = frame_max;
+  stats.frame_max_similarity = frame_max_all;
   mask.assign(n, 0);
-  for (size_t p = 0; p < n; ++p) {
-    mask[p] = new_max > 0.0f && static_cast<double>(sim[p]) >= threshold ? 1 : 0;
-    stats.gated_patches += mask[p];
+  for (size_t q = 0; q < nq; ++q) {
+    if (!(new_max[q] > 0.0f)) continue;
+    const double threshold = config_.gate_fraction * static_cast<double>(new_max[q]);
+    for (size_t p = 0; p < n; ++p) {
+      if (static_cast<double>(sim[q * n + p]) >= threshold) mask[p] = 1;
+    }
   }
+  for (size_t p = 0; p < n; ++p) stats.gated_patches += mask[p];
   return new_max;
 }
 
 void SemanticMemory::commit(const clip::PatchEmbeddings& patches, std::span<const PatchVoxel> pairs,
-                            const VoxelMap& map, common::Time stamp, float new_max,
-                            IntegrationStats& stats) {
-  running_max_ = new_max;
+                            const VoxelMap& map, common::Time stamp,
+                            const std::vector<float>& new_max, IntegrationStats& stats) {
+  for (size_t q = 0; q < queries_.size(); ++q) queries_[q].running_max = new_max[q];
   if (!layout_dims_) {
     layout_dims_ = map.dims();
     layout_origin_ = map.origin_m();
@@ -325,7 +427,7 @@ Result<IntegrationStats> SemanticMemory::integrate(const clip::PatchEmbeddings& 
   if (Status s = check_layout(map); !s.ok()) return Error{"integrate: " + s.error().message};
   IntegrationStats stats;
   std::vector<uint8_t> mask;
-  const float new_max = gate(patches, mask, stats);  // nothing committed yet
+  const std::vector<float> new_max = gate(patches, mask, stats);  // nothing committed yet
   Result<std::vector<PatchVoxel>> pairs = project(patches, frame, map, mask, &stats.pixels_used);
   if (!pairs.ok()) return Error{"integrate: " + pairs.error().message};
   commit(patches, pairs.value(), map, stamp, new_max, stats);
@@ -350,7 +452,7 @@ Result<IntegrationStats> SemanticMemory::integrate_patch_voxels(
   }
   IntegrationStats stats;
   std::vector<uint8_t> mask;
-  const float new_max = gate(patches, mask, stats);
+  const std::vector<float> new_max = gate(patches, mask, stats);
   pairs_.clear();
   const uint8_t* states = map.state_data();
   for (const PatchVoxel& p : pairs) {
@@ -437,16 +539,65 @@ void SemanticMemory::add_component(const clip::PatchEmbeddings& patches, uint32_
     ++stats.created;
   }
   refresh_geometry(*target, map);
-  target->similarity = clip::dot(target->embedding, query_);
+  target->similarities.resize(queries_.size());
+  for (size_t q = 0; q < queries_.size(); ++q) {
+    target->similarities[q] = clip::dot(target->embedding, queries_[q].embedding);
+  }
+}
+
+void SemanticMemory::score(ObjectInstance& inst) const {
+  const size_t nq = queries_.size();
+  inst.normalized_similarities.resize(nq);
+  inst.best_query = 0;
+  inst.normalized_similarity = 0.0f;
+  bool any = false;
+  for (size_t q = 0; q < nq; ++q) {
+    const float n = normalized(inst.similarities[q], q);
+    inst.normalized_similarities[q] = n;
+    if (!(queries_[q].running_max && *queries_[q].running_max > 0.0f)) continue;
+    const float v = relative_weights_[q] * n;
+    if (!any || v > inst.normalized_similarity) {
+      inst.normalized_similarity = v;
+      inst.best_query = static_cast<uint32_t>(q);
+      any = true;
+    }
+  }
+  inst.similarity = nq > 0 ? inst.similarities[inst.best_query] : 0.0f;
 }
 
 void SemanticMemory::rescore_all() {
-  for (ObjectInstance& inst : instances_) inst.normalized_similarity = normalized(inst.similarity);
+  for (ObjectInstance& inst : instances_) score(inst);
 }
 
-float SemanticMemory::normalized(float raw) const {
-  if (!running_max_ || !(*running_max_ > 0.0f)) return 0.0f;
-  return std::clamp(raw / *running_max_, -1.0f, 1.0f);
+float SemanticMemory::normalized(float raw, size_t q) const {
+  if (q >= queries_.size()) return 0.0f;
+  const std::optional<float>& rm = queries_[q].running_max;
+  if (!rm || !(*rm > 0.0f)) return 0.0f;
+  return std::clamp(raw / *rm, -1.0f, 1.0f);
+}
+
+float SemanticMemory::combined(std::span<const float> e) const {
+  float best = 0.0f;
+  bool any = false;
+  for (size_t q = 0; q < queries_.size(); ++q) {
+    const std::optional<float>& rm = queries_[q].running_max;
+    if (!(rm && *rm > 0.0f) || e.size() != queries_[q].embedding.size()) continue;
+    const float v = relative_weights_[q] * normalized(clip::dot(e, queries_[q].embedding), q);
+    if (!any || v > best) {
+      best = v;
+      any = true;
+    }
+  }
+  return best;
+}
+
+float strongest_normalized(const ObjectInstance& inst) {
+  float best = 0.0f;
+  for (size_t q = 0; q < inst.normalized_similarities.size(); ++q) {
+    best =
+        q == 0 ? inst.normalized_similarities[0] : std::max(best, inst.normalized_similarities[q]);
+  }
+  return best;
 }
 
 std::vector<std::span<const float>> SemanticMemory::embeddings_near_segment(const Vector3d& a_m,
@@ -467,14 +618,20 @@ std::vector<std::span<const float>> SemanticMemory::embeddings_near_segment(cons
 
 bool SemanticMemory::passes_use_gate(const ObjectInstance& inst) const {
   if (!(config_.region_gate_fraction > 0.0)) return true;
-  if (!running_max_ || !(*running_max_ > 0.0f)) return false;
-  return static_cast<double>(inst.similarity) >=
-         config_.region_gate_fraction * static_cast<double>(*running_max_);
+  for (size_t q = 0; q < queries_.size() && q < inst.similarities.size(); ++q) {
+    const std::optional<float>& rm = queries_[q].running_max;
+    if (rm && *rm > 0.0f &&
+        static_cast<double>(inst.similarities[q]) >=
+            config_.region_gate_fraction * static_cast<double>(*rm)) {
+      return true;
+    }
+  }
+  return false;
 }
 
-float SemanticMemory::similarity_to_query(std::span<const float> embedding) const {
-  if (query_.empty() || embedding.size() != query_.size()) return 0.0f;
-  return clip::dot(embedding, query_);
+float SemanticMemory::similarity_to_query(std::span<const float> embedding, size_t q) const {
+  if (q >= queries_.size() || embedding.size() != queries_[q].embedding.size()) return 0.0f;
+  return clip::dot(embedding, queries_[q].embedding);
 }
 
 std::vector<float> SemanticMemory::region_embedding(const Vector3d& center_m, double r_m) const {
@@ -511,6 +668,8 @@ size_t SemanticMemory::footprint_bytes() const {
   size_t bytes = instances_.capacity() * sizeof(ObjectInstance);
   for (const ObjectInstance& inst : instances_) {
     bytes += inst.embedding.capacity() * sizeof(float);
+    bytes +=
+        (inst.similarities.capacity() + inst.normalized_similarities.capacity()) * sizeof(float);
     bytes += inst.voxels.capacity() * sizeof(uint32_t);
   }
   return bytes;

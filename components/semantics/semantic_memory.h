@@ -3,6 +3,7 @@
 //
 //   Result<SemanticMemory> mem = SemanticMemory::create(config);
 //   mem->set_query(text.embedding, text.model_id);     // re-scores every instance
+//   mem->add_query("door", door.embedding, door.model_id, 2.0);  // a second query, weight 2
 //   Result<IntegrationStats> s = mem->integrate(patches, frame, map, stamp);
 //   std::vector<float> e_R = mem->region_embedding(zone.centre_m, r_m);
 //
@@ -14,10 +15,10 @@
 //     temporal cache); points outside the crop or behind the colour camera are dropped. The
 //     point in the world (T_world_depth) gives its voxel; only voxels the map says are
 //     OCCUPIED are kept. Result: sorted unique (patch, voxel) pairs (project()).
-//  2. Running max. s_p = <p, q> for every patch p of the frame; the running max of s_p since
-//     the last set_query() absorbs all of them (before gating).
-//  3. Gate. Only patches with s_p >= gate_fraction x running max feed memory (none while the
-//     running max is <= 0).
+//  2. Running max. s_p = <p, q> for every patch p of the frame and every query q; each query's
+//     running max of s_p (since the query was set or added) absorbs all of them (before gating).
+//  3. Gate. Only patches with s_p >= gate_fraction x running max of q for at least one query q
+//     feed memory (a query whose running max is <= 0 passes none).
 //  4. Components. The OCCUPIED voxels of a gated patch are split into 26-connected components
 //     (connected_components()); components smaller than min_component_voxels are dropped.
 //     Patches go in row-major order, the components of a patch by their smallest voxel index.
@@ -35,9 +36,20 @@
 //     boxes of every fused component (also beyond the cap), the centroid is the mean of the
 //     stored voxel centres. No candidate: a new instance with e = p, id = previous id + 1
 //     (ids start at 1). Instances created earlier in the same frame are candidates too.
-//  6. Scores. Every instance's similarity <e, q> (updated for fused / new ones) and its
-//     normalised similarity clamp(<e, q> / running max, -1, 1) (0 while there is no
-//     positive running max) are refreshed.
+//  6. Scores. Every instance's similarity <e, q> to every query (updated for fused / new ones)
+//     and its normalised similarity n_q = clamp(<e, q> / running max of q, -1, 1) (0 while q
+//     has no positive running max) are refreshed, and the combination the costs read (below).
+//
+// Several queries (docs/missions.md "Several queries"). Each query q has its own embedding,
+// weight w_q > 0 and running max; its relative weight is v_q = w_q / max_k w_k (1 for the
+// highest-weighted query). What the SAGE costs read, for an instance and for any embedding
+// (e_R, e_F: combined()), is the weighted max over the queries that have a positive running max
+//     s = max_q v_q n_q        (0 when no query has one)
+// and the instance's `similarity` is the raw <e, q*> of the query q* that attains it (ties: the
+// first; q* = the first query when none has a running max). Gates are per query and unweighted
+// (steps 3, region_gate_fraction, object frontiers): a weight orders what the vehicle goes to
+// first, it does not hide a match. With one query v = 1 and every figure is exactly the
+// single-query one (tested).
 // Voxels once stored are not re-checked when the map later frees them; instances are never
 // merged or deleted (clear() drops everything).
 //
@@ -56,6 +68,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -115,8 +128,15 @@ struct ObjectInstance {
   common::AxisAlignedBox box_m;  // the same box in metres (outer voxel faces)
   Eigen::Vector3d centroid_m = Eigen::Vector3d::Zero();  // mean of the stored voxel centres
   std::vector<float> embedding;                          // dim values, L2-normalised
-  float similarity = 0.0f;                               // <embedding, query>
-  float normalized_similarity = 0.0f;  // clamp(similarity / running max, -1, 1); 0 if none
+  // Per query (the memory's queries() order): <embedding, q> and clamp(<embedding, q> /
+  // running max of q, -1, 1) (0 while q has no positive running max).
+  std::vector<float> similarities;
+  std::vector<float> normalized_similarities;
+  // The combination (header comment): max_q v_q n_q, and the raw similarity of that query.
+  // One query: <embedding, query> and its normalised value.
+  float similarity = 0.0f;
+  float normalized_similarity = 0.0f;
+  uint32_t best_query = 0;  // q*, the index of the query behind `similarity`
   common::Time first_seen;
   common::Time last_seen;
   uint32_t observations = 0;     // components fused into it (creation included)
@@ -157,15 +177,39 @@ double fusion_alpha(const SemanticMemoryConfig& c, size_t n);
 // mixture has zero norm.
 bool fuse_embedding(std::span<float> e, std::span<const float> p, double alpha);
 
+// One query of the memory.
+struct MemoryQuery {
+  std::string text;              // a label (may be empty: set_query())
+  std::vector<float> embedding;  // L2-normalised
+  double weight = 1.0;           // > 0; relative weight v = weight / the largest weight
+  std::optional<float> running_max;
+};
+
+// The largest of an instance's per-query normalised similarities (unweighted): what the
+// per-query gates compare; 0 without queries.
+float strongest_normalized(const ObjectInstance& inst);
+
 class SemanticMemory {
  public:
   static common::Result<SemanticMemory> create(const SemanticMemoryConfig& config);
 
-  // Sets / changes the query (any non-zero finite vector; stored L2-normalised). The running
-  // max restarts; every instance is re-scored (normalised similarity 0 until the next patch).
-  // Errors: empty, non-finite or zero vector, empty model id, or a model id / dim other than
-  // those of the stored instances (clear() first).
+  // Sets / changes the query (any non-zero finite vector; stored L2-normalised): every query
+  // is replaced by this one (text "", weight 1). The running max restarts; every instance is
+  // re-scored (normalised similarity 0 until the next patch). Errors: empty, non-finite or
+  // zero vector, empty model id, or a model id / dim other than those of the stored instances
+  // and queries (clear() first).
   common::Status set_query(std::span<const float> query_embedding, std::string model_id);
+  // Adds a query with its text and weight (> 0, finite); a query of the same text is replaced
+  // (its embedding and weight; its running max restarts). The other queries keep theirs.
+  // Every instance is re-scored. Errors as set_query() plus a bad weight and more than
+  // kMaxQueries queries.
+  common::Status add_query(std::string text, std::span<const float> query_embedding,
+                           std::string model_id, double weight = 1.0);
+  // Removes the query of that text (error when there is none); instances are re-scored.
+  common::Status remove_query(std::string_view text);
+  // Changes the weight of the query of that text (> 0, finite).
+  common::Status set_weight(std::string_view text, double weight);
+  static constexpr size_t kMaxQueries = 16;
 
   // See the header comment. `stamp` is the colour frame's stamp (first/last seen).
   common::Result<IntegrationStats> integrate(const clip::PatchEmbeddings& patches,
@@ -197,16 +241,30 @@ class SemanticMemory {
   std::vector<std::span<const float>> embeddings_near_segment(const Eigen::Vector3d& a_m,
                                                               const Eigen::Vector3d& b_m,
                                                               double radius_m) const;
-  // <e, q> (0 without a query or for a vector of another size).
-  float similarity_to_query(std::span<const float> embedding) const;
-  // clamp(raw / running max, -1, 1); 0 while there is no positive running max.
-  float normalized(float raw_similarity) const;
+  // <e, q> for query index q (0 without that query or for a vector of another size).
+  float similarity_to_query(std::span<const float> embedding, size_t q = 0) const;
+  // clamp(raw / running max of q, -1, 1); 0 while q has no positive running max.
+  float normalized(float raw_similarity, size_t q = 0) const;
+  // max_q v_q clamp(<e, q> / running max of q, -1, 1) over the queries with a positive running
+  // max; 0 when none has one or for a vector of another size. One query:
+  // normalized(similarity_to_query(e)).
+  float combined(std::span<const float> embedding) const;
 
-  // Max patch-query similarity since set_query(); 0 before the first patch.
-  float running_max() const { return running_max_.value_or(0.0f); }
-  bool has_running_max() const { return running_max_.has_value(); }
-  bool has_query() const { return !query_.empty(); }
-  const std::vector<float>& query() const { return query_; }
+  // Max patch-query similarity of query q since it was set; 0 before the first patch.
+  float running_max(size_t q = 0) const {
+    return q < queries_.size() ? queries_[q].running_max.value_or(0.0f) : 0.0f;
+  }
+  bool has_running_max(size_t q = 0) const {
+    return q < queries_.size() && queries_[q].running_max.has_value();
+  }
+  bool has_query() const { return !queries_.empty(); }
+  // The first query's embedding (empty without one).
+  const std::vector<float>& query() const;
+  const std::vector<MemoryQuery>& queries() const { return queries_; }
+  // The index of the query of that text; nullopt when there is none.
+  std::optional<size_t> query_index(std::string_view text) const;
+  // v_q = weight_q / the largest weight (1 for the highest; 0 for an unknown index).
+  float relative_weight(size_t q) const;
   const std::string& model_id() const { return model_id_; }
   uint32_t dim() const { return dim_; }
 
@@ -230,13 +288,18 @@ class SemanticMemory {
   common::Status check_layout(const mapping::VoxelMap& map) const;
   // region_gate_fraction: whether an instance may be pooled (e_R, object fallback).
   bool passes_use_gate(const ObjectInstance& inst) const;
-  // Patch similarities -> mask of gated patches; returns the would-be running max.
-  float gate(const clip::PatchEmbeddings& patches, std::vector<uint8_t>& mask,
-             IntegrationStats& stats) const;
+  // Patch similarities -> mask of gated patches; returns the would-be running max per query.
+  std::vector<float> gate(const clip::PatchEmbeddings& patches, std::vector<uint8_t>& mask,
+                          IntegrationStats& stats) const;
   // Steps 2 (commit) to 6 on sorted unique pairs of gated patches and OCCUPIED voxels.
   void commit(const clip::PatchEmbeddings& patches, std::span<const PatchVoxel> pairs,
-              const mapping::VoxelMap& map, common::Time stamp, float new_max,
+              const mapping::VoxelMap& map, common::Time stamp, const std::vector<float>& new_max,
               IntegrationStats& stats);
+  common::Status check_query(std::span<const float> embedding, const std::string& model_id,
+                             std::vector<float>& normalized) const;
+  // Raw similarities of an instance to every query, then rescore_all().
+  void resimilarize_all();
+  void score(ObjectInstance& inst) const;  // the per-query normalised values and the combination
   void rescore_all();
   void add_component(const clip::PatchEmbeddings& patches, uint32_t patch,
                      std::span<const uint32_t> component, const mapping::VoxelMap& map,
@@ -244,10 +307,10 @@ class SemanticMemory {
   void refresh_geometry(ObjectInstance& inst, const mapping::VoxelMap& map) const;
 
   SemanticMemoryConfig config_;
-  std::vector<float> query_;
+  std::vector<MemoryQuery> queries_;
+  std::vector<float> relative_weights_;  // v_q, kept with queries_
   std::string model_id_;
   uint32_t dim_ = 0;
-  std::optional<float> running_max_;
   std::vector<ObjectInstance> instances_;
   uint64_t next_id_ = 1;
   // Map layout fixed by the first integration (linear indices depend on it).

@@ -708,6 +708,156 @@ TEST(SemanticMemory, SetQueryRescoresAndRestartsTheRunningMax) {
   EXPECT_EQ(mem.instances()[0].normalized_similarity, 0.0f);
 }
 
+// ---------------------------------------------------------------- several queries
+
+// Every field of two memories' instances, exactly.
+void expect_same_instances(const SemanticMemory& a, const SemanticMemory& b) {
+  ASSERT_EQ(a.instances().size(), b.instances().size());
+  for (size_t k = 0; k < a.instances().size(); ++k) {
+    const ObjectInstance& x = a.instances()[k];
+    const ObjectInstance& y = b.instances()[k];
+    EXPECT_EQ(x.id, y.id);
+    EXPECT_EQ(x.voxels, y.voxels);
+    EXPECT_EQ(x.embedding, y.embedding);
+    EXPECT_EQ(x.similarity, y.similarity);
+    EXPECT_EQ(x.normalized_similarity, y.normalized_similarity);
+    EXPECT_EQ(x.similarities, y.similarities);
+    EXPECT_EQ(x.normalized_similarities, y.normalized_similarities);
+    EXPECT_EQ(x.centroid_m, y.centroid_m);
+  }
+}
+
+// One query, whatever its weight and however it was set, is exactly the single-query memory:
+// the same instances, scores, running max, combined similarity and region embeddings.
+TEST(SemanticMemoryQueries, OneWeightedQueryIsExactlyTheSingleQueryMemory) {
+  TwoBoxScene s;
+  SemanticMemory one = make_memory(SemanticMemoryConfig{});
+  SemanticMemory weighted = make_memory(SemanticMemoryConfig{});
+  const std::vector<float> q = mix(kDim, 0, 1, 0.3);
+  ASSERT_TRUE(one.set_query(q, "test-model").ok());
+  ASSERT_TRUE(weighted.add_query("chair", q, "test-model", 3.7).ok());
+  EXPECT_EQ(weighted.relative_weight(0), 1.0f);
+  std::mt19937 rng(7);
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  auto random_unit = [&] {
+    std::vector<float> v(kDim);
+    for (float& x : v) x = g(rng);
+    clip::l2_normalize(v);
+    return v;
+  };
+  for (int f = 0; f < 6; ++f) {
+    std::vector<std::vector<float>> per;
+    for (int k = 0; k < 8; ++k)
+      per.push_back(k % 3 == 0 ? mix(kDim, 0, 1, 0.1 * f) : random_unit());
+    const auto patches = make_patches(2, 4, kDim, 640, 480, per);
+    const auto t = common::Time::from_seconds(1.0 + f);
+    auto ra = one.integrate(patches, s.frame, s.map, t);
+    auto rb = weighted.integrate(patches, s.frame, s.map, t);
+    ASSERT_TRUE(ra.ok() && rb.ok());
+    EXPECT_EQ(ra->gated_patches, rb->gated_patches);
+    EXPECT_EQ(ra->frame_max_similarity, rb->frame_max_similarity);
+  }
+  ASSERT_FALSE(one.instances().empty());
+  EXPECT_EQ(one.running_max(), weighted.running_max());
+  expect_same_instances(one, weighted);
+  for (int k = 0; k < 20; ++k) {
+    const std::vector<float> e = random_unit();
+    EXPECT_EQ(weighted.combined(e), one.normalized(one.similarity_to_query(e)));
+    EXPECT_EQ(one.combined(e), one.normalized(one.similarity_to_query(e)));
+  }
+  for (const Vector3d& c : {Vector3d(2, 0, 1), Vector3d(3, 1, 0.5), Vector3d(0, 0, 0)}) {
+    EXPECT_EQ(one.region_embedding(c, 2.0), weighted.region_embedding(c, 2.0));
+  }
+  // Reweighting the only query changes nothing either.
+  ASSERT_TRUE(weighted.set_weight("chair", 0.2).ok());
+  expect_same_instances(one, weighted);
+}
+
+// Two queries: each has its own running max and gate (a patch like the second query makes an
+// instance the first query alone would never store), the costs read max_q v_q n_q, and adding
+// or removing a query leaves the other's running max alone.
+TEST(SemanticMemoryQueries, EachQueryHasItsOwnRunningMaxGateAndScore) {
+  VoxelFixture fx;
+  SemanticMemory mem = make_memory();
+  ASSERT_TRUE(mem.add_query("chair", unit(kDim, 0), "test-model", 1.0).ok());
+  ASSERT_TRUE(mem.add_query("door", unit(kDim, 1), "test-model", 2.0).ok());
+  EXPECT_FLOAT_EQ(mem.relative_weight(0), 0.5f);
+  EXPECT_FLOAT_EQ(mem.relative_weight(1), 1.0f);
+  // Patch 0: the chair (1, 0); patch 1: door-like 0.6 and nothing like a chair; patch 2: 0.2
+  // like a door (below door's gate 0.3) and nothing like a chair.
+  const auto patches = make_patches(
+      1, 3, kDim, 30, 10,
+      {unit(kDim, 0), mix(kDim, 1, 2, std::acos(0.6)), mix(kDim, 1, 2, std::acos(0.2))});
+  const auto pairs = concat(concat(pairs_for(0, fx.map, vbox({2, 2, 2}, {4, 4, 4})),
+                                   pairs_for(1, fx.map, vbox({12, 2, 2}, {14, 4, 4}))),
+                            pairs_for(2, fx.map, vbox({22, 2, 2}, {24, 4, 4})));
+  auto r = mem.integrate_patch_voxels(patches, pairs, fx.map, kT0);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->gated_patches, 2u);
+  EXPECT_FLOAT_EQ(mem.running_max(0), 1.0f);
+  EXPECT_NEAR(mem.running_max(1), 0.6, 1e-6);
+  ASSERT_EQ(mem.instances().size(), 2u);
+  const ObjectInstance& chair = mem.instances()[0];
+  const ObjectInstance& door = mem.instances()[1];
+  ASSERT_EQ(chair.similarities.size(), 2u);
+  EXPECT_NEAR(chair.normalized_similarities[0], 1.0, 1e-6);
+  EXPECT_NEAR(chair.normalized_similarities[1], 0.0, 1e-6);
+  EXPECT_NEAR(door.normalized_similarities[1], 1.0, 1e-6);
+  // Combined: chair max(0.5 x 1, 1 x 0) = 0.5 from query 0; door max(0.5 x 0, 1 x 1) = 1.
+  EXPECT_NEAR(chair.normalized_similarity, 0.5, 1e-6);
+  EXPECT_EQ(chair.best_query, 0u);
+  EXPECT_NEAR(chair.similarity, 1.0, 1e-6);
+  EXPECT_NEAR(door.normalized_similarity, 1.0, 1e-6);
+  EXPECT_EQ(door.best_query, 1u);
+  EXPECT_NEAR(door.similarity, 0.6, 1e-6);
+  EXPECT_NEAR(strongest_normalized(chair), 1.0, 1e-6);  // the gates are unweighted
+  // combined() on any embedding: the same formula.
+  const std::vector<float> e = mix(kDim, 0, 1, 0.5);  // cos 0.878 to chair, 0.479 to door
+  const float want = std::max(0.5f * std::cos(0.5f), std::min(1.0f, std::sin(0.5f) / 0.6f));
+  EXPECT_NEAR(mem.combined(e), want, 1e-6);
+  // A third query: the others keep their running max; it has none yet (it adds nothing).
+  ASSERT_TRUE(mem.add_query("plant", unit(kDim, 3), "test-model", 2.0).ok());
+  EXPECT_FLOAT_EQ(mem.running_max(0), 1.0f);
+  EXPECT_NEAR(mem.running_max(1), 0.6, 1e-6);
+  EXPECT_FALSE(mem.has_running_max(2));
+  EXPECT_NEAR(mem.combined(e), want, 1e-6);
+  EXPECT_EQ(mem.instances()[0].similarities.size(), 3u);
+  // Removing the door: the chair is the highest weight left (v = 1), the door instance scores
+  // by the chair query alone.
+  ASSERT_TRUE(mem.remove_query("door").ok());
+  ASSERT_TRUE(mem.remove_query("plant").ok());
+  EXPECT_FLOAT_EQ(mem.relative_weight(0), 1.0f);
+  EXPECT_NEAR(mem.instances()[0].normalized_similarity, 1.0, 1e-6);
+  EXPECT_NEAR(mem.instances()[1].normalized_similarity, 0.0, 1e-6);
+  EXPECT_EQ(mem.instances()[1].similarities.size(), 1u);
+  // Replacing the chair's embedding (same text) restarts only its running max.
+  ASSERT_TRUE(mem.add_query("chair", unit(kDim, 2), "test-model", 1.0).ok());
+  EXPECT_EQ(mem.queries().size(), 1u);
+  EXPECT_FALSE(mem.has_running_max(0));
+}
+
+TEST(SemanticMemoryQueries, BadQueriesAreRefusedAndChangeNothing) {
+  SemanticMemory mem = make_memory();
+  ASSERT_TRUE(mem.add_query("chair", unit(kDim, 0), "test-model").ok());
+  EXPECT_FALSE(mem.add_query("door", unit(kDim, 1), "test-model", 0.0).ok());
+  EXPECT_FALSE(mem.add_query("door", unit(kDim, 1), "test-model", -1.0).ok());
+  EXPECT_FALSE(mem.add_query("door", unit(kDim, 1), "test-model", std::nan("")).ok());
+  EXPECT_FALSE(mem.add_query("door", std::vector<float>(kDim, 0.0f), "test-model").ok());
+  EXPECT_FALSE(mem.add_query("door", unit(kDim, 1), "another-model").ok());
+  EXPECT_FALSE(mem.add_query("door", unit(kDim + 1, 1), "test-model").ok());
+  EXPECT_FALSE(mem.remove_query("door").ok());
+  EXPECT_FALSE(mem.set_weight("door", 2.0).ok());
+  EXPECT_FALSE(mem.set_weight("chair", 0.0).ok());
+  EXPECT_EQ(mem.queries().size(), 1u);
+  for (size_t k = 1; k < SemanticMemory::kMaxQueries; ++k) {
+    ASSERT_TRUE(mem.add_query("q" + std::to_string(k), unit(kDim, k % kDim), "test-model").ok());
+  }
+  EXPECT_FALSE(mem.add_query("one too many", unit(kDim, 1), "test-model").ok());
+  EXPECT_TRUE(mem.add_query("q3", unit(kDim, 2), "test-model").ok()) << "replacing is not adding";
+  EXPECT_EQ(mem.queries().size(), SemanticMemory::kMaxQueries);
+  EXPECT_EQ(mem.query_index("q3"), std::optional<size_t>(3));
+}
+
 // ---------------------------------------------------------------- region embedding, footprint
 
 TEST(SemanticMemory, RegionEmbeddingIsTheDistanceWeightedMean) {
@@ -830,7 +980,8 @@ TEST(SemanticMemory, FootprintCountsRecordsEmbeddingsAndVoxelSets) {
   size_t want = mem.instances().capacity() * sizeof(ObjectInstance);
   size_t voxels = 0;
   for (const ObjectInstance& i : mem.instances()) {
-    want += i.embedding.capacity() * 4 + i.voxels.capacity() * 4;
+    want += i.embedding.capacity() * 4 + i.voxels.capacity() * 4 +
+            (i.similarities.capacity() + i.normalized_similarities.capacity()) * 4;
     voxels += i.voxel_count();
   }
   EXPECT_EQ(mem.footprint_bytes(), want);

@@ -1,10 +1,10 @@
 #include "components/semantics/semantic_pipeline.h"
 
-#include "components/common/config.h"
-
 #include <algorithm>
 #include <span>
 #include <utility>
+
+#include "components/common/config.h"
 
 namespace sage::semantics {
 
@@ -72,6 +72,15 @@ common::Status SemanticPipeline::set_query(const clip::TextEmbedding& query) {
   return memory_.set_query(query.embedding, query.model_id);
 }
 
+common::Status SemanticPipeline::add_query(const clip::TextEmbedding& query, double weight) {
+  if (query.text.empty()) return Error{"add_query: a query needs its text"};
+  return memory_.add_query(query.text, query.embedding, query.model_id, weight);
+}
+
+common::Status SemanticPipeline::remove_query(std::string_view text) {
+  return memory_.remove_query(text);
+}
+
 common::Status SemanticPipeline::observe(std::shared_ptr<const clip::PatchEmbeddings> patches,
                                          const DepthFrame& frame, const mapping::VoxelMap& map,
                                          common::Time stamp) {
@@ -104,7 +113,7 @@ void SemanticPipeline::on_cycle_begin(const planning::PolicyContext& context) {
         const std::vector<float> e = memory_.region_embedding(c, config_.region_radius_m);
         if (all_zero(e)) continue;
         ++stats_.zones_with_objects;
-        region_s_[zone.id] = memory_.normalized(memory_.similarity_to_query(e));
+        region_s_[zone.id] = memory_.combined(e);
       }
     }
   }
@@ -120,10 +129,7 @@ void SemanticPipeline::on_cycle_begin(const planning::PolicyContext& context) {
         if (fe->from_objects) ++stats_.frontiers_from_objects;
         FrontierSemantics s;
         s.confidence = fe->c;
-        s.similarity =
-            all_zero(fe->e)
-                ? 0.0
-                : static_cast<double>(memory_.normalized(memory_.similarity_to_query(fe->e)));
+        s.similarity = all_zero(fe->e) ? 0.0 : static_cast<double>(memory_.combined(fe->e));
         frontier_s_[id] = s;
       }
     }
@@ -155,10 +161,13 @@ std::vector<planning::ExtraViewpoint> SemanticPipeline::object_viewpoints(
     it = --it->second <= 0 ? deferred_.erase(it) : std::next(it);
   }
   const auto& instances = memory_.instances();
-  const float running_max = memory_.has_running_max() ? memory_.running_max() : 0.0f;
+  std::vector<float> running_maxes;
+  for (size_t q = 0; q < memory_.queries().size(); ++q) {
+    running_maxes.push_back(memory_.running_max(q));
+  }
   std::vector<Withheld> why;
   for (const ObjectViewpoint& ov :
-       objects_.compute(instances, running_max, *context.map, *context.decomposition,
+       objects_.compute(instances, running_maxes, *context.map, *context.decomposition,
                         context.coverage_path, context.robot_m, &why)) {
     const planning::ExtraViewpoint& v = ov.viewpoint;
     if (visited_instances_.count(v.tag) != 0 || deferred.count(v.tag) != 0) continue;
@@ -170,7 +179,7 @@ std::vector<planning::ExtraViewpoint> SemanticPipeline::object_viewpoints(
   }
   withheld_.clear();
   for (size_t i = 0; i < instances.size(); ++i) {
-    if (instances[i].normalized_similarity < static_cast<float>(config_.memory.gate_fraction)) {
+    if (strongest_normalized(instances[i]) < static_cast<float>(config_.memory.gate_fraction)) {
       continue;
     }
     Withheld w = why[i];

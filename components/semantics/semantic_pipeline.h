@@ -2,7 +2,8 @@
 // SemanticField the SAGE / Semantics cost policies read.
 //
 //   auto p = SemanticPipeline::create(config);
-//   p->set_query(text_embedding);                    // START / SET_QUERY
+//   p->set_query(text_embedding);                    // START / SET_QUERY (one query)
+//   p->add_query(door_embedding, 2.0);               // several: by text, with a weight
 //   p->observe(patches, depth_frame, map, stamp);     // every PatchEmbeddings_ with its depth
 //   auto policy = SagePolicy::create(p);              // planning reads it each cycle
 //
@@ -11,7 +12,8 @@
 // radius r around the zone centre; unknown zones have e_R = 0) and e_F / c_F -> s_F for
 // every frontier (the frontier store merges persisting frontiers, falls back to the objects
 // along the robot -> viewpoint ray); then on_sop_done() resets the cache. Similarities are
-// normalised by the memory's running max of patch-query similarity.
+// normalised by the memory's running max of patch-query similarity, per query, and combined
+// over the queries as the memory's weighted max (semantic_memory.h).
 #pragma once
 
 #include <map>
@@ -73,8 +75,17 @@ class SemanticPipeline final : public SemanticField {
   static common::Result<std::shared_ptr<SemanticPipeline>> create(
       const SemanticPipelineConfig& config);
 
-  // A new or changed query: the memory re-scores its instances, the running max restarts.
+  // A new or changed query: every query is replaced by this one; the memory re-scores its
+  // instances, the running max restarts, every instance is a candidate again.
   common::Status set_query(const clip::TextEmbedding& query);
+  // Several queries (semantic_memory.h): adds one by its text with its weight (> 0), or
+  // replaces the embedding and weight of the query of that text; the others keep their running
+  // max; instances the vehicle already reached stay visited.
+  common::Status add_query(const clip::TextEmbedding& query, double weight);
+  common::Status remove_query(std::string_view text);
+  common::Status set_weight(std::string_view text, double weight) {
+    return memory_.set_weight(text, weight);
+  }
   bool has_query() const { return memory_.has_query(); }
 
   // One PatchEmbeddings_ with the depth frame of its stamp. Errors (bad frame, model / dim
@@ -99,6 +110,8 @@ class SemanticPipeline final : public SemanticField {
   const std::set<uint64_t>& visited_instances() const { return visited_instances_; }
   // The strong instances the last object_viewpoints() call gave no viewpoint, by id.
   const std::vector<WithheldInstance>& withheld() const { return withheld_; }
+  // Every instance a candidate again (SET_QUERY: a new search).
+  void forget_visits() { visited_instances_.clear(); }
   // An instance whose object viewpoint cannot be flown to (the explorer's trajectory planner
   // failed on it twice in a row): treated as visited, no object viewpoint again this query.
   void drop_object(uint64_t instance_id) { visited_instances_.insert(instance_id); }

@@ -159,6 +159,77 @@ TEST(SemanticPipeline, ObserveFillsMemoryAndCacheAndScoresZones) {
   EXPECT_GT(p->footprint_bytes(), 0u);
 }
 
+// One query, weighted or not, set or added: exactly the single-query pipeline (s_R of every
+// zone, s_F / c_F of every frontier, the object viewpoints and their similarities).
+TEST(SemanticPipeline, OneWeightedQueryIsExactlyTheSingleQueryPipeline) {
+  Scene s;
+  auto one = make();
+  auto weighted = make();
+  ASSERT_TRUE(one && weighted);
+  ASSERT_TRUE(one->set_query(query()).ok());
+  ASSERT_TRUE(weighted->add_query(query(), 2.5).ok());
+  for (auto* p : {one.get(), weighted.get()}) {
+    ASSERT_TRUE(p->observe(patches(), s.frame, s.map, common::Time::from_seconds(1)).ok());
+  }
+  auto dec = planning::SpaceDecomposition::create({}, s.map);
+  ASSERT_TRUE(dec.ok() && dec->rebuild(s.map).ok());
+  const planning::PolicyContext ctx = context(s, *dec);
+  one->on_cycle_begin(ctx);
+  weighted->on_cycle_begin(ctx);
+  int zones = 0;
+  for (const auto& cell : dec->cells()) {
+    for (const auto& z : cell.zones) {
+      EXPECT_EQ(one->region_similarity(z.id), weighted->region_similarity(z.id));
+      zones += one->region_similarity(z.id).has_value();
+    }
+  }
+  EXPECT_GE(zones, 1);
+  const auto va = one->object_viewpoints(ctx);
+  const auto vb = weighted->object_viewpoints(ctx);
+  ASSERT_EQ(va.size(), vb.size());
+  for (size_t k = 0; k < va.size(); ++k) {
+    EXPECT_EQ(va[k].tag, vb[k].tag);
+    EXPECT_EQ(va[k].position_m, vb[k].position_m);
+    EXPECT_EQ(one->object_similarity(va[k].tag), weighted->object_similarity(vb[k].tag));
+  }
+}
+
+// Two queries, chair (box A) and sofa (box B), sofa weighted twice: both boxes become
+// instances, the sofa's scores 1 and the chair's 0.5 (the weighted max); removing the sofa
+// brings the chair back to 1. A vehicle's reach survives adding a query.
+TEST(SemanticPipeline, TwoQueriesSteerByTheWeightedMax) {
+  Scene s;
+  auto p = make();
+  ASSERT_TRUE(p);
+  ASSERT_TRUE(p->add_query(query(), 1.0).ok());
+  ASSERT_TRUE(p->add_query({"test-model", "sofa", unit(kDim, 1)}, 2.0).ok());
+  EXPECT_FALSE(p->add_query({"test-model", "", unit(kDim, 2)}, 1.0).ok()) << "a text is needed";
+  ASSERT_TRUE(p->observe(patches(), s.frame, s.map, common::Time::from_seconds(1)).ok());
+  const ObjectInstance* chair = nullptr;
+  const ObjectInstance* sofa = nullptr;
+  for (const ObjectInstance& i : p->memory().instances()) {
+    if (s.a.contains(s.map.voxel_of(i.centroid_m)) && i.normalized_similarities[0] > 0.99f) {
+      chair = &i;
+    }
+    if (s.b.contains(s.map.voxel_of(i.centroid_m)) && i.normalized_similarities[1] > 0.99f) {
+      sofa = &i;
+    }
+  }
+  ASSERT_NE(chair, nullptr);
+  ASSERT_NE(sofa, nullptr);
+  EXPECT_NEAR(*p->object_similarity(chair->id), 0.5, 1e-6);
+  EXPECT_NEAR(*p->object_similarity(sofa->id), 1.0, 1e-6);
+  const uint64_t chair_id = chair->id;
+  p->on_vehicle_position(chair->centroid_m);  // the vehicle reaches the chair
+  ASSERT_EQ(p->visited_instances().count(chair_id), 1u);
+  ASSERT_TRUE(p->add_query({"test-model", "lamp", unit(kDim, 3)}, 1.0).ok());
+  EXPECT_EQ(p->visited_instances().count(chair_id), 1u) << "adding a query keeps the reach";
+  ASSERT_TRUE(p->remove_query("sofa").ok());
+  ASSERT_TRUE(p->remove_query("lamp").ok());
+  EXPECT_FALSE(p->remove_query("sofa").ok());
+  EXPECT_NEAR(*p->object_similarity(chair_id), 1.0, 1e-6);
+}
+
 TEST(SemanticPipeline, BadInputChangesNothing) {
   Scene s;
   auto p = make();

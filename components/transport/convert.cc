@@ -459,11 +459,25 @@ Checked<mission::MissionRequest> from_msg(const sage_msgs_msg_dds__MissionComman
     case sage_msgs_msg_dds__MissionCommand_Constants_SET_QUERY:
       r.command = mission::Command::kSetQuery;
       break;
+    case sage_msgs_msg_dds__MissionCommand_Constants_ADD_QUERY:
+      r.command = mission::Command::kAddQuery;
+      break;
+    case sage_msgs_msg_dds__MissionCommand_Constants_REMOVE_QUERY:
+      r.command = mission::Command::kRemoveQuery;
+      break;
     default:
       return R::reject("unknown command", std::to_string(m.command));
   }
   r.mission_id = std::string(view_string(m.mission_id));
-  r.query = std::string(view_string(m.query));
+  const auto queries = view(m.queries);
+  if (queries.size() > mission::kMaxQueries) {  // before copying an oversized sequence
+    return R::reject("command refused", "at most " + std::to_string(mission::kMaxQueries) +
+                                            " queries (got " + std::to_string(queries.size()) +
+                                            ")");
+  }
+  for (const auto& q : queries) {
+    r.queries.push_back(mission::Query{std::string(view_string(q.text)), q.weight});
+  }
   if (r.command == mission::Command::kStart) {
     auto p = mission::parse_planner(view_string(m.planner));
     if (!p.ok()) return R::reject("unknown planner", p.error().message);
@@ -488,9 +502,9 @@ Checked<mission::MissionRequest> from_msg(const sage_msgs_msg_dds__MissionComman
     r.search_count = m.search_count == 0 ? 1 : m.search_count;  // 0: unset
   }
   if (auto s = mission::validate(r); !s.ok()) {
-    return R::reject(
-        std::string(r.command == mission::Command::kStart ? "START" : "SET_QUERY") + " refused",
-        s.error().message);
+    static const char* const kNames[] = {"START", "STOP", "SET_QUERY", "ADD_QUERY", "REMOVE_QUERY"};
+    return R::reject(std::string(kNames[static_cast<int>(r.command)]) + " refused",
+                     s.error().message);
   }
   return R{std::move(r), {}};
 }
@@ -502,7 +516,8 @@ MissionCommandMsg::MissionCommandMsg(const mission::MissionRequest& r, common::T
   msg_.header.frame_id = borrow(empty_);
   msg_.command = static_cast<uint8_t>(r.command);
   msg_.mission_id = borrow(r.mission_id);
-  msg_.query = borrow(r.query);
+  for (const auto& q : r.queries) queries_.push_back({borrow(q.text), q.weight});
+  borrow(msg_.queries, queries_.data(), queries_.size());
   msg_.planner = borrow(planner_);
   if (r.box) {
     msg_.task_box_min = point(r.box->min_m);

@@ -157,8 +157,9 @@ class GoalDecisionMsg {
 };
 
 // ---- mission commands (the one mission model: mission::MissionRequest) ----
-// Rejects an unknown command, an unknown planner (START), a non-finite or inverted box and
-// what mission::validate() refuses (a semantic planner without a query, a malformed query).
+// Rejects an unknown command, an unknown planner (START), a non-finite or inverted box, more
+// than mission::kMaxQueries queries and what mission::validate() refuses (a semantic planner
+// without a query, a malformed query or weight, a query twice).
 // A box of all zeros is "unset" (the explorer's configured box).
 Checked<mission::MissionRequest> from_msg(const sage_msgs_msg_dds__MissionCommand_& m);
 // A MissionCommand_ that BORROWS the strings of `r` (and owns the planner name).
@@ -173,6 +174,7 @@ class MissionCommandMsg {
   std::string planner_;
   const std::string empty_;
   std::vector<sage_msgs_msg_dds__Box_> keep_out_;
+  std::vector<sage_msgs_msg_dds__Query_> queries_;
   sage_msgs_msg_dds__MissionCommand_ msg_;
 };
 

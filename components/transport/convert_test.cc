@@ -311,7 +311,7 @@ TEST(ConvertMissionCommand, RoundTripOfTheMissionModel) {
   r.command = mission::Command::kStart;
   r.mission_id = "m1";
   r.planner = mission::Planner::kSagePaper;
-  r.query = "fire extinguisher";
+  r.queries = {{"fire extinguisher", 2.0}, {"person", 1.0}};
   r.box = mission::TaskBox{Eigen::Vector3d(-1, -2, 0), Eigen::Vector3d(4, 5, 3)};
   const MissionCommandMsg msg(r, common::Time::from_seconds(7));
   EXPECT_EQ(msg.get().command, sage_msgs_msg_dds__MissionCommand_Constants_START);
@@ -321,7 +321,7 @@ TEST(ConvertMissionCommand, RoundTripOfTheMissionModel) {
   EXPECT_EQ(back.value->command, mission::Command::kStart);
   EXPECT_EQ(back.value->mission_id, "m1");
   EXPECT_EQ(back.value->planner, mission::Planner::kSagePaper);
-  EXPECT_EQ(back.value->query, "fire extinguisher");
+  EXPECT_EQ(back.value->queries, r.queries);
   ASSERT_TRUE(back.value->box);
   EXPECT_EQ(back.value->box->min_m, Eigen::Vector3d(-1, -2, 0));
   EXPECT_EQ(back.value->box->max_m, Eigen::Vector3d(4, 5, 3));
@@ -353,19 +353,28 @@ TEST(ConvertMissionCommand, RoundTripOfTheMissionModel) {
   r.box.reset();
   const MissionCommandMsg nobox(r, common::Time());
   EXPECT_FALSE(from_msg(nobox.get()).value->box);
-  // STOP carries no planner; SET_QUERY a query.
+  // STOP carries no planner; SET_QUERY, ADD_QUERY and REMOVE_QUERY their queries.
   r = {};
   r.command = mission::Command::kStop;
   const MissionCommandMsg stop(r, common::Time());
   EXPECT_EQ(from_msg(stop.get()).value->command, mission::Command::kStop);
+  for (auto c :
+       {mission::Command::kSetQuery, mission::Command::kAddQuery, mission::Command::kRemoveQuery}) {
+    r.command = c;
+    r.queries = {{"door", 3.0}};
+    const MissionCommandMsg q(r, common::Time());
+    auto qb = from_msg(q.get());
+    ASSERT_TRUE(qb.ok()) << qb.rejection.detail;
+    EXPECT_EQ(qb.value->command, c);
+    EXPECT_EQ(qb.value->queries, r.queries);
+  }
 }
 
 TEST(ConvertMissionCommand, RejectsWhatTheMissionModelRefuses) {
   auto m = zeroed<sage_msgs_msg_dds__MissionCommand_>();
-  std::string planner = "sage", query, id = "x", bad = "astar";
+  std::string planner = "sage", id = "x", bad = "astar";
   m.command = sage_msgs_msg_dds__MissionCommand_Constants_START;
   m.planner = borrow(planner);
-  m.query = borrow(query);
   m.mission_id = borrow(id);
   auto r = from_msg(m);  // sage without a query
   ASSERT_FALSE(r.ok());
@@ -403,8 +412,25 @@ TEST(ConvertMissionCommand, RejectsWhatTheMissionModelRefuses) {
   m.mode = 0;
   m.command = 9;
   EXPECT_EQ(from_msg(m).rejection.reason, "unknown command");
-  m.command = sage_msgs_msg_dds__MissionCommand_Constants_SET_QUERY;  // an empty query
+  m.command = sage_msgs_msg_dds__MissionCommand_Constants_SET_QUERY;  // no query
   EXPECT_EQ(from_msg(m).rejection.reason, "SET_QUERY refused");
+  // Queries: a bad weight, a text twice, too many (refused before they are copied).
+  std::string chair = "chair";
+  std::vector<sage_msgs_msg_dds__Query_> qs{{borrow(chair), 0.0}};
+  borrow(m.queries, qs.data(), qs.size());
+  m.command = sage_msgs_msg_dds__MissionCommand_Constants_ADD_QUERY;
+  EXPECT_EQ(from_msg(m).rejection.reason, "ADD_QUERY refused");
+  EXPECT_NE(from_msg(m).rejection.detail.find("weight"), std::string::npos);
+  qs = {{borrow(chair), 1.0}, {borrow(chair), 2.0}};
+  borrow(m.queries, qs.data(), qs.size());
+  EXPECT_NE(from_msg(m).rejection.detail.find("given twice"), std::string::npos);
+  qs.assign(9, {borrow(chair), 1.0});
+  borrow(m.queries, qs.data(), qs.size());
+  EXPECT_NE(from_msg(m).rejection.detail.find("at most 8 queries"), std::string::npos);
+  qs.resize(1);
+  borrow(m.queries, qs.data(), qs.size());
+  m.command = sage_msgs_msg_dds__MissionCommand_Constants_REMOVE_QUERY;
+  EXPECT_TRUE(from_msg(m).ok());
 }
 
 TEST(ConvertQuery, TextQueryRoundTripAndRejections) {

@@ -17,6 +17,10 @@ enum class QosProfile {
   // Latched state (camera info, status, ground truth, trajectories, maps):
   // reliable, transient-local, keep-last 1, so late joiners get the last value.
   kLatched,
+  // Latched requests and their answers (text queries, query embeddings): reliable,
+  // transient-local, keep-last 16, so that several queries sent at once all reach a reader,
+  // and a late joiner gets the last 16.
+  kRequests,
   // Commands and acknowledgements: reliable, keep-last 32, volatile; writers
   // wait for their readers before sending.
   kCommand,

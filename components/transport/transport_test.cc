@@ -8,13 +8,14 @@
 
 #include <gtest/gtest.h>
 
+#include "sage_msgs/reflection.h"
+
 #include "components/transport/clock_feed.h"
 #include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
 #include "components/transport/participant.h"
 #include "components/transport/sequence.h"
 #include "components/transport/topics.h"
-#include "sage_msgs/reflection.h"
 
 namespace sage::transport {
 namespace {
@@ -190,6 +191,34 @@ TEST(Endpoints, LatchedTopicReachesALateJoiner) {
     });
   }
   EXPECT_EQ(explored, 12.5);
+}
+
+// Several text queries written at once all reach a reader that is there and one that joins
+// later (the requests profile keeps 16; latched would keep only the last).
+TEST(Endpoints, SeveralRequestsAllReachLiveAndLateReaders) {
+  Participant pub(private_domain("requests"));
+  Writer<sage_msgs_msg_dds__TextQuery_> w(pub, topics::kTextQuery);
+  Participant sub(private_domain("requests"));
+  Reader<sage_msgs_msg_dds__TextQuery_> live(sub, topics::kTextQuery);
+  ASSERT_TRUE(w.wait_for_readers(1, std::chrono::seconds(5)));
+  const std::vector<std::string> texts = {"bed", "sofa", "door"};
+  for (size_t k = 0; k < texts.size(); ++k) {
+    const TextQuery q{static_cast<uint32_t>(k + 1), common::Time::from_seconds(1), texts[k]};
+    ASSERT_EQ(w.write(borrow_msg(q)), WriteResult::kOk);
+  }
+  auto collect = [&](Reader<sage_msgs_msg_dds__TextQuery_>& r) {
+    std::vector<std::string> got;
+    for (int i = 0; i < 50 && got.size() < texts.size(); ++i) {
+      r.wait(std::chrono::milliseconds(100));
+      r.take([&](const sage_msgs_msg_dds__TextQuery_& m, const dds_sample_info_t&) {
+        got.emplace_back(view_string(m.text));
+      });
+    }
+    return got;
+  };
+  EXPECT_EQ(collect(live), texts);
+  Reader<sage_msgs_msg_dds__TextQuery_> late(sub, topics::kTextQuery);
+  EXPECT_EQ(collect(late), texts);
 }
 
 TEST(Endpoints, ADomainCannotBeReconfiguredInOneProcess) {

@@ -95,7 +95,7 @@ sage_msgs_msg_dds__MissionCommand_ make_sample(sage_msgs_msg_dds__MissionCommand
   m.header.frame_id = transport::borrow(origin);
   m.command = sage_msgs_msg_dds__MissionCommand_Constants_STOP;
   static const std::string kEmpty;
-  m.mission_id = m.query = m.planner = transport::borrow(kEmpty);
+  m.mission_id = m.planner = transport::borrow(kEmpty);
   m.task_box_min.x = static_cast<double>(seq);
   return m;
 }

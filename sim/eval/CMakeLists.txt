@@ -10,6 +10,7 @@ sage_library(NAME sage_sim_eval CORE
     found.cc
     goal_trace.cc
     metrics.cc
+    multi_query.cc
     paired.cc
     raster.cc
     results.cc
@@ -22,6 +23,7 @@ sage_test(NAME sim_eval_test
     found_test.cc
     goal_trace_test.cc
     metrics_test.cc
+    multi_query_test.cc
     paired_test.cc
     raster_test.cc
     results_test.cc

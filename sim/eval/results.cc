@@ -11,6 +11,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "sim/eval/multi_query.h"
 #include "sim/eval/paired.h"
 
 namespace sage::sim::eval {
@@ -314,6 +315,10 @@ std::string results_json(const std::vector<RunResult>& runs, const SummaryOption
     for (const PairedComparison& c : paired_comparisons(runs, options.paired_planner)) {
       doc["paired"].push_back(to_json(c));
     }
+  }
+  for (const auto& [multi, single] : options.multi_query) {
+    if (auto c = multi_query_comparison(runs, multi, single))
+      doc["multi_query"].push_back(to_json(*c));
   }
   return doc.dump(2) + "\n";
 }

@@ -29,6 +29,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -107,6 +108,9 @@ struct SummaryOptions {
   // results_json: the paired comparisons (paired.h) of this planner against every other one
   // ("paired" array; none when it has no runs).
   std::string paired_planner = "sage";
+  // results_json: (multi-query planner, single-query planner) pairs compared as
+  // multi_query.h does ("multi_query" array; absent when empty).
+  std::vector<std::pair<std::string, std::string>> multi_query;
 };
 
 // Groups by (scene, query, planner) in first-appearance order. Thresholds: the union over the

@@ -25,6 +25,7 @@
 #include "components/mission/mission_flags.h"
 #include "components/process/process_group.h"
 #include "sim/eval/goal_trace.h"
+#include "sim/eval/multi_query.h"
 #include "sim/eval/paired.h"
 #include "sim/eval/results.h"
 #include "sim/scene/scene.h"
@@ -71,6 +72,11 @@ headings, through the real processes over DDS, and scores them as the paper does
                    runs' names do not say so: give such a run its own --out
   --compare P      the planner the pairwise and paired tables compare with every other one
                    (sage)
+  --multi-query    every CLIP planner P (sage, sage-paper, semantics) also flies each scene and
+                   trial once with all the --query at once (weights 1; 2 to 8 queries), scored
+                   per query in rows labelled P+multi, and a table compares that one mission
+                   with P's single-query missions: duration vs their sum, and T_all (until
+                   every query has a target reached) vs the sum of their T_1st
   --resume         reuse the results in FILE_runs/ from an earlier (interrupted) run with the
                    same arguments; only the missing missions fly
   --report-only    with --resume: fly nothing, tabulate the results there are (and say how
@@ -91,6 +97,7 @@ struct PlannerProcess {
 // ablation; the row is labelled NAME@<file stem>).
 struct PlannerSpec {
   std::string label, name, config;  // config: absolute path or empty
+  bool multi = false;               // --multi-query: every query in one mission (label P+multi)
 };
 PlannerSpec parse_planner_spec(const std::string& spec) {
   PlannerSpec ps;
@@ -133,15 +140,17 @@ std::string box_arg(const sage::sim::Scene& scene) {
 // it (the task box, planner, query), never the scene.
 // `box`: the scene's task box as --box takes it (scene_box()).
 std::vector<std::string> planner_args(const std::string& planner, const std::string& scene,
-                                      const std::string& box, const std::string& query,
+                                      const std::string& box,
+                                      const std::vector<std::string>& queries,
                                       const std::string& name, uint64_t seed, bool lockstep) {
   if (planner == "scripted") {
     std::vector<std::string> a{"--scene", scene, "--seed", std::to_string(seed)};
     if (lockstep) a.push_back("--lockstep");
     return a;
   }
-  std::vector<std::string> a{"--start", "--box", box,    "--planner", planner,
-                             "--query", query,   "--id", name,        "--exit-when-done"};
+  std::vector<std::string> a{"--start", "--box", box, "--planner", planner};
+  for (const auto& q : queries) a.insert(a.end(), {"--query", q});
+  a.insert(a.end(), {"--id", name, "--exit-when-done"});
   if (lockstep) a.push_back("--lockstep");
   return a;
 }
@@ -172,6 +181,7 @@ struct Options {
   std::string compare = "sage";
   std::string oracle_profile = "default";
   bool realtime = false;
+  bool multi_query = false;
   int trials = 1;
   int jobs_n = 1;
   bool resume = false;
@@ -187,7 +197,8 @@ int run(Options& o) {
   using namespace sage;  // NOLINT: a short main
   auto log = common::logger("sage-eval");
   auto& [scenes, queries, planners, targets, out, max_mission_s, explorer_config, color_every_n,
-         compare, oracle_profile, realtime, trials, jobs_n, resume, report_only, seed, mission] = o;
+         compare, oracle_profile, realtime, multi_query, trials, jobs_n, resume, report_only, seed,
+         mission] = o;
   if (scenes.empty()) scenes.push_back("builtin:apartment");
   if (queries.empty()) queries.push_back("chair");
   if (planners.empty()) planners.push_back("falcon");
@@ -207,6 +218,30 @@ int run(Options& o) {
                                   "' (sage, sage-paper, falcon, semantics, ftu, scripted)");
     }
   }
+  // --multi-query: every CLIP planner also flies each scene and trial once with all the
+  // queries at once, in a row of its own (P+multi), compared with its single-query missions.
+  std::vector<std::pair<std::string, std::string>> multi_pairs;
+  if (multi_query) {
+    if (queries.size() < 2 || queries.size() > sage::mission::kMaxQueries) {
+      throw std::invalid_argument("--multi-query needs 2 to " +
+                                  std::to_string(sage::mission::kMaxQueries) + " --query");
+    }
+    const std::vector<std::string> labels = planners;
+    for (const auto& label : labels) {
+      const PlannerSpec ps = specs.at(label);
+      if (!sage::mission::is_semantic_planner(ps.name)) continue;
+      PlannerSpec m = ps;
+      m.label = ps.label + "+multi";
+      m.multi = true;
+      specs[m.label] = m;
+      planners.push_back(m.label);
+      multi_pairs.emplace_back(m.label, ps.label);
+    }
+    if (multi_pairs.empty()) {
+      throw std::invalid_argument(
+          "--multi-query needs a CLIP planner (sage, sage-paper, semantics)");
+    }
+  }
   // Everything is checked before anything flies: a scene that does not load, a query a
   // planner would refuse (the mission model's one rule, mission::validate).
   std::map<std::string, std::string> scene_boxes;  // each scene loaded once: its task box
@@ -223,10 +258,18 @@ int run(Options& o) {
     for (const auto& q : queries) {
       sage::mission::MissionRequest r = mission;
       r.planner = *planner;
-      r.query = q;
+      r.queries = {{q, 1.0}};
       if (auto s = sage::mission::validate(r); !s.ok()) {
         throw std::invalid_argument("--query '" + q + "' (planner " + label +
                                     "): " + s.error().message);
+      }
+    }
+    if (ps.multi) {
+      sage::mission::MissionRequest r = mission;
+      r.planner = *planner;
+      for (const auto& q : queries) r.queries.push_back({q, 1.0});
+      if (auto s = sage::mission::validate(r); !s.ok()) {
+        throw std::invalid_argument("--multi-query (planner " + label + "): " + s.error().message);
       }
     }
   }
@@ -278,7 +321,9 @@ int run(Options& o) {
   for (int trial = 0; trial < trials; ++trial) {
     for (const auto& scene : scenes) {
       for (const auto& planner : planners) {
-        const bool agnostic = !planner_process(specs.at(planner).name)->semantic;
+        const bool multi = specs.at(planner).multi;
+        // One mission scored for every query: query-agnostic planners, and multi-query rows.
+        const bool agnostic = multi || !planner_process(specs.at(planner).name)->semantic;
         for (size_t qi = 0; qi < queries.size(); ++qi) {
           if (agnostic && qi > 0) continue;
           if (specs.at(planner).name == "ftu" &&
@@ -288,7 +333,9 @@ int run(Options& o) {
           Job j{scene, planner, queries[qi], {}, trial, ""};
           if (agnostic) j.score_queries.assign(queries.begin() + 1, queries.end());
           j.name = sage::sim::eval::file_name_safe(scene_names.at(scene) + "_" +
-                                                   (agnostic ? std::string("any") : queries[qi]) +
+                                                   (multi      ? std::string("all")
+                                                    : agnostic ? std::string("any")
+                                                               : queries[qi]) +
                                                    "_" + planner + "_" + std::to_string(trial));
           jobs.push_back(std::move(j));
         }
@@ -379,8 +426,10 @@ int run(Options& o) {
       }
       clip_proc = &group.start(bin + "/sage-detector", det_args);
     }
-    auto pargs =
-        planner_args(spec.name, j.scene, scene_boxes.at(j.scene), j.query, j.name, s, !realtime);
+    std::vector<std::string> mission_queries{j.query};
+    if (spec.multi) mission_queries = queries;
+    auto pargs = planner_args(spec.name, j.scene, scene_boxes.at(j.scene), mission_queries, j.name,
+                              s, !realtime);
     const std::string& config = spec.config.empty() ? explorer_config : spec.config;
     if (pp.binary == "sage-explorer") {
       const auto flags = mission::mission_option_flags(mission);
@@ -473,6 +522,7 @@ int run(Options& o) {
   for (auto& jr : job_runs) runs.insert(runs.end(), jr.begin(), jr.end());
   sim::eval::SummaryOptions summary_options;
   summary_options.paired_planner = compare;
+  summary_options.multi_query = multi_pairs;
   if (auto st = sim::eval::write_results_json(out, runs, summary_options); !st.ok()) {
     log->error("{}", st.error().message);
     return 1;
@@ -490,6 +540,15 @@ int run(Options& o) {
              "map-query pairs (two-stage bootstrap 95 % CI):\n\n" +
              pt + "\nPer map-query pair (bootstrap over trials):\n\n" +
              sim::eval::paired_pairs_table(paired);
+  }
+  for (const auto& [multi, single] : multi_pairs) {
+    if (auto c = sim::eval::multi_query_comparison(runs, multi, single)) {
+      table += "\nSeveral queries at once: " + multi + " (every query in one mission) vs " +
+               single + " (one mission per query), " + std::to_string(c->stats[0].groups) +
+               " scene-trial groups on " + std::to_string(c->scenes) +
+               " scenes (difference multi - single, two-stage bootstrap 95 % CI):\n\n" +
+               sim::eval::multi_query_table(*c);
+    }
   }
   if (missing > 0) {
     table += "\n" + std::to_string(missing) + " of " + std::to_string(total) +
@@ -543,7 +602,8 @@ int main(int argc, char** argv) {
   using namespace sage;  // NOLINT: a short main
   Options o;
   auto& [scenes, queries, planners, targets, out, max_mission_s, explorer_config, color_every_n,
-         compare, oracle_profile, realtime, trials, jobs_n, resume, report_only, seed, mission] = o;
+         compare, oracle_profile, realtime, multi_query, trials, jobs_n, resume, report_only, seed,
+         mission] = o;
   return common::tool_main(
       argc, argv,
       {"sage-eval", kHelp, common::kExitUsage, common::kExitUsage,
@@ -577,6 +637,8 @@ int main(int argc, char** argv) {
           }
         } else if (a.is("--realtime")) {
           realtime = true;
+        } else if (a.is("--multi-query")) {
+          multi_query = true;
         } else if (a.is("--compare")) {
           compare = a.value();
         } else if (a.is("--resume")) {

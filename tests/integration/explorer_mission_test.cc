@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -207,6 +208,96 @@ TEST(ExplorerProcess, SageMissionAsksTheClipServerAndChangesQuery) {
   EXPECT_EQ(status(g)["query"], "television");
   EXPECT_EQ(run(g, {"stop", "--id", "s1", "--timeout-s", "10"}), 0);
   ASSERT_TRUE(ex.wait_for_output("STOPPED", std::chrono::seconds(20))) << ex.stderr_text();
+}
+
+// Several queries, changed while the vehicle flies (real time: simulator, CLIP oracle and
+// explorer on the wall clock, as on the vehicle): a SAGE mission starts with bed and sofa:2,
+// `sage-mission add door:3` joins a third query mid-flight (its own running max, the others
+// keep theirs), `remove bed` drops one, removing the last ones is refused, and the status and
+// the object instances carry every query.
+TEST(ExplorerProcess, QueriesAreAddedAndRemovedWhileItFlies) {
+  ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  auto loaded = sim::load_scene("builtin:apartment");
+  ASSERT_TRUE(loaded.ok());
+  const auto& b = loaded->task_box;
+  std::ostringstream box;
+  box << b.min.x() << "," << b.min.y() << "," << b.min.z() << "," << b.max.x() << "," << b.max.y()
+      << "," << b.max.z();
+  auto& clip = g.start("sage-clip-server", {"--backend", "oracle"});
+  auto& ex = g.start("sage-explorer", {"--start", "--box", box.str(), "--planner", "sage",
+                                       "--query", "bed", "--query", "sofa:2", "--id", "mq"});
+  ASSERT_TRUE(ex.wait_for_output("starts at the first odometry", std::chrono::seconds(30)));
+  const auto result = dir / "run.json";
+  auto& simp = g.start("sage-sim", {"--scene", "builtin:apartment", "--planner", "sage",
+                                    "--max-mission-s", "60", "--result-out", result.string()});
+  ASSERT_TRUE(ex.wait_for_output("query embedding for 'sofa'", std::chrono::seconds(60)))
+      << ex.stderr_text() << clip.stderr_text();
+  nlohmann::json s;
+  for (int k = 0; k < 30; ++k) {  // flying: PLAN_TRAJ or EXEC_TRAJ
+    s = status(g);
+    if (s["state"] == 3 || s["state"] == 4) break;
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+  }
+  ASSERT_TRUE(s["state"] == 3 || s["state"] == 4) << s.dump() << "\n"
+                                                  << ex.stderr_text() << "\n"
+                                                  << clip.stderr_text();
+  EXPECT_EQ(s["query"], "bed, sofa:2");
+  ASSERT_EQ(s["queries"].size(), 2u) << s.dump();
+  EXPECT_EQ(s["queries"][1]["weight"], 2.0);
+  EXPECT_TRUE(s["queries"][1]["embedded"].get<bool>());
+
+  EXPECT_EQ(run(g, {"add", "door:3", "--timeout-s", "10"}), 0);
+  ASSERT_TRUE(ex.wait_for_output("query embedding for 'door'", std::chrono::seconds(30)))
+      << ex.stderr_text();
+  for (int k = 0; k < 40; ++k) {  // the door embedded, a patch fused since the bed's
+    s = status(g);
+    if (s["queries"].size() == 3 && s["queries"][2]["embedded"].get<bool>() &&
+        s["queries"][0]["running_max_similarity"].get<double>() > 0.0) {
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+  EXPECT_EQ(s["query"], "bed, sofa:2, door:3") << s.dump();
+  ASSERT_EQ(s["queries"].size(), 3u) << s.dump();
+  EXPECT_TRUE(s["queries"][2]["embedded"].get<bool>()) << s.dump();
+  EXPECT_GT(s["queries"][0]["running_max_similarity"].get<double>(), 0.0) << s.dump();
+  EXPECT_NE(s["state"], 1) << "a query added mid-flight does not hold the mission";
+  {
+    auto& o = g.start("sage-mission", {"objects", "--json", "--timeout-s", "10"});
+    auto r = o.wait(std::chrono::seconds(30));
+    ASSERT_TRUE(r && r->exit_code == 0) << o.stderr_text();
+    std::istringstream lines(o.stdout_text());
+    std::string line;
+    std::getline(lines, line);
+    const auto objs = nlohmann::json::parse(line);
+    EXPECT_EQ(objs["queries"].size(), 3u) << line.substr(0, 400);
+    for (const auto& i : objs["instances"]) {
+      EXPECT_EQ(i["query_similarities"].size(), 3u);
+      EXPECT_EQ(i["query_similarities_normalized"].size(), 3u);
+    }
+  }
+  EXPECT_EQ(run(g, {"remove", "bed", "--timeout-s", "10"}), 0);
+  ASSERT_TRUE(ex.wait_for_output("the mission's queries are now 'sofa:2, door:3'",
+                                 std::chrono::seconds(20)))
+      << ex.stderr_text();
+  EXPECT_EQ(run(g, {"remove", "sofa", "door", "--timeout-s", "10"}), 0);
+  ASSERT_TRUE(ex.wait_for_output("needs at least one query", std::chrono::seconds(20)))
+      << ex.stderr_text();
+  EXPECT_EQ(status(g)["query"], "sofa:2, door:3");
+  std::string err;
+  EXPECT_EQ(run(g, {"add", "door:0", "--timeout-s", "10"}, &err), 2);
+  EXPECT_NE(err.find("weight"), std::string::npos) << err;
+  EXPECT_EQ(run(g, {"stop", "--id", "mq", "--timeout-s", "10"}), 0);
+  auto sr = simp.wait(std::chrono::seconds(60));
+  ASSERT_TRUE(sr.has_value()) << simp.stderr_text();
+  std::ifstream f(result);
+  ASSERT_TRUE(f.good());
+  const auto run_json = nlohmann::json::parse(f)["runs"][0];
+  EXPECT_EQ(run_json["collisions"], 0) << run_json.dump();
+  std::filesystem::remove_all(dir);
 }
 
 TEST(ExplorerProcess, RealTimeModeFlies) {
