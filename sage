@@ -28,8 +28,10 @@ usage: ./sage <verb> [options]        ./sage <verb> --help for details
   explorer   run the exploration process on the current DDS domain (sage-explorer --help)
   clip       CLIP: tokenize a text, embed a text, run the CLIP server (./sage clip --help)
   voxl       VOXL 2: the MPA bridge, the fake VOXL, DDS Security credentials (./sage voxl --help)
-  mission    start / stop / re-query / watch a mission over DDS (sage-mission --help)
-  objects    the object instances of the running mission (sage-mission objects --help)
+  mission    start / stop / add and remove queries / watch a mission, found objects as they
+             happen (sage mission found --follow) over DDS (sage-mission --help)
+  objects    the object instances of the running mission; --report DIR: its found objects
+             as a page with their pictures (sage-mission objects --help)
   tsp        solve a TSPLIB ATSP file (FULL_MATRIX): tour length as JSON
   sop        solve a TSPLIB sequential-ordering (.sop) file: cost as JSON
   topic      list the project's DDS topics, echo one (like 'ros2 topic echo')

@@ -56,6 +56,7 @@ const std::set<std::string> kExpectedTypes = {
     "sage_msgs::msg::dds_::Detection_",
     "sage_msgs::msg::dds_::Detections_",
     "sage_msgs::msg::dds_::GoalDecision_",
+    "sage_msgs::msg::dds_::FoundObject_",
     "sage_msgs::msg::dds_::Heartbeat_",
     "sage_msgs::msg::dds_::MissionCommand_",
     "sage_msgs::msg::dds_::MissionStatus_",

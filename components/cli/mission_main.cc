@@ -8,11 +8,14 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "sage_msgs/printers.h"
 
 #include "components/common/args.h"
 #include "components/common/clock.h"
 #include "components/common/stop_signal.h"
+#include "components/mission/found_report.h"
 #include "components/mission/mission.h"
 #include "components/mission/mission_flags.h"
 #include "components/transport/convert.h"
@@ -52,7 +55,8 @@ constexpr const char* kHelp =
        sage-mission add TEXT[:WEIGHT] ...
        sage-mission remove TEXT ...
        sage-mission status [--follow] [--json]
-       sage-mission objects [--json] [--min-similarity F]
+       sage-mission objects [--json] [--min-similarity F] [--report DIR]
+       sage-mission found [--follow] [--json]
 start   send START to the explorer: the queries (--query, repeatable, at most 8; needed
         by every planner but falcon; "fire extinguisher:2" gives that query weight 2, the
         default is 1: the SAGE costs read the weighted max over the queries of each one's
@@ -82,7 +86,14 @@ status  print the latest MissionStatus (state, explored volume, frontiers, repla
 objects print the explorer's object instances (rt/sage/semantics/objects): id, centroid,
         box, voxels, similarity to the query (raw and normalised by the running max),
         first/last seen, reached within 1 m / 1.5 m; --min-similarity keeps instances
-        whose normalised similarity is >= F (e.g. 0.5, the paper's gate).
+        whose normalised similarity is >= F (e.g. 0.5, the paper's gate). --report DIR
+        writes the mission's found objects instead: DIR/report.md (per query: each
+        instance found, when it was sighted and reached within 1.5 m / 1 m, where, its
+        similarity and its picture), DIR/found.json (every event) and DIR/crops/*.jpg.
+found   print the found-object events (rt/sage/semantics/found): the first sighting of an
+        instance matching a query, its reach within 1.5 m and 1 m, with the query,
+        position, similarity and the size of its JPEG crop; the events so far, then
+        --follow prints each as it happens until the mission ends (Ctrl-C to stop).
 Options for every verb: --timeout-s S (default 5): how long to wait for the explorer
 (a command waits for a listening explorer; status for a status message); exit 1 if none.
 Exit codes: 0 done, 1 no explorer / no status / mission STOPPED or FAILED, 2 bad
@@ -98,7 +109,117 @@ struct Options {
   bool wait = false, follow = false, json = false;
   double timeout_s = 5.0;
   double min_similarity = -1.0;
+  std::string report_dir;
 };
+
+mission::FoundRecord found_record(const sage_msgs_msg_dds__FoundObject_& m) {
+  static const char* const kKinds[] = {"sighted", "reached 1.5 m", "reached 1 m"};
+  mission::FoundRecord r;
+  r.mission_id = std::string(transport::view_string(m.mission_id));
+  r.kind = m.kind < 3 ? kKinds[m.kind] : "unknown(" + std::to_string(m.kind) + ")";
+  r.instance_id = m.instance_id;
+  r.query = std::string(transport::view_string(m.query));
+  r.elapsed_s = m.elapsed_s;
+  r.centroid_m = Eigen::Vector3d(m.centroid.x, m.centroid.y, m.centroid.z);
+  r.box_min_m = Eigen::Vector3d(m.box_min.x, m.box_min.y, m.box_min.z);
+  r.box_max_m = Eigen::Vector3d(m.box_max.x, m.box_max.y, m.box_max.z);
+  r.similarity = m.similarity;
+  r.normalized_similarity = m.similarity_normalized;
+  const auto data = transport::view(m.crop.data);
+  r.crop_jpeg.assign(data.begin(), data.end());
+  return r;
+}
+
+std::string found_line(const mission::FoundRecord& r) {
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(1) << "t " << std::setw(6) << r.elapsed_s << " s  '"
+     << r.query << "'  instance " << r.instance_id << "  " << r.kind << "  at ("
+     << std::setprecision(2) << r.centroid_m.x() << ", " << r.centroid_m.y() << ", "
+     << r.centroid_m.z() << ") m  similarity " << std::setprecision(3) << r.similarity
+     << " (normalised " << std::setprecision(2) << r.normalized_similarity << ")  "
+     << (r.crop_jpeg.empty() ? std::string("no crop")
+                             : "crop " + std::to_string(r.crop_jpeg.size()) + " B");
+  return os.str();
+}
+
+// The found-object events: those the explorer's writer still holds (transient-local, the
+// latest mission's), then with --follow each new one until the mission ends. --report: the
+// events of the latest mission written as a report. Exit 1 when none arrives in time.
+int found(const transport::Participant& p, const Options& o, bool report) {
+  transport::Reader<sage_msgs_msg_dds__FoundObject_> r(p, t::kFound);
+  transport::Reader<sage_msgs_msg_dds__MissionStatus_> st(p, t::kMissionStatus);
+  std::vector<mission::FoundRecord> records;
+  std::string mission_id;
+  auto take = [&] {
+    size_t n = 0;
+    r.take(
+        [&](const sage_msgs_msg_dds__FoundObject_& m, const dds_sample_info_t&) {
+          mission::FoundRecord rec = found_record(m);
+          if (rec.mission_id != mission_id) {  // a newer mission: its events only
+            mission_id = rec.mission_id;
+            records.clear();
+          }
+          if (!report) {
+            if (o.json) {
+              nlohmann::ordered_json j;
+              j["mission_id"] = rec.mission_id;
+              j["kind"] = rec.kind;
+              j["query"] = rec.query;
+              j["instance_id"] = rec.instance_id;
+              j["elapsed_s"] = rec.elapsed_s;
+              j["centroid_m"] = {rec.centroid_m.x(), rec.centroid_m.y(), rec.centroid_m.z()};
+              j["similarity"] = rec.similarity;
+              j["similarity_normalized"] = rec.normalized_similarity;
+              j["crop_bytes"] = rec.crop_jpeg.size();
+              std::cout << j.dump() << std::endl;
+            } else {
+              std::cout << found_line(rec) << std::endl;
+            }
+          }
+          records.push_back(std::move(rec));
+          ++n;
+        },
+        64);
+    return n;
+  };
+  const auto start = std::chrono::steady_clock::now();
+  const auto timeout = std::chrono::duration<double>(o.timeout_s);
+  auto quiet_since = std::chrono::steady_clock::now();
+  bool ended = false;
+  while (true) {
+    if (common::stop_requested()) return report ? kExitInterrupted : 0;
+    r.wait(std::chrono::milliseconds(200));
+    if (take() > 0) quiet_since = std::chrono::steady_clock::now();
+    st.take([&](const sage_msgs_msg_dds__MissionStatus_& m, const dds_sample_info_t&) {
+      ended = mission::is_terminal_state(m.state) &&
+              (mission_id.empty() || transport::view_string(m.mission_id) == mission_id);
+    });
+    const auto now = std::chrono::steady_clock::now();
+    // The history arrives at once: 1 s without a new event is the end of it.
+    const bool drained = !records.empty() && now - quiet_since > std::chrono::seconds(1);
+    if (!o.follow || report) {
+      if (drained || (records.empty() && now - start > timeout)) break;
+    } else if (ended && now - quiet_since > std::chrono::seconds(1)) {
+      break;
+    }
+  }
+  if (report) {
+    if (auto s = mission::write_found_report(o.report_dir, mission_id, records); !s.ok()) {
+      std::cerr << "sage-mission: " << s.error().message << "\n";
+      return 1;
+    }
+    std::cerr << "sage-mission: wrote " << o.report_dir << "/report.md (" << records.size()
+              << " events of mission '" << mission_id << "')\n";
+    return records.empty() ? 1 : 0;
+  }
+  if (records.empty()) {
+    std::cerr << "sage-mission: no found-object events on " << t::kFound.name << " within "
+              << o.timeout_s << " s (is a sage or semantics mission running, and has it found "
+              << "anything yet?)\n";
+    return 1;
+  }
+  return 0;
+}
 
 // Prints the latest ObjectInstances (latched). Exit 1 if none arrives within the timeout.
 int objects(const transport::Participant& p, const Options& o) {
@@ -288,6 +409,8 @@ bool parse_flag(common::ArgCursor& a, Options& o, std::vector<std::string>& posi
     o.timeout_s = std::stod(a.value());
   } else if (a.is("--min-similarity")) {
     o.min_similarity = std::stod(a.value());
+  } else if (a.is("--report")) {
+    o.report_dir = a.value();
   } else if (!a.current().empty() && a.current()[0] != '-') {
     positional.push_back(a.current());
   } else {
@@ -332,7 +455,11 @@ int run(std::vector<std::string> positional, Options& o, const transport::Domain
     return watch(p, o, o.follow, "");
   } else if (verb == "objects") {
     transport::Participant p(dds);
+    if (!o.report_dir.empty()) return found(p, o, true);
     return objects(p, o);
+  } else if (verb == "found") {
+    transport::Participant p(dds);
+    return found(p, o, false);
   } else {
     throw std::invalid_argument("unknown verb '" + verb + "' (see --help)");
   }

@@ -128,7 +128,7 @@ int cmd_list(const transport::DomainOptions& dds, const Options& o) {
     std::cout << "\nQoS profiles:\n\n";
     for (auto q : {transport::QosProfile::kSensor, transport::QosProfile::kStream,
                    transport::QosProfile::kLatched, transport::QosProfile::kRequests,
-                   transport::QosProfile::kCommand}) {
+                   transport::QosProfile::kEvents, transport::QosProfile::kCommand}) {
       std::cout << "- `" << transport::to_string(q) << "`: " << transport::describe(q) << "\n";
     }
     return 0;

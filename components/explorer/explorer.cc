@@ -453,21 +453,41 @@ void Explorer::attach_crop(FoundEvent& e) const {
       best = &f;
     }
   }
-  if (best == nullptr) return;
+  if (best == nullptr) {
+    e.no_crop = color_frames_.empty()
+                    ? "no colour frame received"
+                    : "no colour frame within 0.25 s of " + std::to_string(e.seen.seconds()) + " s";
+    return;
+  }
   const common::PinholeIntrinsics* K = color_K_ ? &*color_K_ : (K_ ? &*K_ : nullptr);
   if (K == nullptr || K->width != static_cast<int>(best->width) ||
       K->height != static_cast<int>(best->height)) {
+    e.no_crop = "no colour camera info of the frame's size";
     return;
   }
   auto T_world_body = poses_.lookup(best->stamp);
-  if (!T_world_body.ok()) return;
-  const auto rect = box_in_image(e.box_m, *T_world_body * T_body_color_, *K, config_.found_crop_pad,
+  if (!T_world_body.ok()) {
+    e.no_crop = "no pose at the colour frame: " + T_world_body.error().message;
+    return;
+  }
+  const Eigen::Isometry3d T_body_color =
+      config_.color_camera_same_as_depth ? integrator_->T_body_camera() : T_body_color_;
+  const auto rect = box_in_image(e.box_m, *T_world_body * T_body_color, *K, config_.found_crop_pad,
                                  static_cast<uint32_t>(config_.found_crop_min_px));
-  if (!rect) return;
+  if (!rect) {
+    e.no_crop = "the box is not in the colour frame";
+    return;
+  }
   auto patch = crop(*best, *rect);
-  if (!patch.ok()) return;
+  if (!patch.ok()) {
+    e.no_crop = patch.error().message;
+    return;
+  }
   auto jpeg = codec::encode(*patch, codec::ImageFormat::kJpeg, config_.found_jpeg_quality);
-  if (!jpeg.ok()) return;
+  if (!jpeg.ok()) {
+    e.no_crop = "JPEG: " + jpeg.error().message;
+    return;
+  }
   e.crop_jpeg = std::move(*jpeg);
   e.crop_width = rect->width;
   e.crop_height = rect->height;

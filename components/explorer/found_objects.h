@@ -47,6 +47,7 @@ struct FoundEvent {
   common::Time seen;                         // the colour frame the instance was last fused from
   std::vector<uint8_t> crop_jpeg;            // that frame around the box; empty when not available
   uint32_t crop_width = 0, crop_height = 0;  // px
+  std::string no_crop;                       // why there is no crop (empty when there is one)
 };
 
 class FoundObjectTracker {

@@ -7,6 +7,7 @@
 #include <thread>
 #include <vector>
 
+#include "components/codec/image_codec.h"
 #include "components/common/config.h"
 #include "components/common/geometry.h"
 #include "components/common/log.h"
@@ -140,6 +141,8 @@ ExplorerNode::ExplorerNode(const ExplorerNodeOptions& o, const transport::Partic
       detections_r_(p, t::kDetections),
       qemb_r_(p, t::kQueryEmbedding),
       color_info_r_(p, t::kColorInfo),
+      color_r_(p, t::kColor),
+      found_w_(p, t::kFound),
       ack_r_(p, t::kLockstepAck),
       query_w_(p, t::kTextQuery),
       objects_w_(p, t::kObjects),
@@ -153,6 +156,7 @@ ExplorerNode::ExplorerNode(const ExplorerNodeOptions& o, const transport::Partic
       detection_rejects_(log_, "detections"),
       query_rejects_(log_, "query embedding"),
       clip_waits_(log_, "clip lockstep"),
+      color_rejects_(log_, "colour image"),
       inputs_(common::Duration::from_seconds(static_cast<double>(kClipLockstepTimeout.count()))),
       pending_start_(o.start.has_value()),
       last_status_wall_(std::chrono::steady_clock::now() - std::chrono::hours(1)) {
@@ -382,6 +386,50 @@ void ExplorerNode::on_color_camera_info(const sensor_msgs_msg_dds__CameraInfo_& 
   }
 }
 
+void ExplorerNode::on_color(const sensor_msgs_msg_dds__Image_& m) {
+  if (!ex_->semantic() || !ex_->running()) return;  // only the crops use it
+  auto c = transport::color_image_from_msg(m);
+  if (!c.ok()) {
+    color_rejects_.reject(c.rejection.reason, c.rejection.detail);
+    return;
+  }
+  if (auto s = ex_->on_color_image(*c.value); !s.ok()) {
+    color_rejects_.reject("refused", s.error().message);
+  }
+}
+
+void ExplorerNode::publish_found(const FoundEvent& e, Time stamp) {
+  auto m = transport::zeroed<sage_msgs_msg_dds__FoundObject_>();
+  const std::string& id = ex_->status().mission_id;
+  static const std::string kJpeg(codec::format_string(codec::ImageFormat::kJpeg));
+  static const std::string kColorFrame = "color_optical";
+  m.header.stamp = transport::to_msg(stamp);
+  m.header.frame_id = borrow(kWorld);
+  m.mission_id = borrow(id);
+  m.kind = static_cast<uint8_t>(e.kind);
+  m.instance_id = static_cast<uint32_t>(e.instance_id);
+  m.query = borrow(e.query);
+  m.elapsed_s = e.elapsed_s;
+  m.centroid = {e.centroid_m.x(), e.centroid_m.y(), e.centroid_m.z()};
+  m.box_min = {e.box_m.min.x(), e.box_m.min.y(), e.box_m.min.z()};
+  m.box_max = {e.box_m.max.x(), e.box_m.max.y(), e.box_m.max.z()};
+  m.similarity = e.similarity;
+  m.similarity_normalized = e.normalized_similarity;
+  m.crop.header.stamp = transport::to_msg(e.seen);
+  m.crop.header.frame_id = borrow(kColorFrame);
+  m.crop.format = borrow(kJpeg);
+  transport::borrow(m.crop.data, const_cast<uint8_t*>(e.crop_jpeg.data()), e.crop_jpeg.size());
+  found_w_.write(m);
+  log_->info(
+      "found: '{}' instance {} {} at t {:.1f} s, ({:.2f}, {:.2f}, {:.2f}) m, similarity {:.3f} "
+      "(normalised {:.2f}){}",
+      e.query, e.instance_id, to_string(e.kind), e.elapsed_s, e.centroid_m.x(), e.centroid_m.y(),
+      e.centroid_m.z(), e.similarity, e.normalized_similarity,
+      e.crop_jpeg.empty()
+          ? ", no crop (" + e.no_crop + ")"
+          : ", crop " + std::to_string(e.crop_width) + "x" + std::to_string(e.crop_height) + " px");
+}
+
 void ExplorerNode::on_query_embedding(const sage_msgs_msg_dds__QueryEmbedding_& m) {
   const auto pending = query_ids_.find(m.query_id);
   if (pending == query_ids_.end()) return;  // an older request's answer, or not ours
@@ -565,6 +613,7 @@ void ExplorerNode::process_tick(TickInputs tick) {
   const bool was_running = ex_->running();
   ExplorerStep st = ex_->step(*now_);
   if (st.trajectory) publish_trajectory(*st.trajectory);
+  for (const FoundEvent& e : st.found) publish_found(e, *now_);
   // The goal trace (before the lockstep Ack, like the trajectory).
   if (st.decision) decision_w_.write(transport::GoalDecisionMsg(*st.decision, kWorld).get());
   if (ex_->status().replans_from_odometry > replans_from_odometry_) {
@@ -657,6 +706,7 @@ void ExplorerNode::spin_once(std::chrono::milliseconds wait) {
   hb_r_.take([&](const auto& m, const dds_sample_info_t&) { on_heartbeat(m); });
   ack_r_.take([&](const auto& m, const dds_sample_info_t&) { on_clip_ack(m); });
   color_info_r_.take([&](const auto& m, const dds_sample_info_t&) { on_color_camera_info(m); });
+  color_r_.take([&](const auto& m, const dds_sample_info_t&) { on_color(m); });
   qemb_r_.take([&](const auto& m, const dds_sample_info_t&) { on_query_embedding(m); });
   patches_r_.take([&](const auto& m, const dds_sample_info_t&) { on_patches(m); });
   detections_r_.take([&](const auto& m, const dds_sample_info_t&) { on_detections(m); });
@@ -691,6 +741,7 @@ void ExplorerNode::log_summaries() {
   patch_rejects_.log_summary();
   detection_rejects_.log_summary();
   query_rejects_.log_summary();
+  color_rejects_.log_summary();
   clip_waits_.log_summary();
 }
 

@@ -60,6 +60,8 @@ class ExplorerNode {
   void on_clip_ack(const sage_msgs_msg_dds__Ack_& m);  // the CLIP server's and the detector's
   void on_color_camera_info(const sensor_msgs_msg_dds__CameraInfo_& m);
   void on_query_embedding(const sage_msgs_msg_dds__QueryEmbedding_& m);
+  void on_color(const sensor_msgs_msg_dds__Image_& m);
+  void publish_found(const FoundEvent& e, common::Time stamp);
   void on_patches(const sage_msgs_msg_dds__PatchEmbeddings_& m);
   void on_detections(const sage_msgs_msg_dds__Detections_& m);  // ftu
   void on_command(const sage_msgs_msg_dds__MissionCommand_& m);
@@ -121,6 +123,8 @@ class ExplorerNode {
   transport::Reader<sage_msgs_msg_dds__Detections_> detections_r_;
   transport::Reader<sage_msgs_msg_dds__QueryEmbedding_> qemb_r_;
   transport::Reader<sensor_msgs_msg_dds__CameraInfo_> color_info_r_;
+  transport::Reader<sensor_msgs_msg_dds__Image_> color_r_;  // for the found-object crops
+  transport::Writer<sage_msgs_msg_dds__FoundObject_> found_w_;
   transport::Reader<sage_msgs_msg_dds__Ack_> ack_r_;
   transport::Writer<sage_msgs_msg_dds__TextQuery_> query_w_;
   transport::Writer<sage_msgs_msg_dds__ObjectInstances_> objects_w_;
@@ -129,7 +133,7 @@ class ExplorerNode {
   transport::WaitSet ws_;
 
   common::RejectCounter depth_rejects_, info_rejects_, odom_rejects_, cmd_rejects_, patch_rejects_,
-      detection_rejects_, query_rejects_, clip_waits_;
+      detection_rejects_, query_rejects_, clip_waits_, color_rejects_;
 
   InputSync inputs_;
   lockstep::LockstepClient lockstep_;

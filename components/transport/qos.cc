@@ -12,6 +12,8 @@ std::string_view to_string(QosProfile p) {
       return "latched";
     case QosProfile::kRequests:
       return "requests";
+    case QosProfile::kEvents:
+      return "events";
     case QosProfile::kCommand:
       return "command";
   }
@@ -28,6 +30,8 @@ std::string_view describe(QosProfile p) {
       return "reliable, transient-local, keep-last 1";
     case QosProfile::kRequests:
       return "reliable, transient-local, keep-last 16";
+    case QosProfile::kEvents:
+      return "reliable, transient-local, keep-last 256";
     case QosProfile::kCommand:
       return "reliable, volatile, keep-last 32";
   }
@@ -59,6 +63,13 @@ Qos make_qos(QosProfile p) {
       // What a late joiner is sent of a transient-local writer's history is bounded by the
       // durability service's history in Cyclone (default keep-last 1).
       dds_qset_durability_service(q.get(), 0, DDS_HISTORY_KEEP_LAST, 16, DDS_LENGTH_UNLIMITED,
+                                  DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+      break;
+    case QosProfile::kEvents:
+      dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(500));
+      dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+      dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 256);
+      dds_qset_durability_service(q.get(), 0, DDS_HISTORY_KEEP_LAST, 256, DDS_LENGTH_UNLIMITED,
                                   DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
       break;
     case QosProfile::kCommand:

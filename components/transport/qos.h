@@ -21,6 +21,8 @@ enum class QosProfile {
   // transient-local, keep-last 16, so that several queries sent at once all reach a reader,
   // and a late joiner gets the last 16.
   kRequests,
+  // Events a late joiner wants all of (found objects): reliable, transient-local, keep-last 256.
+  kEvents,
   // Commands and acknowledgements: reliable, keep-last 32, volatile; writers
   // wait for their readers before sending.
   kCommand,

@@ -97,6 +97,9 @@ struct TopicInfo {
   X(kObjects, "rt/sage/semantics/objects", sage_msgs_msg_dds__ObjectInstances_, kLatched,          \
     "per replan", "sage-explorer", "sage objects (CLI), viewers",                                  \
     "Object instances with query similarity")                                                      \
+  X(kFound, "rt/sage/semantics/found", sage_msgs_msg_dds__FoundObject_, kEvents, "on event",       \
+    "sage-explorer", "sage mission found / objects --report (CLI), viewers",                       \
+    "Found-object events: sighted / reached, with a JPEG crop")                                    \
   X(kOctomap, "rt/sage/map/octomap", octomap_msgs_msg_dds__Octomap_, kLatched, "0.2 Hz",           \
     "sage-explorer", "viewers (rviz2, octovis)", "Occupancy map, binary OctoMap layout")           \
   X(kMarkers, "rt/sage/viz/markers", visualization_msgs_msg_dds__MarkerArray_, kLatched,           \

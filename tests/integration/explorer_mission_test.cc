@@ -300,6 +300,69 @@ TEST(ExplorerProcess, QueriesAreAddedAndRemovedWhileItFlies) {
   std::filesystem::remove_all(dir);
 }
 
+// Found-object reports from a lockstep SAGE search for a bed on the builtin house (simulator,
+// CLIP oracle and explorer in lockstep): the explorer publishes the sighting and the reaches
+// with a JPEG crop of the colour frame, `sage-mission found` prints them, and
+// `sage-mission objects --report DIR` writes the page, the JSON and the pictures.
+TEST(ExplorerProcess, FoundObjectsAreReportedWithTheirPictures) {
+  ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  auto loaded = sim::load_scene("builtin:house");
+  ASSERT_TRUE(loaded.ok());
+  const auto& b = loaded->task_box;
+  std::ostringstream box;
+  box << b.min.x() << "," << b.min.y() << "," << b.min.z() << "," << b.max.x() << "," << b.max.y()
+      << "," << b.max.z();
+  auto& simp = g.start(
+      "sage-sim", {"--scene", "builtin:house", "--planner", "sage", "--query", "bed", "--lockstep",
+                   "--require", "sage-explorer", "--require", "sage-clip-server", "--max-mission-s",
+                   "60", "--color-every-n", "3", "--result-out", (dir / "run.json").string()});
+  auto& clip = g.start("sage-clip-server", {"--backend", "oracle", "--lockstep"});
+  auto& ex = g.start("sage-explorer", {"--lockstep", "--start", "--box", box.str(), "--planner",
+                                       "sage", "--query", "bed", "--mode", "search", "--id", "f1"});
+  auto sr = simp.wait(std::chrono::minutes(4));
+  ASSERT_TRUE(sr.has_value()) << simp.stderr_text();
+  ASSERT_TRUE(ex.wait_for_output("FINISHED", std::chrono::seconds(30))) << ex.stderr_text();
+  const std::string log = ex.stderr_text();
+  EXPECT_NE(log.find("found: 'bed' instance"), std::string::npos) << log;
+  EXPECT_NE(log.find("reached 1.5 m"), std::string::npos) << log;
+  auto& f = g.start("sage-mission", {"found", "--timeout-s", "10"});
+  auto fr = f.wait(std::chrono::seconds(30));
+  ASSERT_TRUE(fr && fr->exit_code == 0) << f.stderr_text();
+  const std::string lines = f.stdout_text();
+  EXPECT_NE(lines.find("'bed'"), std::string::npos) << lines;
+  EXPECT_NE(lines.find("sighted"), std::string::npos) << lines;
+  EXPECT_NE(lines.find("crop "), std::string::npos)
+      << "no event has a picture:\n"
+      << lines << log.substr(log.find("found: "), 600);
+  const auto report = dir / "report";
+  auto& rp = g.start("sage-mission", {"objects", "--report", report.string(), "--timeout-s", "10"});
+  auto rr = rp.wait(std::chrono::seconds(30));
+  ASSERT_TRUE(rr && rr->exit_code == 0) << rp.stderr_text();
+  std::ifstream md(report / "report.md");
+  std::stringstream page;
+  page << md.rdbuf();
+  EXPECT_NE(page.str().find("## 'bed'"), std::string::npos) << page.str();
+  EXPECT_NE(page.str().find("](crops/bed_"), std::string::npos) << page.str();
+  int jpegs = 0;
+  for (const auto& e : std::filesystem::directory_iterator(report / "crops")) {
+    std::ifstream jf(e.path(), std::ios::binary);
+    unsigned char magic[2] = {0, 0};
+    jf.read(reinterpret_cast<char*>(magic), 2);
+    EXPECT_TRUE(magic[0] == 0xff && magic[1] == 0xd8) << e.path() << " is not a JPEG";
+    ++jpegs;
+  }
+  EXPECT_GE(jpegs, 1);
+  std::ifstream jf(report / "found.json");
+  const auto doc = nlohmann::json::parse(jf);
+  EXPECT_EQ(doc["mission_id"], "f1");
+  EXPECT_GE(doc["events"].size(), 2u);
+  (void)clip;
+  std::filesystem::remove_all(dir);
+}
+
 TEST(ExplorerProcess, RealTimeModeFlies) {
   ProcessGroup g(DdsTestEnv::make_private(test_name()));
   const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
