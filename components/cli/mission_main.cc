@@ -1,9 +1,11 @@
 // sage-mission (also `./sage mission ...`): start, stop, re-query and watch a mission over
 // DDS. Commands go to rt/sage/mission/command; status comes from rt/sage/mission/status.
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -12,9 +14,11 @@
 
 #include "sage_msgs/printers.h"
 
+#include "components/codec/image_codec.h"
 #include "components/common/args.h"
 #include "components/common/clock.h"
 #include "components/common/stop_signal.h"
+#include "components/mapping/octomap_io.h"
 #include "components/mission/found_report.h"
 #include "components/mission/mission.h"
 #include "components/mission/mission_flags.h"
@@ -130,6 +134,37 @@ mission::FoundRecord found_record(const sage_msgs_msg_dds__FoundObject_& m) {
   return r;
 }
 
+// The explorer's map (a binary OctoMap) from above with the found instances, as PNG.
+common::Result<std::vector<uint8_t>> top_down_png(
+    const std::string& data, double resolution_m,
+    const std::vector<mission::FoundRecord>& records) {
+  auto leaves = mapping::octomap_leaf_boxes(data, resolution_m);
+  if (!leaves.ok()) return leaves.error();
+  if (leaves->empty()) return common::Error{"the map is empty"};
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e18), hi = -lo;
+  for (const auto& b : *leaves) {
+    lo = lo.cwiseMin(b.min_m.head<2>());
+    hi = hi.cwiseMax(b.max_m.head<2>());
+  }
+  auto td = mission::make_top_down(lo, hi, resolution_m);
+  if (!td.ok()) return td.error();
+  for (const auto& b : *leaves) {
+    if (!b.occupied) mission::add_box(*td, b.min_m, b.max_m, false);
+  }
+  for (const auto& b : *leaves) {
+    if (b.occupied) mission::add_box(*td, b.min_m, b.max_m, true);
+  }
+  const auto rows = mission::summarize_found(records);
+  std::vector<std::string> queries;
+  for (const auto& r : rows) {
+    if (std::find(queries.begin(), queries.end(), r.query) == queries.end()) {
+      queries.push_back(r.query);
+    }
+  }
+  const uint32_t px = std::clamp<uint32_t>(800 / std::max(td->width, td->height), 1, 8);
+  return codec::encode(mission::render_top_down(*td, rows, queries, px), codec::ImageFormat::kPng);
+}
+
 std::string found_line(const mission::FoundRecord& r) {
   std::ostringstream os;
   os << std::fixed << std::setprecision(1) << "t " << std::setw(6) << r.elapsed_s << " s  '"
@@ -148,6 +183,10 @@ std::string found_line(const mission::FoundRecord& r) {
 int found(const transport::Participant& p, const Options& o, bool report) {
   transport::Reader<sage_msgs_msg_dds__FoundObject_> r(p, t::kFound);
   transport::Reader<sage_msgs_msg_dds__MissionStatus_> st(p, t::kMissionStatus);
+  std::optional<transport::Reader<octomap_msgs_msg_dds__Octomap_>> map_r;
+  if (report) map_r.emplace(p, t::kOctomap);
+  std::string map_data;
+  double map_resolution = 0.0;
   std::vector<mission::FoundRecord> records;
   std::string mission_id;
   auto take = [&] {
@@ -190,6 +229,13 @@ int found(const transport::Participant& p, const Options& o, bool report) {
     if (common::stop_requested()) return report ? kExitInterrupted : 0;
     r.wait(std::chrono::milliseconds(200));
     if (take() > 0) quiet_since = std::chrono::steady_clock::now();
+    if (map_r) {
+      map_r->take([&](const octomap_msgs_msg_dds__Octomap_& m, const dds_sample_info_t&) {
+        const auto d = transport::view(m.data);
+        map_data.assign(reinterpret_cast<const char*>(d.data()), d.size());
+        map_resolution = m.resolution;
+      });
+    }
     st.take([&](const sage_msgs_msg_dds__MissionStatus_& m, const dds_sample_info_t&) {
       ended = mission::is_terminal_state(m.state) &&
               (mission_id.empty() || transport::view_string(m.mission_id) == mission_id);
@@ -204,7 +250,20 @@ int found(const transport::Participant& p, const Options& o, bool report) {
     }
   }
   if (report) {
-    if (auto s = mission::write_found_report(o.report_dir, mission_id, records); !s.ok()) {
+    std::vector<uint8_t> png;
+    if (!map_data.empty()) {
+      if (auto pic = top_down_png(map_data, map_resolution, records); pic.ok()) {
+        png = std::move(*pic);
+      } else {
+        std::cerr << "sage-mission: no top-down picture: " << pic.error().message << "\n";
+      }
+    } else {
+      std::cerr << "sage-mission: no map on " << t::kOctomap.name
+                << ": the report has no top-down picture\n";
+    }
+    if (auto s = mission::write_found_report(o.report_dir, mission_id, records,
+                                             png.empty() ? nullptr : &png);
+        !s.ok()) {
       std::cerr << "sage-mission: " << s.error().message << "\n";
       return 1;
     }

@@ -318,7 +318,7 @@ void ExplorerNode::on_end(Time stamp) {
       log_->info("wrote {}", o_.map_out);
     }
   }
-  if (ex_->map() != nullptr) (void)octomap_->maybe_publish(*ex_->map(), stamp);
+  if (ex_->map() != nullptr) (void)octomap_->publish(*ex_->map(), stamp);  // the final map
   publish_objects(stamp);
   if (const auto* sem = ex_->semantics()) {
     int above = 0;

@@ -266,6 +266,28 @@ Status export_bt(const VoxelMap& map, const std::string& path) {
   return common::ok_status();
 }
 
+Result<std::vector<OctomapLeafBox>> octomap_leaf_boxes(std::string_view data, double resolution_m) {
+  if (!(resolution_m > 0.0) || !std::isfinite(resolution_m)) {
+    return Error{"OctoMap resolution " + std::to_string(resolution_m) + " m"};
+  }
+  std::vector<Leaf> leaves;
+  uint64_t nodes = 0;
+  if (Status s = Decoder(data).parse(leaves, nodes); !s.ok()) return s.error();
+  std::vector<OctomapLeafBox> out;
+  out.reserve(leaves.size());
+  for (const Leaf& leaf : leaves) {
+    OctomapLeafBox b;
+    const double size = resolution_m * static_cast<double>(1 << leaf.level);
+    for (int a = 0; a < 3; ++a) {
+      b.min_m[a] = (leaf.key[static_cast<size_t>(a)] - kOctomapKeyCenter) * resolution_m;
+      b.max_m[a] = b.min_m[a] + size;
+    }
+    b.occupied = leaf.state == VoxelState::kOccupied;
+    out.push_back(b);
+  }
+  return out;
+}
+
 Status load_octomap_binary(std::string_view data, double resolution_m, VoxelMap& map,
                            OctomapLoadStats* stats, std::optional<uint64_t> expected_node_count) {
   if (!(std::abs(resolution_m - map.resolution_m()) <= 1e-5 * map.resolution_m())) {

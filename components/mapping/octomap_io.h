@@ -75,6 +75,16 @@ common::Status load_octomap_binary(std::string_view data, double resolution_m, V
 // Loads a .bt file written by OctoMap (or export_bt). Errors: missing / unreadable file,
 // not a .bt file (e.g. an .ot file), tree id other than "OcTree", resolution different
 // from the map's, truncated or corrupt data, node count different from the header's.
+// The leaves of a binary OctoMap stream (what rt/sage/map/octomap carries) as metric boxes
+// (world frame of the tree, m), without a VoxelMap: for viewers and reports. Errors: corrupt
+// or truncated data, a resolution that is not positive and finite.
+struct OctomapLeafBox {
+  Eigen::Vector3d min_m = Eigen::Vector3d::Zero(), max_m = Eigen::Vector3d::Zero();
+  bool occupied = false;  // else free
+};
+common::Result<std::vector<OctomapLeafBox>> octomap_leaf_boxes(std::string_view data,
+                                                               double resolution_m);
+
 common::Status load_bt(const std::string& path, VoxelMap& map, OctomapLoadStats* stats = nullptr);
 
 }  // namespace sage::mapping

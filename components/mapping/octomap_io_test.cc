@@ -207,6 +207,46 @@ TEST(OctomapIo, HandBuiltTreeBytes) {
   EXPECT_EQ(t.size(), pruned->node_count);
 }
 
+// The leaves as metric boxes, checked against OctoMap's own iteration of the same tree.
+TEST(OctomapIo, LeafBoxesAreOctomapsLeaves) {
+  VoxelMap m = make_map(Vector3d(-1.0, 0.5, 0), Vector3d(1.2, 2.1, 1.0));
+  VoxelBox free_box;
+  free_box.expand(Vector3i(0, 0, 0));
+  free_box.expand(Vector3i(15, 9, 5));
+  m.set_state(free_box, VoxelState::kFree);
+  m.set_state(Vector3i(3, 4, 2), VoxelState::kOccupied);
+  m.set_state(Vector3i(12, 1, 0), VoxelState::kOccupied);
+  auto bin = to_octomap_binary(m);
+  ASSERT_TRUE(bin.ok());
+  auto boxes = octomap_leaf_boxes(bin->data, 0.1);
+  ASSERT_TRUE(boxes.ok()) << boxes.error().message;
+  octomap::OcTree t(0.1);
+  fill_reference_tree(m, t);
+  std::vector<OctomapLeafBox> want;
+  for (auto it = t.begin_leafs(); it != t.end_leafs(); ++it) {
+    OctomapLeafBox b;
+    const double h = it.getSize() / 2;
+    b.min_m = Vector3d(it.getX() - h, it.getY() - h, it.getZ() - h);
+    b.max_m = Vector3d(it.getX() + h, it.getY() + h, it.getZ() + h);
+    b.occupied = t.isNodeOccupied(*it);
+    want.push_back(b);
+  }
+  ASSERT_EQ(boxes->size(), want.size());
+  int occupied = 0;
+  for (const auto& w : want) {
+    bool found = false;
+    for (const auto& g : *boxes) {
+      found = found || ((g.min_m - w.min_m).norm() < 1e-9 && (g.max_m - w.max_m).norm() < 1e-9 &&
+                        g.occupied == w.occupied);
+    }
+    EXPECT_TRUE(found) << w.min_m.transpose() << " - " << w.max_m.transpose();
+    occupied += w.occupied;
+  }
+  EXPECT_EQ(occupied, 2);
+  EXPECT_FALSE(octomap_leaf_boxes(bin->data.substr(0, bin->data.size() / 2), 0.1).ok());
+  EXPECT_FALSE(octomap_leaf_boxes(bin->data, 0.0).ok());
+}
+
 TEST(OctomapIo, BytesEqualOctomapsForRandomMaps) {
   const Vector3d origins[] = {Vector3d(-1.6, -0.8, 0.0), Vector3d(-1.234, 0.0711, -0.55),
                               Vector3d(0.05, 0.05, 0.05)};

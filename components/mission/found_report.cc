@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -91,8 +92,110 @@ std::vector<FoundSummary> summarize_found(const std::vector<FoundRecord>& record
   return out;
 }
 
+common::Result<TopDown> make_top_down(const Eigen::Vector2d& min_m, const Eigen::Vector2d& max_m,
+                                      double cell_m) {
+  if (!(cell_m > 0.0) || !min_m.allFinite() || !max_m.allFinite() ||
+      !(min_m.array() < max_m.array()).all()) {
+    return common::Error{"top-down: a finite box with min < max and a positive cell size"};
+  }
+  const Eigen::Vector2d n = ((max_m - min_m) / cell_m).array().ceil();
+  if (n.maxCoeff() > 4096) return common::Error{"top-down: more than 4096 cells a side"};
+  TopDown t;
+  t.min_x_m = min_m.x();
+  t.min_y_m = min_m.y();
+  t.cell_m = cell_m;
+  t.width = static_cast<uint32_t>(n.x());
+  t.height = static_cast<uint32_t>(n.y());
+  t.cells.assign(static_cast<size_t>(t.width) * t.height, 0);
+  return t;
+}
+
+void add_box(TopDown& map, const Eigen::Vector3d& min_m, const Eigen::Vector3d& max_m,
+             bool occupied) {
+  if (occupied && !(max_m.z() > 0.15 && min_m.z() < 2.0)) return;  // floor / ceiling
+  auto cell = [&](double v, double origin, uint32_t n) {
+    return static_cast<int64_t>(
+        std::clamp(std::floor((v - origin) / map.cell_m), -1.0, static_cast<double>(n)));
+  };
+  const int64_t x0 = std::max<int64_t>(cell(min_m.x(), map.min_x_m, map.width), 0);
+  const int64_t x1 = std::min<int64_t>(cell(max_m.x() - 1e-9, map.min_x_m, map.width),
+                                       static_cast<int64_t>(map.width) - 1);
+  const int64_t y0 = std::max<int64_t>(cell(min_m.y(), map.min_y_m, map.height), 0);
+  const int64_t y1 = std::min<int64_t>(cell(max_m.y() - 1e-9, map.min_y_m, map.height),
+                                       static_cast<int64_t>(map.height) - 1);
+  const uint8_t v = occupied ? 2 : 1;
+  for (int64_t y = y0; y <= y1; ++y) {
+    for (int64_t x = x0; x <= x1; ++x) {
+      uint8_t& c = map.cells[static_cast<size_t>(y) * map.width + static_cast<size_t>(x)];
+      c = std::max(c, v);
+    }
+  }
+}
+
+std::array<uint8_t, 3> query_colour(size_t query_index) {
+  static const std::array<std::array<uint8_t, 3>, 8> kPalette = {{{230, 25, 75},
+                                                                  {0, 130, 200},
+                                                                  {245, 130, 48},
+                                                                  {145, 30, 180},
+                                                                  {60, 180, 75},
+                                                                  {240, 50, 230},
+                                                                  {0, 128, 128},
+                                                                  {170, 110, 40}}};
+  return kPalette[query_index % kPalette.size()];
+}
+
+common::Image render_top_down(const TopDown& map, const std::vector<FoundSummary>& rows,
+                              const std::vector<std::string>& queries, uint32_t px_per_cell) {
+  const uint32_t s = std::max<uint32_t>(px_per_cell, 1);
+  common::Image img = common::Image::create(map.width * s, map.height * s, common::Encoding::kRgb8);
+  auto put = [&](int64_t px, int64_t py, const std::array<uint8_t, 3>& rgb) {
+    if (px < 0 || py < 0 || px >= img.width || py >= img.height) return;
+    uint8_t* p = img.data.data() + static_cast<size_t>(py) * img.step + static_cast<size_t>(px) * 3;
+    p[0] = rgb[0];
+    p[1] = rgb[1];
+    p[2] = rgb[2];
+  };
+  static const std::array<std::array<uint8_t, 3>, 3> kCells = {
+      {{70, 70, 70}, {255, 255, 255}, {0, 0, 0}}};
+  for (uint32_t y = 0; y < map.height; ++y) {
+    for (uint32_t x = 0; x < map.width; ++x) {
+      const auto& rgb =
+          kCells[std::min<uint8_t>(map.cells[static_cast<size_t>(y) * map.width + x], 2)];
+      for (uint32_t dy = 0; dy < s; ++dy) {
+        for (uint32_t dx = 0; dx < s; ++dx) {
+          put(x * s + dx, static_cast<int64_t>((map.height - 1 - y) * s + dy), rgb);  // +y up
+        }
+      }
+    }
+  }
+  for (const FoundSummary& r : rows) {
+    const auto qi =
+        static_cast<size_t>(std::find(queries.begin(), queries.end(), r.query) - queries.begin());
+    const auto rgb = query_colour(qi);
+    const Eigen::Vector2d lo = r.centroid_m.head<2>() - r.size_m.head<2>() / 2;
+    const Eigen::Vector2d hi = r.centroid_m.head<2>() + r.size_m.head<2>() / 2;
+    auto px = [&](double v) {
+      return static_cast<int64_t>(std::floor((v - map.min_x_m) / map.cell_m * s));
+    };
+    auto py = [&](double v) {
+      return static_cast<int64_t>(map.height * s) - 1 -
+             static_cast<int64_t>(std::floor((v - map.min_y_m) / map.cell_m * s));
+    };
+    const int64_t x0 = px(lo.x()) - 2, x1 = px(hi.x()) + 2, y0 = py(hi.y()) - 2,
+                  y1 = py(lo.y()) + 2;
+    for (int64_t y = y0; y <= y1; ++y) {
+      for (int64_t x = x0; x <= x1; ++x) {
+        const bool edge = x - x0 < 2 || x1 - x < 2 || y - y0 < 2 || y1 - y < 2;
+        if (edge || r.reached_1m_s) put(x, y, rgb);
+      }
+    }
+  }
+  return img;
+}
+
 common::Status write_found_report(const std::string& dir, const std::string& mission_id,
-                                  const std::vector<FoundRecord>& records) {
+                                  const std::vector<FoundRecord>& records,
+                                  const std::vector<uint8_t>* topdown_png) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(fs::path(dir) / "crops", ec);
@@ -136,6 +239,28 @@ common::Status write_found_report(const std::string& dir, const std::string& mis
      << " instance-query pairs. Times are mission seconds; positions world ENU metres; "
         "similarity is the raw cosine to the query (normalised: by the query's running max). "
         "Every event: found.json.\n";
+  if (topdown_png != nullptr && !topdown_png->empty()) {
+    if (auto s = write_atomically(fs::path(dir) / "topdown.png",
+                                  std::string(topdown_png->begin(), topdown_png->end()));
+        !s.ok()) {
+      return s;
+    }
+    std::vector<std::string> queries;
+    for (const auto& r : rows) {
+      if (std::find(queries.begin(), queries.end(), r.query) == queries.end())
+        queries.push_back(r.query);
+    }
+    md << "\n![the explorer's map from above](topdown.png)\n\nThe explorer's map from above "
+          "(+y up; white free, black obstacles, grey unknown); each instance's box in its "
+          "query's colour, filled when the vehicle came within 1 m:";
+    for (size_t k = 0; k < queries.size(); ++k) {
+      const auto c = query_colour(k);
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "#%02x%02x%02x", c[0], c[1], c[2]);
+      md << (k ? "," : "") << " '" << queries[k] << "' " << hex;
+    }
+    md << ".\n";
+  }
   std::string current;
   for (const FoundSummary& s : rows) {
     if (s.query != current) {

@@ -7,6 +7,7 @@
 // sees a half-written one. Core (no DDS): the CLI turns FoundObject_ messages into records.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -14,6 +15,7 @@
 
 #include <Eigen/Core>
 
+#include "components/common/image.h"
 #include "components/common/result.h"
 
 namespace sage::mission {
@@ -46,10 +48,34 @@ struct FoundSummary {
 // reach without a sighting (an incomplete event stream) still makes a row.
 std::vector<FoundSummary> summarize_found(const std::vector<FoundRecord>& records);
 
-// Writes the report into `dir` (created). Errors: the directory cannot be created or a file
-// cannot be written (the message names it).
+// A top-down view of the explorer's map: cells of cell_m over [min_x, min_x + width cell_m) x
+// [min_y, ...), row 0 at min y; 0 unknown, 1 free, 2 occupied (an obstacle at some height).
+struct TopDown {
+  double min_x_m = 0.0, min_y_m = 0.0, cell_m = 0.1;
+  uint32_t width = 0, height = 0;
+  std::vector<uint8_t> cells;
+};
+// An empty (unknown) top-down over the xy box, at most 4096 cells a side.
+common::Result<TopDown> make_top_down(const Eigen::Vector2d& min_m, const Eigen::Vector2d& max_m,
+                                      double cell_m);
+// Marks the cells under a map box: occupied ones (obstacles between 0.15 m and 2 m high: not
+// the floor, not the ceiling) win over free ones, free over unknown.
+void add_box(TopDown& map, const Eigen::Vector3d& min_m, const Eigen::Vector3d& max_m,
+             bool occupied);
+// The colour of a query in the picture (a fixed palette, by the query's index).
+std::array<uint8_t, 3> query_colour(size_t query_index);
+// An rgb8 picture (north up: +y at the top) of the map: unknown dark grey, free white,
+// obstacles black; each found instance's box outlined in its query's colour, filled when it
+// was reached within 1 m. `queries` gives the colour order.
+common::Image render_top_down(const TopDown& map, const std::vector<FoundSummary>& rows,
+                              const std::vector<std::string>& queries, uint32_t px_per_cell);
+
+// Writes the report into `dir` (created); with a top-down picture (PNG bytes) also
+// DIR/topdown.png, shown on the page with the queries' colours. Errors: the directory cannot
+// be created or a file cannot be written (the message names it).
 common::Status write_found_report(const std::string& dir, const std::string& mission_id,
-                                  const std::vector<FoundRecord>& records);
+                                  const std::vector<FoundRecord>& records,
+                                  const std::vector<uint8_t>* topdown_png = nullptr);
 
 // The crop file name of a record ("crops/<query>_<id>_<kind>.jpg", file-name safe).
 std::string crop_file_name(const FoundRecord& r);

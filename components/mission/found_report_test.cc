@@ -88,5 +88,40 @@ TEST(FoundReport, WritesJsonMarkdownAndCropsAndNothingHalfWritten) {
   std::filesystem::remove_all(dir);
 }
 
+// The picture: free white, obstacles black (not the floor), unknown grey, +y up; a found
+// box outlined in its query's colour, filled once reached within 1 m.
+TEST(FoundReport, TopDownPictureOfTheMapAndTheFoundBoxes) {
+  auto td = make_top_down(Eigen::Vector2d(0, 0), Eigen::Vector2d(2, 1), 0.1);
+  ASSERT_TRUE(td.ok());
+  EXPECT_EQ(td->width, 20u);
+  EXPECT_EQ(td->height, 10u);
+  add_box(*td, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 1, 1), false);           // free
+  add_box(*td, Eigen::Vector3d(0.5, 0.5, 0), Eigen::Vector3d(0.6, 0.6, 1.0), true);  // wall
+  add_box(*td, Eigen::Vector3d(1.5, 0, 0), Eigen::Vector3d(2, 1, 0.1), true);        // floor
+  add_box(*td, Eigen::Vector3d(0.5, 0.5, 0), Eigen::Vector3d(0.6, 0.6, 1.0), false);
+  EXPECT_EQ(td->cells[0], 1);
+  EXPECT_EQ(td->cells[5 * 20 + 5], 2) << "free never overwrites an obstacle";
+  EXPECT_EQ(td->cells[5 * 20 + 16], 0) << "the floor is not an obstacle";
+  FoundSummary chair;
+  chair.query = "chair";
+  chair.centroid_m = Eigen::Vector3d(1.55, 0.55, 0.5);
+  chair.size_m = Eigen::Vector3d(0.3, 0.3, 0.5);
+  chair.reached_1m_s = 3.0;
+  const auto img = render_top_down(*td, {chair}, {"door", "chair"}, 4);
+  ASSERT_EQ(img.width, 80u);
+  ASSERT_EQ(img.height, 40u);
+  auto px = [&](uint32_t x, uint32_t y) {
+    const uint8_t* p = img.data.data() + static_cast<size_t>(y) * img.step + x * 3;
+    return std::array<uint8_t, 3>{p[0], p[1], p[2]};
+  };
+  EXPECT_EQ(px(2, 38), (std::array<uint8_t, 3>{255, 255, 255}));  // cell (0, 0): bottom left
+  EXPECT_EQ(px(22, 18), (std::array<uint8_t, 3>{0, 0, 0}));       // cell (5, 5)
+  EXPECT_EQ(px(78, 2), (std::array<uint8_t, 3>{70, 70, 70}));     // unknown
+  EXPECT_EQ(px(62, 18), query_colour(1)) << "the chair, reached: filled in its colour";
+  EXPECT_NE(query_colour(0), query_colour(1));
+  EXPECT_FALSE(make_top_down(Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 1), 0.1).ok());
+  EXPECT_FALSE(make_top_down(Eigen::Vector2d(0, 0), Eigen::Vector2d(1000, 1), 0.1).ok());
+}
+
 }  // namespace
 }  // namespace sage::mission

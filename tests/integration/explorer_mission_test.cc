@@ -355,6 +355,13 @@ TEST(ExplorerProcess, FoundObjectsAreReportedWithTheirPictures) {
     ++jpegs;
   }
   EXPECT_GE(jpegs, 1);
+  {
+    std::ifstream pf(report / "topdown.png", std::ios::binary);
+    char magic[4] = {0, 0, 0, 0};
+    pf.read(magic, 4);
+    EXPECT_EQ(std::string(magic + 1, 3), "PNG") << "no top-down picture of the map";
+    EXPECT_NE(page.str().find("![the explorer's map from above](topdown.png)"), std::string::npos);
+  }
   std::ifstream jf(report / "found.json");
   const auto doc = nlohmann::json::parse(jf);
   EXPECT_EQ(doc["mission_id"], "f1");
