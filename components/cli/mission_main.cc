@@ -44,6 +44,8 @@ static_assert(sage_msgs_msg_dds__MissionCommand_Constants_ADD_QUERY ==
               static_cast<uint8_t>(mission::Command::kAddQuery));
 static_assert(sage_msgs_msg_dds__MissionCommand_Constants_REMOVE_QUERY ==
               static_cast<uint8_t>(mission::Command::kRemoveQuery));
+static_assert(sage_msgs_msg_dds__MissionCommand_Constants_SAVE ==
+              static_cast<uint8_t>(mission::Command::kSave));
 static_assert(sage_msgs_msg_dds__MissionStatus_Constants_FINISHED == 5 &&
               sage_msgs_msg_dds__MissionStatus_Constants_STOPPED == 6 &&
               sage_msgs_msg_dds__MissionStatus_Constants_FAILED == 7);
@@ -55,6 +57,7 @@ constexpr const char* kHelp =
                           [--budget-s S] [--mode map|search] [--count N]
                           [--id NAME] [--wait]
        sage-mission stop [--id NAME]
+       sage-mission save DIR
        sage-mission query TEXT[:WEIGHT] ...
        sage-mission add TEXT[:WEIGHT] ...
        sage-mission remove TEXT ...
@@ -78,6 +81,9 @@ start   send START to the explorer: the queries (--query, repeatable, at most 8;
         the mission (default mission-<unix time>). --wait then follows the status until
         the mission ends (exit 0 when FINISHED, 1 when STOPPED or FAILED).
 stop    send STOP (the vehicle holds position); --id only stops that mission.
+save    SAVE: the explorer writes the running mission into DIR on its own machine
+        (mission.json, map.bin, memory.bin, map.bt); `sage-explorer --resume DIR`
+        continues it (docs/missions.md "Save and resume").
 query   replace every query of the running mission (SET_QUERY; the running maxes restart).
 add     add queries to the running mission, or change the weight of one it has
         (ADD_QUERY; the other queries keep their running max).
@@ -494,6 +500,11 @@ int run(std::vector<std::string> positional, Options& o, const transport::Domain
     }
   } else if (verb == "stop") {
     r.command = mission::Command::kStop;
+  } else if (verb == "save") {
+    r.command = mission::Command::kSave;
+    if (positional.size() != 1) throw std::invalid_argument("save takes one DIR");
+    r.path = positional[0];
+    positional.clear();
   } else if (verb == "query" || verb == "add" || verb == "remove") {
     r.command = verb == "query" ? mission::Command::kSetQuery
                 : verb == "add" ? mission::Command::kAddQuery

@@ -2,6 +2,7 @@
 sage_library(NAME sage_common CORE
   SOURCES
     bench_report.cc
+    bytes.cc
     clock.cc
     config.cc
     frames.cc
@@ -22,6 +23,7 @@ sage_test(NAME common_test
   SOURCES
     args_test.cc
     bench_report_test.cc
+    bytes_test.cc
     clock_test.cc
     config_test.cc
     frames_test.cc

@@ -2,10 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
 
 #include "components/codec/image_codec.h"
+#include "components/common/bytes.h"
 #include "components/common/config.h"
 #include "components/common/geometry.h"
+#include "components/mapping/octomap_io.h"
 #include "components/trajectory/keep_out.h"
 
 namespace sage::explorer {
@@ -277,6 +282,8 @@ Status Explorer::start(const mission::MissionRequest& request,
   status_.mission_id = request.mission_id;
   status_.planner = std::string(mission::to_string(planner));
   queries_ = request.queries;
+  request_ = request;
+  resumed_elapsed_s_ = 0.0;
   stale_.clear();
   refresh_query_status();
   status_.keep_out_boxes = static_cast<uint32_t>(keep_out_.size());
@@ -616,7 +623,7 @@ std::optional<trajectory::PolyTrajectory> Explorer::stop(Time now, const std::st
   ExplorerStep ignored;
   std::optional<trajectory::PolyTrajectory> t;
   if (trajectory_ || odom_) t = stop_trajectory(now);
-  status_.elapsed_s = time_started_ ? (now - mission_start_).seconds() : 0.0;
+  status_.elapsed_s = resumed_elapsed_s_ + (time_started_ ? (now - mission_start_).seconds() : 0.0);
   set_state(State::kStopped, why, ignored);
   return t;
 }
@@ -748,7 +755,7 @@ ExplorerStep Explorer::step(Time now) {
     next_retry_ = now;
     time_started_ = true;
   }
-  status_.elapsed_s = (now - mission_start_).seconds();
+  status_.elapsed_s = resumed_elapsed_s_ + (now - mission_start_).seconds();
   if (semantics_ && odom_) {
     update_reach(odom_->T_world_body.position);
     semantics_->on_vehicle_position(odom_->T_world_body.position);
@@ -1423,6 +1430,154 @@ void Explorer::replan(Time now, ExplorerStep& out, std::vector<planning::StageTi
                 ? "flying to the viewpoint of object " + std::to_string(*cycle->goal_tag)
                 : "flying to a viewpoint of frontier " + std::to_string(cycle->goal_frontier),
             out);
+}
+
+// ---------------------------------------------------------------- save and resume
+
+namespace {
+
+constexpr const char* kSnapshotFormat = "sage-mission-snapshot";
+constexpr int kSnapshotVersion = 1;
+
+nlohmann::ordered_json box_json(const mission::TaskBox& b) {
+  return {b.min_m.x(), b.min_m.y(), b.min_m.z(), b.max_m.x(), b.max_m.y(), b.max_m.z()};
+}
+
+mission::TaskBox box_of(const nlohmann::json& j) {
+  if (!j.is_array() || j.size() != 6) throw std::invalid_argument("a box is 6 numbers");
+  mission::TaskBox b;
+  b.min_m = Eigen::Vector3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+  b.max_m = Eigen::Vector3d(j[3].get<double>(), j[4].get<double>(), j[5].get<double>());
+  return b;
+}
+
+}  // namespace
+
+Status Explorer::save(const std::string& dir) const {
+  if (!map_) return Error{"save: no mission runs or ran"};
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return Error{"save: cannot create " + dir + ": " + ec.message()};
+  common::ByteWriter mw;
+  map_->save_layers(mw);
+  if (auto s = common::write_file_atomically(dir + "/map.bin",
+                                             common::frame_file("SAGEMAP", 1, mw.data()));
+      !s.ok()) {
+    return Error{"save: " + s.error().message};
+  }
+  if (semantics_) {
+    common::ByteWriter sw;
+    semantics_->memory().save(sw);
+    if (auto s = common::write_file_atomically(dir + "/memory.bin",
+                                               common::frame_file("SAGEMEM", 1, sw.data()));
+        !s.ok()) {
+      return Error{"save: " + s.error().message};
+    }
+  }
+  if (auto s = mapping::export_bt(*map_, dir + "/map.bt"); !s.ok()) {
+    return Error{"save: " + s.error().message};
+  }
+  const mission::MissionRequest& r = request_;
+  nlohmann::ordered_json j;
+  j["format"] = kSnapshotFormat;
+  j["version"] = kSnapshotVersion;
+  j["mission_id"] = r.mission_id;
+  j["planner"] = std::string(mission::to_string(r.planner));
+  j["queries"] = nlohmann::ordered_json::array();
+  for (const auto& q : queries_) j["queries"].push_back({{"text", q.text}, {"weight", q.weight}});
+  j["box"] = box_json(mission::TaskBox{map_->config().box_min_m, map_->config().box_max_m});
+  j["keep_out"] = nlohmann::ordered_json::array();
+  for (const auto& b : r.keep_out) j["keep_out"].push_back(box_json(b));
+  j["time_budget_s"] = r.time_budget_s;
+  j["mode"] = std::string(mission::to_string(r.mode));
+  j["search_count"] = r.search_count;
+  j["elapsed_s"] = status_.elapsed_s;
+  j["home_m"] = home_m_ ? nlohmann::ordered_json{home_m_->x(), home_m_->y(), home_m_->z()}
+                        : nlohmann::ordered_json(nullptr);
+  j["state"] = std::string(to_string(status_.state));
+  j["memory"] = semantics_ != nullptr;
+  if (auto s = common::write_file_atomically(dir + "/mission.json", j.dump(2) + "\n"); !s.ok()) {
+    return Error{"save: " + s.error().message};
+  }
+  return {};
+}
+
+Status Explorer::resume(const std::string& dir, std::unique_ptr<planning::CostPolicy> policy) {
+  if (running()) return Error{"resume: a mission runs"};
+  auto text = common::read_file(dir + "/mission.json");
+  if (!text.ok()) return Error{"resume: " + text.error().message + " (not a saved mission?)"};
+  mission::MissionRequest r;
+  std::optional<Eigen::Vector3d> home;
+  double elapsed = 0.0;
+  bool with_memory = false;
+  try {
+    const auto j = nlohmann::json::parse(*text);
+    if (!j.is_object() || j.value("format", "") != kSnapshotFormat) {
+      return Error{"resume: " + dir + "/mission.json is not a " + kSnapshotFormat};
+    }
+    if (j.at("version").get<int>() != kSnapshotVersion) {
+      return Error{"resume: snapshot version " + std::to_string(j.at("version").get<int>()) +
+                   " (this build reads version " + std::to_string(kSnapshotVersion) + ")"};
+    }
+    r.command = mission::Command::kStart;
+    r.mission_id = j.at("mission_id").get<std::string>();
+    auto planner = mission::parse_planner(j.at("planner").get<std::string>());
+    if (!planner.ok()) return Error{"resume: " + planner.error().message};
+    r.planner = *planner;
+    for (const auto& q : j.at("queries")) {
+      r.queries.push_back({q.at("text").get<std::string>(), q.at("weight").get<double>()});
+    }
+    r.box = box_of(j.at("box"));
+    for (const auto& b : j.at("keep_out")) r.keep_out.push_back(box_of(b));
+    r.time_budget_s = j.at("time_budget_s").get<double>();
+    auto mode = mission::parse_mode(j.at("mode").get<std::string>());
+    if (!mode.ok()) return Error{"resume: " + mode.error().message};
+    r.mode = *mode;
+    r.search_count = j.at("search_count").get<uint32_t>();
+    elapsed = j.at("elapsed_s").get<double>();
+    if (!j.at("home_m").is_null()) {
+      const auto& h = j.at("home_m");
+      home = Eigen::Vector3d(h.at(0).get<double>(), h.at(1).get<double>(), h.at(2).get<double>());
+    }
+    with_memory = j.at("memory").get<bool>();
+  } catch (const std::exception& e) {
+    return Error{"resume: " + dir + "/mission.json is malformed: " + e.what()};
+  }
+  if (!std::isfinite(elapsed) || elapsed < 0.0) return Error{"resume: a bad elapsed time"};
+  auto map_file = common::read_file(dir + "/map.bin");
+  if (!map_file.ok()) return Error{"resume: " + map_file.error().message};
+  auto map_payload = common::unframe_file(*map_file, "SAGEMAP", 1);
+  if (!map_payload.ok()) return Error{"resume: map.bin: " + map_payload.error().message};
+  std::string memory_payload;
+  if (with_memory) {
+    auto f = common::read_file(dir + "/memory.bin");
+    if (!f.ok()) return Error{"resume: " + f.error().message};
+    auto p = common::unframe_file(*f, "SAGEMEM", 1);
+    if (!p.ok()) return Error{"resume: memory.bin: " + p.error().message};
+    memory_payload = std::move(*p);
+  }
+  if (auto s = start(r, std::move(policy)); !s.ok()) return Error{"resume: " + s.error().message};
+  auto fail = [&](const std::string& why) {
+    status_.state = State::kIdle;  // nothing started
+    status_.message = why;
+    return Error{why};
+  };
+  common::ByteReader mr(*map_payload);
+  if (auto s = map_->restore_layers(mr); !s.ok()) return fail("resume: " + s.error().message);
+  if (semantics_ && with_memory) {
+    common::ByteReader sr(memory_payload);
+    if (auto s = semantics_->restore_memory(sr); !s.ok()) {
+      return fail("resume: " + s.error().message);
+    }
+  }
+  resumed_elapsed_s_ = elapsed;
+  home_m_ = home;
+  map_dirty_ = true;
+  refresh_query_status();
+  status_.elapsed_s = elapsed;
+  status_.message =
+      "resumed from " + dir + " at t = " + std::to_string(elapsed) + " s; " + status_.message;
+  return {};
 }
 
 }  // namespace sage::explorer

@@ -271,6 +271,24 @@ class Explorer {
   // (elapsed_s) starts at the first step() after it.
   common::Status start(const mission::MissionRequest& mission,
                        std::unique_ptr<planning::CostPolicy> policy = nullptr);
+  // Save and resume (docs/missions.md "Save and resume"). save() writes the running
+  // mission into `dir` (created): mission.json (the request, mission time, where it started;
+  // format "sage-mission-snapshot" version 1), map.bin (the voxel layers), memory.bin (the
+  // semantic memory with its queries and instances; sage / semantics) and map.bt (the
+  // OctoMap, for other tools); each file through a temporary name and a rename, mission.json
+  // last, so a directory is either the previous snapshot or the new one. Errors: no mission,
+  // a file that cannot be written.
+  common::Status save(const std::string& dir) const;
+  // Starts the saved mission again from `dir`: its request, map, semantic memory, mission
+  // time (the clock goes on from the saved elapsed time) and start position (the way home).
+  // Frontiers, zones and the ESDF rebuild from the map at the first step. Errors (nothing
+  // starts): a missing, truncated, corrupt or foreign file, another format version, a
+  // snapshot of another map layout than this explorer's config gives, a mission running.
+  common::Status resume(const std::string& dir,
+                        std::unique_ptr<planning::CostPolicy> policy = nullptr);
+  // The mission request of the running (or last) mission.
+  const mission::MissionRequest& request() const { return request_; }
+
   // Stops the running mission: returns a stop trajectory from the current command.
   std::optional<trajectory::PolyTrajectory> stop(common::Time now, const std::string& why);
 
@@ -436,6 +454,8 @@ class Explorer {
                                        std::vector<Eigen::Vector3d> path) const;
   std::optional<common::Time> last_depth_;  // stamp of the last integrated depth frame
   FoundObjectTracker found_;
+  mission::MissionRequest request_;         // what start() was given
+  double resumed_elapsed_s_ = 0.0;          // mission time before a resume
   std::deque<common::Image> color_frames_;  // the latest colour frames, for the crops
   // The JPEG crop of the event's box in the colour frame it was last fused from.
   void attach_crop(FoundEvent& e) const;

@@ -4,11 +4,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "components/common/bytes.h"
 #include "components/common/geometry.h"
 #include "components/mapping/testing/reference_voxel_map.h"
 
@@ -92,6 +94,8 @@ struct MissionOutcome {
   std::string message;
   uint64_t patches_fused = 0;
   double best_instance_similarity = 0.0;  // normalised, sage / semantics
+  double saved_elapsed_s = -1.0;          // restart_at_s: mission time at the save
+  std::string resumed_message;
   Vector3d best_instance_m = Vector3d::Zero();
   uint64_t replans_from_odometry = 0;
   double max_start_jump_m = 0.0;         // |trajectory position at receipt - vehicle position|
@@ -165,7 +169,8 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
                    std::optional<ExplorerConfig> config = std::nullopt,
                    const std::vector<mission::TaskBox>& keep_out = {}, double budget_s = 0.0,
                    mission::Mode mode = mission::Mode::kMap,
-                   std::vector<mission::Query> queries = {{"table", 1.0}}) {
+                   std::vector<mission::Query> queries = {{"table", 1.0}},
+                   double restart_at_s = -1.0, const std::string& snapshot_dir = "") {
   common::ManualClock clock(Time::from_seconds(100));
   auto cfg = config.value_or(test_config());
   auto e = std::move(Explorer::create(cfg, clock)).value();
@@ -222,6 +227,20 @@ MissionOutcome fly(const mapping::testing::Scene& scene, const Vector3d& box_min
         auto ps = e.on_patches(test_patches(img, K, T_wb * T_body_camera, target), t);
         EXPECT_TRUE(ps.ok() || tick < 8) << ps.error().message;
       }
+    }
+    if (restart_at_s >= 0.0 && mission_s >= restart_at_s) {
+      // The explorer process is restarted: save, a new explorer resumes from the snapshot
+      // (the vehicle holds meanwhile: its trajectory is dropped).
+      restart_at_s = -1.0;
+      const auto s = e.save(snapshot_dir);
+      EXPECT_TRUE(s.ok()) << s.error().message;
+      out.saved_elapsed_s = e.status().elapsed_s;
+      e = std::move(Explorer::create(cfg, clock)).value();
+      const auto r = e.resume(snapshot_dir);
+      EXPECT_TRUE(r.ok()) << r.error().message;
+      out.resumed_message = e.status().message;
+      EXPECT_TRUE(e.on_camera_info(K, Time()).ok());
+      traj.reset();
     }
     auto st = e.step(t);
     if (st.decision) out.decisions.push_back(*st.decision);
@@ -505,6 +524,82 @@ TEST(ExplorerQueries, QueriesJoinWithTheirEmbeddingsAndChangeWhileItFlies) {
   ASSERT_TRUE(e.start(f).ok());
   EXPECT_NE(e.change_queries(c).error().message.find("query-agnostic"), std::string::npos);
   EXPECT_TRUE(e.pending_queries().empty());
+}
+
+// Save and resume: the explorer is replaced by a new one mid-mission (save, resume from the
+// snapshot); the mission goes on from where it was (its mission time too) and finishes with
+// the rooms mapped, without a collision. SAGE with its semantic memory, FALCON with a budget.
+TEST(ExplorerMission, AResumedMissionGoesOnFromWhereItWas) {
+  const mapping::testing::Box table{Vector3d(7.5, 1.0, 0), Vector3d(8.3, 1.8, 0.8)};
+  const auto dir = (std::filesystem::temp_directory_path() / "sage_resume_test").string();
+  std::filesystem::remove_all(dir);
+  const auto r = fly(two_rooms(), Vector3d(-0.2, -0.2, -0.2), Vector3d(10.2, 5.2, 2.8),
+                     Vector3d(2, 2, 1.2), 300.0, "sage", table, -1.0, 0.0, std::nullopt, {}, 0.0,
+                     mission::Mode::kMap, {{"table", 1.0}}, 8.0, dir);
+  std::printf("sage resumed at %.1f s: %s after %.1f s, known free %.1f of %.1f m^3 (%s)\n",
+              r.saved_elapsed_s, std::string(to_string(r.state)).c_str(), r.sim_s, r.known_free_m3,
+              r.free_m3, r.resumed_message.c_str());
+  EXPECT_EQ(r.state, State::kFinished) << r.message;
+  EXPECT_GE(r.known_free_m3, 0.95 * r.free_m3);
+  EXPECT_GT(r.min_clearance_m, 0.2);
+  EXPECT_NE(r.resumed_message.find("resumed from"), std::string::npos) << r.resumed_message;
+  EXPECT_NEAR(r.best_instance_similarity, 1.0, 1e-6) << "the table stays in the memory";
+  for (const char* f : {"mission.json", "map.bin", "memory.bin", "map.bt"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir + "/" + f)) << f;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+// What resume refuses, with the reason, starting nothing: no snapshot, a foreign, malformed or
+// newer mission.json, a truncated or corrupt map.
+TEST(ExplorerMission, ResumeRefusesBadSnapshots) {
+  common::ManualClock clock(Time::from_seconds(1));
+  const auto dir = (std::filesystem::temp_directory_path() / "sage_resume_bad").string();
+  std::filesystem::remove_all(dir);
+  auto e = std::move(Explorer::create(test_config(), clock)).value();
+  EXPECT_NE(e.save(dir).error().message.find("no mission"), std::string::npos);
+  mission::MissionRequest m;
+  m.box = mission::TaskBox{Vector3d(0, 0, 0), Vector3d(4, 4, 2.5)};
+  m.planner = mission::Planner::kFalcon;
+  ASSERT_TRUE(e.start(m).ok());
+  ASSERT_TRUE(e.save(dir).ok());
+  e.stop(clock.now(), "test");
+  auto fresh = [&] { return std::move(Explorer::create(test_config(), clock)).value(); };
+  {
+    auto x = fresh();
+    ASSERT_TRUE(x.resume(dir).ok());
+    EXPECT_TRUE(x.running());
+  }
+  auto expect_refused = [&](const std::string& what) {
+    auto x = fresh();
+    const auto s = x.resume(dir);
+    ASSERT_FALSE(s.ok());
+    EXPECT_NE(s.error().message.find(what), std::string::npos) << s.error().message;
+    EXPECT_FALSE(x.running());
+  };
+  const std::string map = common::read_file(dir + "/map.bin").value();
+  ASSERT_TRUE(common::write_file_atomically(dir + "/map.bin", map.substr(0, map.size() / 2)).ok());
+  expect_refused("truncated");
+  std::string corrupt = map;
+  corrupt[corrupt.size() / 2] ^= 0x40;
+  ASSERT_TRUE(common::write_file_atomically(dir + "/map.bin", corrupt).ok());
+  expect_refused("checksum");
+  ASSERT_TRUE(common::write_file_atomically(dir + "/map.bin", map).ok());
+  const std::string json = common::read_file(dir + "/mission.json").value();
+  std::string other = json;
+  other.replace(other.find("\"version\": 1"), 12, "\"version\": 7");
+  ASSERT_TRUE(common::write_file_atomically(dir + "/mission.json", other).ok());
+  expect_refused("version 7");
+  ASSERT_TRUE(
+      common::write_file_atomically(dir + "/mission.json", "{\"format\": \"something else\"}")
+          .ok());
+  expect_refused("not a sage-mission-snapshot");
+  ASSERT_TRUE(common::write_file_atomically(dir + "/mission.json", "{\"format\": ").ok());
+  expect_refused("malformed");
+  ASSERT_TRUE(common::write_file_atomically(dir + "/mission.json", json).ok());
+  std::filesystem::remove(dir + "/mission.json");
+  expect_refused("not a saved mission");
+  std::filesystem::remove_all(dir);
 }
 
 TEST(ExplorerMission, StartingInsideAKeepOutZoneFailsWithTheReason) {

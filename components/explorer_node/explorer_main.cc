@@ -37,6 +37,11 @@ REMOVE_QUERY change the queries while it flies (./sage mission query / add / rem
     --budget-s S     the mission's time budget: fly back to the start in time (0 = none)
     --mode M         map (default) | search: end once every query has --count N (1)
                      matching instances reached (sage, sage-paper, semantics)
+  --resume DIR       resume the mission saved in DIR (sage-mission save, --save-dir) at the
+                     first odometry: its queries, map, semantic memory, mission time and
+                     start position (docs/missions.md "Save and resume")
+  --save-dir DIR     save the running mission into DIR every --save-every-s S of mission
+                     time (default 10; 0 = only at the end) and when it ends
   --lockstep         take part in the simulator's lockstep protocol
   --exit-when-done   exit when the mission has ended (in lockstep: once the sim has gone)
   --map-out FILE.bt  write the occupancy map as an OctoMap .bt when the mission ends
@@ -73,6 +78,13 @@ int main(int argc, char** argv) {
         } else if (a.is("--id")) {
           request.mission_id = a.value();
         } else if (mission::parse_mission_option(a, request)) {
+        } else if (a.is("--resume")) {
+          o.resume_dir = a.value();
+        } else if (a.is("--save-dir")) {
+          o.save_dir = a.value();
+        } else if (a.is("--save-every-s")) {
+          o.save_every_s = std::stod(a.value());
+          if (!(o.save_every_s >= 0.0)) throw std::invalid_argument("--save-every-s must be >= 0");
         } else if (a.is("--lockstep")) {
           o.lockstep = true;
         } else if (a.is("--exit-when-done")) {
@@ -92,6 +104,9 @@ int main(int argc, char** argv) {
       [&](const transport::DomainOptions& dds) {
         o.config = config.load(o.config);
         if (config.print(o.config)) return transport::kExitOk;
+        if (start && !o.resume_dir.empty()) {
+          throw std::invalid_argument("--start and --resume exclude each other");
+        }
         if (start) {
           if (box.empty()) throw std::invalid_argument("--start needs --box X0,Y0,Z0,X1,Y1,Z1");
           auto b = mission::parse_task_box(box);

@@ -158,7 +158,7 @@ ExplorerNode::ExplorerNode(const ExplorerNodeOptions& o, const transport::Partic
       clip_waits_(log_, "clip lockstep"),
       color_rejects_(log_, "colour image"),
       inputs_(common::Duration::from_seconds(static_cast<double>(kClipLockstepTimeout.count()))),
-      pending_start_(o.start.has_value()),
+      pending_start_(o.start.has_value() || !o.resume_dir.empty()),
       last_status_wall_(std::chrono::steady_clock::now() - std::chrono::hours(1)) {
   if (o.setpoint_rate_hz > 0.0) setpoint_w_.emplace(p, t::kSetpoint);
   for (auto* r : {&depth_r_.raw(), &info_r_.raw(), &odom_r_.raw(), &cmd_r_.raw(), &hb_r_.raw(),
@@ -311,6 +311,7 @@ void ExplorerNode::on_end(Time stamp) {
   const ExplorerStatus& s = ex_->status();
   log_->info("mission '{}' {}: {} (t = {:.1f} s, explored {:.1f} m^3, {} replans)", s.mission_id,
              to_string(s.state), s.message, s.elapsed_s, s.explored_m3, s.replan_count);
+  if (!o_.save_dir.empty()) save(o_.save_dir, "final");
   if (!o_.map_out.empty() && ex_->map() != nullptr) {
     if (auto st = mapping::export_bt(*ex_->map(), o_.map_out); !st.ok()) {
       log_->error("map export: {}", st.error().message);
@@ -384,6 +385,18 @@ void ExplorerNode::on_color_camera_info(const sensor_msgs_msg_dds__CameraInfo_& 
   if (auto s = ex_->on_color_camera_info(intrinsics(m)); !s.ok()) {
     info_rejects_.reject("invalid colour intrinsics", s.error().message);
   }
+}
+
+void ExplorerNode::save(const std::string& dir, const char* why) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (auto s = ex_->save(dir); !s.ok()) {
+    log_->error("{} save into {} failed: {}", why, dir, s.error().message);
+    return;
+  }
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  log_->info("{} save: mission '{}' at t = {:.1f} s into {} ({:.0f} ms)", why,
+             ex_->status().mission_id, ex_->status().elapsed_s, dir, ms);
 }
 
 void ExplorerNode::on_color(const sensor_msgs_msg_dds__Image_& m) {
@@ -516,6 +529,9 @@ void ExplorerNode::on_command(const sage_msgs_msg_dds__MissionCommand_& m) {
       if (was_running) on_end(stamp);
       return;
     }
+    case mission::Command::kSave:
+      save(r.path, "commanded");
+      return;
     case mission::Command::kSetQuery:
     case mission::Command::kAddQuery:
     case mission::Command::kRemoveQuery: {
@@ -596,12 +612,14 @@ void ExplorerNode::process_tick(TickInputs tick) {
   sim_clock_.set(*now_);
   if (pending_start_) {
     pending_start_ = false;
-    if (auto s = ex_->start(*o_.start); !s.ok()) {
+    const auto s = o_.resume_dir.empty() ? ex_->start(*o_.start) : ex_->resume(o_.resume_dir);
+    if (!s.ok()) {
       log_->error("cannot start the mission: {}", s.error().message);
       start_failed_ = true;
       return;
     }
-    begin_mission(*o_.start, *now_);
+    if (!o_.resume_dir.empty()) log_->info("{}", ex_->status().message);
+    begin_mission(ex_->request(), *now_);
   }
   if (tick.depth && *tick.depth) {
     if (auto s = ex_->on_depth(**tick.depth, t); !s.ok()) {
@@ -614,6 +632,11 @@ void ExplorerNode::process_tick(TickInputs tick) {
   ExplorerStep st = ex_->step(*now_);
   if (st.trajectory) publish_trajectory(*st.trajectory);
   for (const FoundEvent& e : st.found) publish_found(e, *now_);
+  if (!o_.save_dir.empty() && ex_->running() && o_.save_every_s > 0.0 &&
+      (!last_save_s_ || ex_->status().elapsed_s - *last_save_s_ >= o_.save_every_s)) {
+    last_save_s_ = ex_->status().elapsed_s;
+    save(o_.save_dir, "periodic");
+  }
   // The goal trace (before the lockstep Ack, like the trajectory).
   if (st.decision) decision_w_.write(transport::GoalDecisionMsg(*st.decision, kWorld).get());
   if (ex_->status().replans_from_odometry > replans_from_odometry_) {
@@ -755,8 +778,10 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
     return 2;
   }
   log->info("{}; lockstep {}; {}", dds.describe(), o.lockstep,
-            o.start ? "mission '" + o.start->mission_id + "' starts at the first odometry"
-                    : std::string("waiting for a START command"));
+            !o.resume_dir.empty()
+                ? "the mission saved in " + o.resume_dir + " resumes at the first odometry"
+            : o.start ? "mission '" + o.start->mission_id + "' starts at the first odometry"
+                      : std::string("waiting for a START command"));
   while (!common::stop_requested() && !(*node)->done())
     (*node)->spin_once(std::chrono::milliseconds(50));
   if ((*node)->exit_code() != 0) return (*node)->exit_code();

@@ -37,6 +37,12 @@ struct ExplorerNodeOptions {
   ExplorerConfig config;
   // Start this mission at the first odometry (else: a START command).
   std::optional<mission::MissionRequest> start;
+  // Resume the mission saved in this directory at the first odometry (instead of start).
+  std::string resume_dir;
+  // Save the running mission into this directory every save_every_s of mission time and when
+  // it ends (empty = only on a SAVE command).
+  std::string save_dir;
+  double save_every_s = 10.0;
   bool lockstep = false;
   bool exit_when_done = false;  // exit after the mission ends (and, in lockstep, the sim left)
   std::string map_out;          // .bt written at mission end (empty = none)
@@ -142,6 +148,8 @@ class ExplorerNode {
   bool start_failed_ = false;                  // a --start mission could not start: the node stops
   bool ended_ = false;
   bool pending_start_ = false;
+  std::optional<double> last_save_s_;  // mission time of the last automatic save
+  void save(const std::string& dir, const char* why);
   std::optional<common::Time> now_;  // newest odometry stamp: the explorer's time line
   common::Time last_status_ = common::Time::from_nanoseconds(0);
   std::chrono::steady_clock::time_point last_status_wall_;

@@ -778,4 +778,64 @@ std::optional<double> VoxelMap::distance(const Vector3d& p_world) const {
   return dg->distance_m;
 }
 
+void VoxelMap::save_layers(common::ByteWriter& w) const {
+  w.u32(static_cast<uint32_t>(dims_.x()));
+  w.u32(static_cast<uint32_t>(dims_.y()));
+  w.u32(static_cast<uint32_t>(dims_.z()));
+  w.f64(origin_.x());
+  w.f64(origin_.y());
+  w.f64(origin_.z());
+  w.f64(config_.resolution_m);
+  w.array(tsdf_);
+  w.array(weight_);
+  w.array(state_);
+}
+
+common::Status VoxelMap::restore_layers(common::ByteReader& r) {
+  Eigen::Vector3i dims;
+  for (int a = 0; a < 3; ++a) dims[a] = static_cast<int>(r.u32());
+  Eigen::Vector3d origin;
+  for (int a = 0; a < 3; ++a) origin[a] = r.f64();
+  const double res = r.f64();
+  std::vector<float> tsdf = r.array<float>();
+  std::vector<float> weight = r.array<float>();
+  std::vector<uint8_t> state = r.array<uint8_t>();
+  if (auto s = r.status(); !s.ok()) return common::Error{"map layers: " + s.error().message};
+  if (dims != dims_ || origin != origin_ || res != config_.resolution_m) {
+    return common::Error{"map layers of another layout (dims " + std::to_string(dims.x()) + "x" +
+                         std::to_string(dims.y()) + "x" + std::to_string(dims.z()) + ", " +
+                         std::to_string(res) + " m) than this map's (" + std::to_string(dims_.x()) +
+                         "x" + std::to_string(dims_.y()) + "x" + std::to_string(dims_.z()) + ", " +
+                         std::to_string(config_.resolution_m) +
+                         " m): the mission's task box and resolution must match"};
+  }
+  const size_t n = state_.size();
+  if (tsdf.size() != n || weight.size() != n || state.size() != n) {
+    return common::Error{"map layers of the wrong size"};
+  }
+  for (size_t i = 0; i < n; ++i) {
+    if (state[i] > static_cast<uint8_t>(VoxelState::kOccupied) || !std::isfinite(tsdf[i]) ||
+        !std::isfinite(weight[i]) || weight[i] < 0.0f) {
+      return common::Error{"map layers: voxel " + std::to_string(i) + " is malformed"};
+    }
+  }
+  int64_t known = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!locked_.empty() && locked_[i] != 0) continue;  // keep-out voxels stay locked
+    tsdf_[i] = tsdf[i];
+    weight_[i] = weight[i];
+    state_[i] = state[i];
+  }
+  for (size_t i = 0; i < n; ++i) {
+    known += state_[i] != static_cast<uint8_t>(VoxelState::kUnknown) ? 1 : 0;
+  }
+  known_count_ = known;
+  VoxelBox all;
+  all.min = Eigen::Vector3i::Zero();
+  all.max = dims_ - Eigen::Vector3i::Ones();
+  accumulated_.expand(all);
+  esdf_pending_.expand(all);
+  return common::ok_status();
+}
+
 }  // namespace sage::mapping

@@ -57,6 +57,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "components/common/bytes.h"
 #include "components/common/config_fwd.h"
 #include "components/common/frames.h"
 #include "components/common/geometry.h"
@@ -165,6 +166,14 @@ class VoxelMap {
     return !locked_.empty() && locked_[linear_index(voxel)] != 0;
   }
   int64_t locked_voxel_count() const { return locked_count_; }
+
+  // Save / resume (docs/missions.md): the persistent layers (layout, TSDF, weight, state) as
+  // bytes, and back. restore_layers() needs the same layout (dims, origin, resolution; else an
+  // error and the map is unchanged) and a well-formed record; locked keep-out voxels stay as
+  // they are; the known count is recomputed and the whole box is marked updated (the
+  // accumulated box and the ESDF's pending box), so the ESDF, frontiers and zones rebuild.
+  void save_layers(common::ByteWriter& w) const;
+  common::Status restore_layers(common::ByteReader& r);
 
   // Recomputes the ESDF for the pending box expanded by esdf_max_distance (voxels farther
   // from every changed voxel cannot change). Exact: min(Euclidean distance between voxel

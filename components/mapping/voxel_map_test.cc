@@ -722,5 +722,48 @@ TEST(VoxelMapEsdf, BoxFacesAsObstacles) {
   }
 }
 
+// Save / resume: the layers come back exactly; another layout or a truncated record is
+// refused and changes nothing; keep-out voxels stay locked.
+TEST(VoxelMapLayers, SavedAndRestoredTheMapIsTheSame) {
+  VoxelMapConfig cfg;
+  cfg.resolution_m = 0.1;
+  cfg.box_min_m = Eigen::Vector3d(0, 0, 0);
+  cfg.box_max_m = Eigen::Vector3d(2, 1, 1);
+  auto a = std::move(VoxelMap::create(cfg)).value();
+  VoxelBox free_box;
+  free_box.expand(Eigen::Vector3i(0, 0, 0));
+  free_box.expand(Eigen::Vector3i(12, 9, 9));
+  a.set_state(free_box, VoxelState::kFree);
+  a.set_voxel(Eigen::Vector3i(5, 5, 5), 0.01f, 3.0f);
+  common::ByteWriter w;
+  a.save_layers(w);
+  auto b = std::move(VoxelMap::create(cfg)).value();
+  ASSERT_TRUE(
+      b.set_keep_out({Eigen::AlignedBox3d(Eigen::Vector3d(1.5, 0, 0), Eigen::Vector3d(2, 1, 1))})
+          .ok());
+  common::ByteReader r(w.data());
+  ASSERT_TRUE(b.restore_layers(r).ok());
+  for (int z = 0; z < a.dims().z(); ++z) {
+    for (int y = 0; y < a.dims().y(); ++y) {
+      for (int x = 0; x < 15; ++x) {
+        ASSERT_EQ(a.state({x, y, z}), b.state({x, y, z})) << x << " " << y << " " << z;
+      }
+    }
+  }
+  EXPECT_EQ(b.state({18, 5, 5}), VoxelState::kOccupied) << "keep-out stays locked";
+  EXPECT_EQ(b.accumulated_update_box().max, b.dims() - Eigen::Vector3i::Ones());
+  VoxelMapConfig other = cfg;
+  other.box_max_m = Eigen::Vector3d(3, 1, 1);
+  auto c = std::move(VoxelMap::create(other)).value();
+  common::ByteReader r2(w.data());
+  const auto s = c.restore_layers(r2);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("another layout"), std::string::npos) << s.error().message;
+  auto d = std::move(VoxelMap::create(cfg)).value();
+  common::ByteReader r3(std::string_view(w.data()).substr(0, w.data().size() - 5));
+  EXPECT_FALSE(d.restore_layers(r3).ok());
+  EXPECT_EQ(d.state({0, 0, 0}), VoxelState::kUnknown);
+}
+
 }  // namespace
 }  // namespace sage::mapping

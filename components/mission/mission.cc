@@ -107,6 +107,8 @@ std::string_view to_string(Command c) {
       return "add-query";
     case Command::kRemoveQuery:
       return "remove-query";
+    case Command::kSave:
+      return "save";
   }
   return "?";
 }
@@ -175,7 +177,7 @@ Status validate_queries(const std::vector<Query>& qs) {
 }  // namespace
 
 Status validate(const MissionRequest& r) {
-  if (r.command != Command::kStop) {
+  if (r.command != Command::kStop && r.command != Command::kSave) {
     if (auto s = validate_queries(r.queries); !s.ok()) return s;
   }
   switch (r.command) {
@@ -221,6 +223,10 @@ Status validate(const MissionRequest& r) {
       }
       return Status();
     case Command::kStop:
+      return Status();
+    case Command::kSave:
+      if (r.path.empty()) return Error("save needs a directory (e.g. sage-mission save /data/m1)");
+      if (r.path.size() > 4096) return Error("the save directory is longer than 4096 bytes");
       return Status();
   }
   return Error("unknown command");

@@ -22,7 +22,8 @@ enum class Command : uint8_t {
   kStop = 1,
   kSetQuery = 2,
   kAddQuery = 3,
-  kRemoveQuery = 4
+  kRemoveQuery = 4,
+  kSave = 5  // save the running mission into `path` on the explorer's machine
 };
 std::string_view to_string(Command c);  // "start" | "stop" | "set-query" | ...
 
@@ -95,6 +96,7 @@ struct MissionRequest {
   double time_budget_s = 0.0;
   Mode mode = Mode::kMap;     // START
   uint32_t search_count = 1;  // START, search: matching instances to reach, 1..100
+  std::string path;           // SAVE: a directory on the explorer's machine
 };
 inline constexpr size_t kMaxKeepOutBoxes = 16;
 // START: a finite, non-empty box when one is set, at most kMaxKeepOutBoxes keep-out boxes

@@ -679,4 +679,97 @@ size_t SemanticMemory::dense_field_bytes(const VoxelMap& map, uint32_t dim) {
   return map.voxel_count() * static_cast<size_t>(dim) * sizeof(float);
 }
 
+void SemanticMemory::save(common::ByteWriter& w) const {
+  w.str(model_id_);
+  w.u32(dim_);
+  w.u64(next_id_);
+  w.u64(queries_.size());
+  for (const MemoryQuery& q : queries_) {
+    w.str(q.text);
+    w.array(q.embedding);
+    w.f64(q.weight);
+    w.u8(q.running_max.has_value() ? 1 : 0);
+    w.f32(q.running_max.value_or(0.0f));
+  }
+  w.u8(layout_dims_.has_value() ? 1 : 0);
+  const Eigen::Vector3i d = layout_dims_.value_or(Eigen::Vector3i::Zero());
+  for (int a = 0; a < 3; ++a) w.u32(static_cast<uint32_t>(d[a]));
+  for (int a = 0; a < 3; ++a) w.f64(layout_origin_[a]);
+  w.f64(layout_resolution_m_);
+  w.u64(instances_.size());
+  for (const ObjectInstance& i : instances_) {
+    w.u64(i.id);
+    for (int a = 0; a < 3; ++a) w.u32(static_cast<uint32_t>(i.box_voxels.min[a]));
+    for (int a = 0; a < 3; ++a) w.u32(static_cast<uint32_t>(i.box_voxels.max[a]));
+    for (int a = 0; a < 3; ++a) w.f64(i.box_m.min[a]);
+    for (int a = 0; a < 3; ++a) w.f64(i.box_m.max[a]);
+    for (int a = 0; a < 3; ++a) w.f64(i.centroid_m[a]);
+    w.array(i.embedding);
+    w.i64(i.first_seen.nanoseconds());
+    w.i64(i.last_seen.nanoseconds());
+    w.u32(i.observations);
+    w.array(i.voxels);
+    for (int a = 0; a < 3; ++a) w.i64(i.voxel_index_sum[a]);
+  }
+}
+
+common::Status SemanticMemory::load(common::ByteReader& r) {
+  using common::Error;
+  SemanticMemory m(config_);
+  m.model_id_ = r.str();
+  m.dim_ = r.u32();
+  m.next_id_ = r.u64();
+  const uint64_t nq = r.u64();
+  if (!r.ok() || nq > kMaxQueries) return Error{"semantic memory: malformed query list"};
+  for (uint64_t k = 0; k < nq; ++k) {
+    MemoryQuery q;
+    q.text = r.str();
+    q.embedding = r.array<float>();
+    q.weight = r.f64();
+    const bool has_max = r.u8() != 0;
+    const float rm = r.f32();
+    if (has_max) q.running_max = rm;
+    if (!r.ok() || q.embedding.size() != m.dim_ || !(q.weight > 0.0) || !std::isfinite(rm)) {
+      return Error{"semantic memory: query " + std::to_string(k) + " is malformed"};
+    }
+    m.queries_.push_back(std::move(q));
+  }
+  const bool has_layout = r.u8() != 0;
+  Eigen::Vector3i d;
+  for (int a = 0; a < 3; ++a) d[a] = static_cast<int>(r.u32());
+  for (int a = 0; a < 3; ++a) m.layout_origin_[a] = r.f64();
+  m.layout_resolution_m_ = r.f64();
+  if (has_layout) m.layout_dims_ = d;
+  const uint64_t ni = r.u64();
+  if (!r.ok()) return Error{"semantic memory: " + r.status().error().message};
+  uint64_t last_id = 0;
+  for (uint64_t k = 0; k < ni && r.ok(); ++k) {
+    ObjectInstance i;
+    i.id = r.u64();
+    for (int a = 0; a < 3; ++a) i.box_voxels.min[a] = static_cast<int>(r.u32());
+    for (int a = 0; a < 3; ++a) i.box_voxels.max[a] = static_cast<int>(r.u32());
+    for (int a = 0; a < 3; ++a) i.box_m.min[a] = r.f64();
+    for (int a = 0; a < 3; ++a) i.box_m.max[a] = r.f64();
+    for (int a = 0; a < 3; ++a) i.centroid_m[a] = r.f64();
+    i.embedding = r.array<float>();
+    i.first_seen = common::Time::from_nanoseconds(r.i64());
+    i.last_seen = common::Time::from_nanoseconds(r.i64());
+    i.observations = r.u32();
+    i.voxels = r.array<uint32_t>();
+    for (int a = 0; a < 3; ++a) i.voxel_index_sum[a] = r.i64();
+    bool finite = i.embedding.size() == m.dim_ && i.centroid_m.allFinite();
+    for (float x : i.embedding) finite = finite && std::isfinite(x);
+    if (!r.ok() || !finite || i.id <= last_id || i.id >= m.next_id_ ||
+        !std::is_sorted(i.voxels.begin(), i.voxels.end())) {
+      return Error{"semantic memory: instance record " + std::to_string(k) + " is malformed"};
+    }
+    last_id = i.id;
+    m.instances_.push_back(std::move(i));
+  }
+  if (!r.ok()) return Error{"semantic memory: " + r.status().error().message};
+  m.resimilarize_all();
+  *this = std::move(m);
+  return common::ok_status();
+}
+
 }  // namespace sage::semantics

@@ -75,6 +75,7 @@
 #include <Eigen/Geometry>
 
 #include "components/clip/encoder.h"
+#include "components/common/bytes.h"
 #include "components/common/config_fwd.h"
 #include "components/common/frames.h"
 #include "components/common/geometry.h"
@@ -278,6 +279,13 @@ class SemanticMemory {
 
   // Drops every instance and the map layout; keeps the query (running max restarts).
   void clear();
+
+  // Save / resume (docs/missions.md): the queries (texts, weights, embeddings, running maxes),
+  // the model, every instance and the map layout as bytes, and back. load() replaces the
+  // memory's state; errors (a truncated or malformed record, an instance whose embedding is
+  // not of the model's dim or not finite, ids not increasing) leave the memory unchanged.
+  void save(common::ByteWriter& w) const;
+  common::Status load(common::ByteReader& r);
 
   const SemanticMemoryConfig& config() const { return config_; }
 

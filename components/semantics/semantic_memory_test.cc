@@ -836,6 +836,46 @@ TEST(SemanticMemoryQueries, EachQueryHasItsOwnRunningMaxGateAndScore) {
   EXPECT_FALSE(mem.has_running_max(0));
 }
 
+// Save / resume: the memory comes back exactly (queries, running maxes, instances, layout),
+// goes on integrating as the original does, and a truncated record changes nothing.
+TEST(SemanticMemoryQueries, SavedAndLoadedTheMemoryIsTheSame) {
+  TwoBoxScene s;
+  SemanticMemory mem = make_memory(SemanticMemoryConfig{});
+  ASSERT_TRUE(mem.add_query("chair", unit(kDim, 0), "test-model", 1.0).ok());
+  ASSERT_TRUE(mem.add_query("door", unit(kDim, 1), "test-model", 2.5).ok());
+  std::vector<std::vector<float>> per(8, mix(kDim, 1, 2, 0.4));  // door-like
+  per[1] = per[5] = unit(kDim, 0);                               // a chair
+  const auto p1 = make_patches(2, 4, kDim, 640, 480, per);
+  ASSERT_TRUE(mem.integrate(p1, s.frame, s.map, kT0).ok());
+  ASSERT_FALSE(mem.instances().empty());
+  common::ByteWriter w;
+  mem.save(w);
+  SemanticMemory back = make_memory(SemanticMemoryConfig{});
+  common::ByteReader r(w.data());
+  ASSERT_TRUE(back.load(r).ok());
+  EXPECT_TRUE(r.at_end());
+  expect_same_instances(mem, back);
+  ASSERT_EQ(back.queries().size(), 2u);
+  EXPECT_EQ(back.queries()[1].text, "door");
+  EXPECT_EQ(back.queries()[1].weight, 2.5);
+  EXPECT_EQ(back.running_max(1), mem.running_max(1));
+  EXPECT_EQ(back.relative_weight(0), mem.relative_weight(0));
+  // Both go on the same way.
+  const auto p2 = make_patches(2, 4, kDim, 640, 480, {mix(kDim, 0, 1, 0.2)});
+  ASSERT_TRUE(mem.integrate(p2, s.frame, s.map, kT1).ok());
+  ASSERT_TRUE(back.integrate(p2, s.frame, s.map, kT1).ok());
+  expect_same_instances(mem, back);
+  // Every truncation is refused and leaves the memory as it was.
+  for (size_t n = 0; n < w.data().size(); n += 37) {
+    SemanticMemory x = make_memory(SemanticMemoryConfig{});
+    ASSERT_TRUE(x.set_query(unit(kDim, 3), "test-model").ok());
+    common::ByteReader t(std::string_view(w.data()).substr(0, n));
+    EXPECT_FALSE(x.load(t).ok()) << n;
+    EXPECT_EQ(x.queries().size(), 1u);
+    EXPECT_TRUE(x.instances().empty());
+  }
+}
+
 TEST(SemanticMemoryQueries, BadQueriesAreRefusedAndChangeNothing) {
   SemanticMemory mem = make_memory();
   ASSERT_TRUE(mem.add_query("chair", unit(kDim, 0), "test-model").ok());

@@ -110,6 +110,8 @@ class SemanticPipeline final : public SemanticField {
   const std::set<uint64_t>& visited_instances() const { return visited_instances_; }
   // The strong instances the last object_viewpoints() call gave no viewpoint, by id.
   const std::vector<WithheldInstance>& withheld() const { return withheld_; }
+  // A saved memory (SemanticMemory::load; resume): the cache starts empty.
+  common::Status restore_memory(common::ByteReader& r) { return memory_.load(r); }
   // Every instance a candidate again (SET_QUERY: a new search).
   void forget_visits() { visited_instances_.clear(); }
   // An instance whose object viewpoint cannot be flown to (the explorer's trajectory planner

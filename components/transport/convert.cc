@@ -465,6 +465,10 @@ Checked<mission::MissionRequest> from_msg(const sage_msgs_msg_dds__MissionComman
     case sage_msgs_msg_dds__MissionCommand_Constants_REMOVE_QUERY:
       r.command = mission::Command::kRemoveQuery;
       break;
+    case sage_msgs_msg_dds__MissionCommand_Constants_SAVE:
+      r.command = mission::Command::kSave;
+      r.path = std::string(view_string(m.path));
+      break;
     default:
       return R::reject("unknown command", std::to_string(m.command));
   }
@@ -502,7 +506,8 @@ Checked<mission::MissionRequest> from_msg(const sage_msgs_msg_dds__MissionComman
     r.search_count = m.search_count == 0 ? 1 : m.search_count;  // 0: unset
   }
   if (auto s = mission::validate(r); !s.ok()) {
-    static const char* const kNames[] = {"START", "STOP", "SET_QUERY", "ADD_QUERY", "REMOVE_QUERY"};
+    static const char* const kNames[] = {"START",     "STOP",         "SET_QUERY",
+                                         "ADD_QUERY", "REMOVE_QUERY", "SAVE"};
     return R::reject(std::string(kNames[static_cast<int>(r.command)]) + " refused",
                      s.error().message);
   }
@@ -516,6 +521,7 @@ MissionCommandMsg::MissionCommandMsg(const mission::MissionRequest& r, common::T
   msg_.header.frame_id = borrow(empty_);
   msg_.command = static_cast<uint8_t>(r.command);
   msg_.mission_id = borrow(r.mission_id);
+  msg_.path = borrow(r.path);
   for (const auto& q : r.queries) queries_.push_back({borrow(q.text), q.weight});
   borrow(msg_.queries, queries_.data(), queries_.size());
   msg_.planner = borrow(planner_);

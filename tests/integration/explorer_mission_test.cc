@@ -1,6 +1,7 @@
 // sage-explorer as a process: driven by sage-mission over DDS, alone (commands, refusals,
 // stop), with sage-clip-server (SAGE query and SET_QUERY) and against the lockstep simulator (a
 // whole FALCON mission started from the CLI, the map written as an OctoMap .bt that loads back).
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -367,6 +368,52 @@ TEST(ExplorerProcess, FoundObjectsAreReportedWithTheirPictures) {
   EXPECT_EQ(doc["mission_id"], "f1");
   EXPECT_GE(doc["events"].size(), 2u);
   (void)clip;
+  std::filesystem::remove_all(dir);
+}
+
+// Save and resume in real time: the explorer saves its mission every 2 s, is killed (SIGKILL)
+// mid-mission, and a new explorer started with --resume continues it; the mission finishes
+// with the apartment mapped and no collision, its mission time going on from the save.
+TEST(ExplorerProcess, AKilledExplorerIsResumedAndTheMissionFinishes) {
+  ProcessGroup g(DdsTestEnv::make_private(test_name()));
+  const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto snap = (dir / "snapshot").string();
+  auto& first =
+      g.start("sage-explorer", {"--start", "--box", "0,0,0,11.2,10,2.6", "--planner", "falcon",
+                                "--id", "r1", "--save-dir", snap, "--save-every-s", "2"});
+  ASSERT_TRUE(first.wait_for_output("starts at the first odometry", std::chrono::seconds(30)));
+  const auto result = dir / "run.json";
+  auto& simp = g.start("sage-sim", {"--scene", "builtin:apartment", "--planner", "falcon",
+                                    "--max-mission-s", "150", "--result-out", result.string()});
+  ASSERT_TRUE(
+      first.wait_for_output("periodic save: mission 'r1' at t = 1", std::chrono::seconds(60)))
+      << first.stderr_text();
+  ::kill(first.pid(), SIGKILL);  // no clean shutdown, no final save
+  first.wait(std::chrono::seconds(10));
+  auto& second = g.start("sage-explorer", {"--resume", snap, "--save-dir", snap});
+  ASSERT_TRUE(second.wait_for_output("resumed from " + snap, std::chrono::seconds(60)))
+      << second.stderr_text();
+  auto sr = simp.wait(std::chrono::seconds(240));
+  ASSERT_TRUE(sr.has_value()) << simp.stderr_text();
+  EXPECT_EQ(sr->exit_code, 0) << simp.stderr_text();
+  const std::string log = second.stderr_text();
+  EXPECT_NE(log.find("mission 'r1' FINISHED"), std::string::npos) << log;
+  std::ifstream f(result);
+  ASSERT_TRUE(f.good());
+  const auto run_json = nlohmann::json::parse(f)["runs"][0];
+  EXPECT_TRUE(run_json["completed"].get<bool>()) << run_json.dump();
+  EXPECT_EQ(run_json["collisions"], 0) << run_json.dump();
+  EXPECT_GT(run_json["reachable_covered"].get<double>(), 0.9) << run_json.dump();
+  const std::string first_log = first.stderr_text();
+  const size_t save = first_log.rfind("periodic save:");
+  const size_t resumed = log.find("resumed from");
+  std::printf("%s\n%s\nmission: %.1f s, %.1f m, reachable covered %.3f, collisions %d\n",
+              first_log.substr(save, first_log.find('\n', save) - save).c_str(),
+              log.substr(resumed, log.find('\n', resumed) - resumed).c_str(),
+              run_json["duration_s"].get<double>(), run_json["path_m"].get<double>(),
+              run_json["reachable_covered"].get<double>(), run_json["collisions"].get<int>());
   std::filesystem::remove_all(dir);
 }
 
