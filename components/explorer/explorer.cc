@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include <nlohmann/json.hpp>
@@ -776,6 +777,7 @@ ExplorerStep Explorer::step(Time now) {
     check_budget(now, out);
     if (!running()) return out;
   }
+  if (semantics_ && status_.mode == mission::Mode::kMap) refresh_query_status();  // each step
   if (status_.mode == mission::Mode::kSearch && semantics_ && odom_ &&
       status_.state != State::kInit) {
     // Per query: the reached instances that match it (its own normalised similarity and the
@@ -1575,8 +1577,11 @@ Status Explorer::resume(const std::string& dir, std::unique_ptr<planning::CostPo
   map_dirty_ = true;
   refresh_query_status();
   status_.elapsed_s = elapsed;
-  status_.message =
-      "resumed from " + dir + " at t = " + std::to_string(elapsed) + " s; " + status_.message;
+  status_.explored_m3 = map_->explored_m3();
+  char known[64];
+  std::snprintf(known, sizeof known, "%.1f m^3 known", status_.explored_m3);
+  status_.message = "resumed from " + dir + " at t = " + std::to_string(elapsed) + " s with " +
+                    known + "; " + status_.message;
   return {};
 }
 

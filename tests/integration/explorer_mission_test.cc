@@ -212,11 +212,11 @@ TEST(ExplorerProcess, SageMissionAsksTheClipServerAndChangesQuery) {
 }
 
 // Several queries, changed while the vehicle flies (real time: simulator, CLIP oracle and
-// explorer on the wall clock, as on the vehicle): a SAGE mission starts with bed and sofa:2,
-// `sage-mission add door:3` joins a third query mid-flight (its own running max, the others
-// keep theirs), `remove bed` drops one, removing the last ones is refused, and the status and
-// the object instances carry every query.
-TEST(ExplorerProcess, QueriesAreAddedAndRemovedWhileItFlies) {
+// explorer on the wall clock, as on the vehicle; and in lockstep): a SAGE mission starts with bed
+// and sofa:2, `sage-mission add door:3` joins a third query mid-flight (its own running max, the
+// others keep theirs), `remove bed` drops one, removing the last ones is refused, and the status
+// and the object instances carry every query.
+void queries_added_and_removed_while_it_flies(bool lockstep) {
   ProcessGroup g(DdsTestEnv::make_private(test_name()));
   const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
   std::filesystem::remove_all(dir);
@@ -227,13 +227,23 @@ TEST(ExplorerProcess, QueriesAreAddedAndRemovedWhileItFlies) {
   std::ostringstream box;
   box << b.min.x() << "," << b.min.y() << "," << b.min.z() << "," << b.max.x() << "," << b.max.y()
       << "," << b.max.z();
-  auto& clip = g.start("sage-clip-server", {"--backend", "oracle"});
-  auto& ex = g.start("sage-explorer", {"--start", "--box", box.str(), "--planner", "sage",
-                                       "--query", "bed", "--query", "sofa:2", "--id", "mq"});
-  ASSERT_TRUE(ex.wait_for_output("starts at the first odometry", std::chrono::seconds(30)));
+  std::vector<std::string> clip_args{"--backend", "oracle"};
+  std::vector<std::string> ex_args{"--start", "--box",   box.str(), "--planner", "sage", "--query",
+                                   "bed",     "--query", "sofa:2",  "--id",      "mq"};
   const auto result = dir / "run.json";
-  auto& simp = g.start("sage-sim", {"--scene", "builtin:apartment", "--planner", "sage",
-                                    "--max-mission-s", "60", "--result-out", result.string()});
+  std::vector<std::string> sim_args{"--scene",      "builtin:apartment", "--planner",
+                                    "sage",         "--max-mission-s",   "60",
+                                    "--result-out", result.string()};
+  if (lockstep) {  // the simulator waits for both at every tick
+    clip_args.push_back("--lockstep");
+    ex_args.push_back("--lockstep");
+    sim_args.insert(sim_args.end(),
+                    {"--lockstep", "--require", "sage-explorer", "--require", "sage-clip-server"});
+  }
+  auto& clip = g.start("sage-clip-server", clip_args);
+  auto& ex = g.start("sage-explorer", ex_args);
+  ASSERT_TRUE(ex.wait_for_output("starts at the first odometry", std::chrono::seconds(30)));
+  auto& simp = g.start("sage-sim", sim_args);
   ASSERT_TRUE(ex.wait_for_output("query embedding for 'sofa'", std::chrono::seconds(60)))
       << ex.stderr_text() << clip.stderr_text();
   nlohmann::json s;
@@ -264,7 +274,9 @@ TEST(ExplorerProcess, QueriesAreAddedAndRemovedWhileItFlies) {
   EXPECT_EQ(s["query"], "bed, sofa:2, door:3") << s.dump();
   ASSERT_EQ(s["queries"].size(), 3u) << s.dump();
   EXPECT_TRUE(s["queries"][2]["embedded"].get<bool>()) << s.dump();
-  EXPECT_GT(s["queries"][0]["running_max_similarity"].get<double>(), 0.0) << s.dump();
+  EXPECT_GT(s["queries"][0]["running_max_similarity"].get<double>(), 0.0)
+      << s.dump() << "\n"
+      << ex.stderr_text().substr(0, 4000);
   EXPECT_NE(s["state"], 1) << "a query added mid-flight does not hold the mission";
   {
     auto& o = g.start("sage-mission", {"objects", "--json", "--timeout-s", "10"});
@@ -299,6 +311,15 @@ TEST(ExplorerProcess, QueriesAreAddedAndRemovedWhileItFlies) {
   const auto run_json = nlohmann::json::parse(f)["runs"][0];
   EXPECT_EQ(run_json["collisions"], 0) << run_json.dump();
   std::filesystem::remove_all(dir);
+}
+
+TEST(ExplorerProcess, QueriesAreAddedAndRemovedWhileItFlies) {
+  queries_added_and_removed_while_it_flies(false);
+}
+
+// The same in lockstep: the simulator holds while the added query's embedding is awaited.
+TEST(ExplorerProcess, QueriesAreAddedAndRemovedWhileItFliesInLockstep) {
+  queries_added_and_removed_while_it_flies(true);
 }
 
 // Found-object reports from a lockstep SAGE search for a bed on the builtin house (simulator,
@@ -395,6 +416,13 @@ TEST(ExplorerProcess, AKilledExplorerIsResumedAndTheMissionFinishes) {
   auto& second = g.start("sage-explorer", {"--resume", snap, "--save-dir", snap});
   ASSERT_TRUE(second.wait_for_output("resumed from " + snap, std::chrono::seconds(60)))
       << second.stderr_text();
+  {
+    // It goes on with the map it had, not from scratch.
+    const std::string l = second.stderr_text();
+    const size_t w = l.find(" s with ", l.find("resumed from"));
+    ASSERT_NE(w, std::string::npos) << l;
+    EXPECT_GT(std::stod(l.substr(w + 8)), 30.0) << l.substr(w, 80);
+  }
   auto sr = simp.wait(std::chrono::seconds(240));
   ASSERT_TRUE(sr.has_value()) << simp.stderr_text();
   EXPECT_EQ(sr->exit_code, 0) << simp.stderr_text();
