@@ -147,8 +147,11 @@ install(FILES "${SAGE_ROOT_DIR}/tools/clip/sage_clip_model.py"
 # are listed instead of libceres3. The drone's OpenCV is for sage-voxl-bridge (NV12 -> RGB,
 # JPEG). LibTorch needs OpenBLAS at run time (without it: the reference BLAS, ~30x slower).
 set(_sage_base_depends "libc6, libgcc-s1, libstdc++6, libddsc0debian")
-# The operator tools log their errors through the one main scaffold (common::tool_main).
-set(SAGE_DEB_DEPENDS_COMMON "${_sage_base_depends}, libspdlog1.10, libfmt9")
+# The operator tools log their errors through the one main scaffold (common::tool_main);
+# sage-mission's found-object report reads the map and writes PNG / JPEG (OpenCV, yaml-cpp
+# through the mapping library).
+set(SAGE_DEB_DEPENDS_COMMON "${_sage_base_depends}, libspdlog1.10, libfmt9, libyaml-cpp0.7, \
+libopencv-core406, libopencv-imgproc406, libopencv-imgcodecs406")
 set(SAGE_DEB_DEPENDS_DRONE "${_sage_base_depends}, libyaml-cpp0.7, libspdlog1.10, libfmt9, \
 libgoogle-glog0v6, libcholmod3, libcxsparse3, liblapack3 | liblapack.so.3, libatlas3-base, \
 libopencv-core406, libopencv-imgproc406, libopencv-imgcodecs406")

@@ -426,8 +426,10 @@ TEST(ExplorerProcess, AKilledExplorerIsResumedAndTheMissionFinishes) {
   auto sr = simp.wait(std::chrono::seconds(240));
   ASSERT_TRUE(sr.has_value()) << simp.stderr_text();
   EXPECT_EQ(sr->exit_code, 0) << simp.stderr_text();
+  // The explorer logs the end after publishing the status the simulator stops on.
+  EXPECT_TRUE(second.wait_for_output("mission 'r1' FINISHED", std::chrono::seconds(30)))
+      << second.stderr_text();
   const std::string log = second.stderr_text();
-  EXPECT_NE(log.find("mission 'r1' FINISHED"), std::string::npos) << log;
   std::ifstream f(result);
   ASSERT_TRUE(f.good());
   const auto run_json = nlohmann::json::parse(f)["runs"][0];
