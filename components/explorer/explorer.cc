@@ -23,10 +23,6 @@ using common::Time;
 
 namespace {
 
-// Distance from p to the box (0 inside).
-double distance_to_box(const common::AxisAlignedBox& b, const Eigen::Vector3d& p) {
-  return (b.min - p).cwiseMax(p - b.max).cwiseMax(Eigen::Vector3d::Zero()).norm();
-}
 double ms_since(Time t0) { return (common::WallClock::steady_now() - t0).milliseconds(); }
 }  // namespace
 

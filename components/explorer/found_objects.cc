@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace sage::explorer {
 
@@ -18,14 +19,9 @@ std::string_view to_string(FoundKind k) {
   return "?";
 }
 
-namespace {
-
-double box_distance(const common::AxisAlignedBox& b, const Eigen::Vector3d& p) {
-  if (b.is_empty()) return std::numeric_limits<double>::infinity();
-  return (p - p.cwiseMax(b.min).cwiseMin(b.max)).norm();
+double distance_to_box(const common::AxisAlignedBox& b, const Eigen::Vector3d& p) {
+  return (b.min - p).cwiseMax(p - b.max).cwiseMax(Eigen::Vector3d::Zero()).norm();
 }
-
-}  // namespace
 
 std::vector<FoundEvent> FoundObjectTracker::update(const semantics::SemanticMemory& memory,
                                                    const Eigen::Vector3d& vehicle_m,
@@ -60,7 +56,7 @@ std::vector<FoundEvent> FoundObjectTracker::update(const semantics::SemanticMemo
         sighted_.insert(key);
         event(FoundKind::kSighted);
       }
-      const double d = box_distance(inst.box_m, vehicle_m);
+      const double d = distance_to_box(inst.box_m, vehicle_m);
       for (auto [kind, r] :
            {std::pair{FoundKind::kReached1_5m, 1.5}, std::pair{FoundKind::kReached1m, 1.0}}) {
         if (d <= r && reached_.insert({inst.id, text, kind}).second) event(kind);

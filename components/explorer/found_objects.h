@@ -50,6 +50,9 @@ struct FoundEvent {
   std::string no_crop;                       // why there is no crop (empty when there is one)
 };
 
+// Distance from p to the box (0 inside, infinite for an empty box): reach, search, reports.
+double distance_to_box(const common::AxisAlignedBox& b, const Eigen::Vector3d& p);
+
 class FoundObjectTracker {
  public:
   void reset() {

@@ -11,6 +11,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "components/common/bytes.h"
+
 namespace sage::mission {
 
 namespace {
@@ -19,22 +21,6 @@ std::string safe(const std::string& s) {
   std::string out;
   for (char c : s) out += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
   return out;
-}
-
-// Writes `bytes` to path through a temporary file and a rename.
-common::Status write_atomically(const std::filesystem::path& path, const std::string& bytes) {
-  const auto tmp = path.string() + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) return common::Error{"cannot write " + tmp};
-    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (!f) return common::Error{"cannot write " + tmp};
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec)
-    return common::Error{"cannot rename " + tmp + " to " + path.string() + ": " + ec.message()};
-  return common::ok_status();
 }
 
 std::string fixed(double v, int digits) {
@@ -205,8 +191,8 @@ common::Status write_found_report(const std::string& dir, const std::string& mis
     std::string crop;
     if (!r.crop_jpeg.empty()) {
       crop = crop_file_name(r);
-      if (auto s = write_atomically(fs::path(dir) / crop,
-                                    std::string(r.crop_jpeg.begin(), r.crop_jpeg.end()));
+      if (auto s = common::write_file_atomically(
+              (fs::path(dir) / crop).string(), std::string(r.crop_jpeg.begin(), r.crop_jpeg.end()));
           !s.ok()) {
         return s;
       }
@@ -229,7 +215,9 @@ common::Status write_found_report(const std::string& dir, const std::string& mis
   doc["version"] = 1;
   doc["mission_id"] = mission_id;
   doc["events"] = std::move(events);
-  if (auto s = write_atomically(fs::path(dir) / "found.json", doc.dump(2) + "\n"); !s.ok()) {
+  if (auto s = common::write_file_atomically((fs::path(dir) / "found.json").string(),
+                                             doc.dump(2) + "\n");
+      !s.ok()) {
     return s;
   }
   const auto rows = summarize_found(records);
@@ -240,8 +228,9 @@ common::Status write_found_report(const std::string& dir, const std::string& mis
         "similarity is the raw cosine to the query (normalised: by the query's running max). "
         "Every event: found.json.\n";
   if (topdown_png != nullptr && !topdown_png->empty()) {
-    if (auto s = write_atomically(fs::path(dir) / "topdown.png",
-                                  std::string(topdown_png->begin(), topdown_png->end()));
+    if (auto s =
+            common::write_file_atomically((fs::path(dir) / "topdown.png").string(),
+                                          std::string(topdown_png->begin(), topdown_png->end()));
         !s.ok()) {
       return s;
     }
@@ -284,7 +273,7 @@ common::Status write_found_report(const std::string& dir, const std::string& mis
        << " |\n";
   }
   if (rows.empty()) md << "\nNothing was found.\n";
-  return write_atomically(fs::path(dir) / "report.md", md.str());
+  return common::write_file_atomically((fs::path(dir) / "report.md").string(), md.str());
 }
 
 }  // namespace sage::mission
