@@ -31,7 +31,8 @@ usage: ./sage <verb> [options]        ./sage <verb> --help for details
   mission    start / stop / add and remove queries / watch a mission, found objects as they
              happen (sage mission found --follow) over DDS (sage-mission --help)
   objects    the object instances of the running mission; --report DIR: its found objects
-             as a page with their pictures (sage-mission objects --help)
+             as a page with their pictures; --map DIR --query TEXT: a saved map's instances
+             ranked for a new query without flying (sage-mission objects --help)
   tsp        solve a TSPLIB ATSP file (FULL_MATRIX): tour length as JSON
   sop        solve a TSPLIB sequential-ordering (.sop) file: cost as JSON
   topic      list the project's DDS topics, echo one (like 'ros2 topic echo')

@@ -2,9 +2,12 @@
 // DDS. Commands go to rt/sage/mission/command; status comes from rt/sage/mission/status.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -22,6 +25,7 @@
 #include "components/mission/found_report.h"
 #include "components/mission/mission.h"
 #include "components/mission/mission_flags.h"
+#include "components/semantics/requery.h"
 #include "components/transport/convert.h"
 #include "components/transport/endpoint.h"
 #include "components/transport/node_main.h"
@@ -63,6 +67,7 @@ constexpr const char* kHelp =
        sage-mission remove TEXT ...
        sage-mission status [--follow] [--json]
        sage-mission objects [--json] [--min-similarity F] [--report DIR]
+       sage-mission objects --map DIR --query TEXT ... [--top N] [--json]
        sage-mission found [--follow] [--json]
 start   send START to the explorer: the queries (--query, repeatable, at most 8; needed
         by every planner but falcon; "fire extinguisher:2" gives that query weight 2, the
@@ -100,6 +105,15 @@ objects print the explorer's object instances (rt/sage/semantics/objects): id, c
         writes the mission's found objects instead: DIR/report.md (per query: each
         instance found, when it was sighted and reached within 1.5 m / 1 m, where, its
         similarity and its picture), DIR/found.json (every event) and DIR/crops/*.jpg.
+        --map DIR asks a SAVED map instead, without flying (docs/missions.md "Asking a
+        saved map"): the object instances of DIR/memory.bin (`sage-mission save`, the
+        explorer's --save-dir) ranked for each --query by <instance embedding, query>;
+        the text embedding comes from a running sage-clip-server of the model the map
+        was built with (the same domain; `./sage clip server --help`). A query the mission
+        flew with is normalised by its running max (the mission's own numbers), a new
+        one by the best stored instance (so compare raw values across queries). --top N
+        (default 10, 0 = all) instances per query; --min-similarity F filters on the
+        normalised value. Exit 1: no such map, a bad file, no CLIP server, another model.
 found   print the found-object events (rt/sage/semantics/found): the first sighting of an
         instance matching a query, its reach within 1.5 m and 1 m, with the query,
         position, similarity and the size of its JPEG crop; the events so far, then
@@ -120,6 +134,8 @@ struct Options {
   double timeout_s = 5.0;
   double min_similarity = -1.0;
   std::string report_dir;
+  std::string map_dir;  // objects --map: a saved mission
+  int top = 10;
 };
 
 mission::FoundRecord found_record(const sage_msgs_msg_dds__FoundObject_& m) {
@@ -348,6 +364,160 @@ int objects(const transport::Participant& p, const Options& o) {
   return 0;
 }
 
+// `objects --map DIR --query TEXT ...`: a saved mission's instances ranked for each query
+// (semantics/requery.h), the text embeddings asked of a running CLIP server.
+int requery(const Options& o, const transport::DomainOptions& dds) {
+  auto memory = semantics::load_saved_memory(o.map_dir);
+  if (!memory.ok()) {
+    std::cerr << "sage-mission: " << memory.error().message << "\n";
+    return 1;
+  }
+  std::string mission_id;
+  if (std::ifstream mj(o.map_dir + "/mission.json"); mj) {
+    try {
+      mission_id = nlohmann::json::parse(mj).value("mission_id", "");
+    } catch (const std::exception&) {
+      // The memory is what is ranked; a bad mission.json only loses the name.
+    }
+  }
+  if (memory->instances().empty()) {
+    std::cerr << "sage-mission: " << o.map_dir << " holds no object instances (the mission saw "
+              << "nothing above its queries' gates)\n";
+    return 1;
+  }
+  // Every distinct text once (weights do not matter here).
+  std::vector<std::string> texts;
+  for (const auto& q : o.request.queries) {
+    if (std::find(texts.begin(), texts.end(), q.text) == texts.end()) texts.push_back(q.text);
+  }
+  transport::Participant p(dds);
+  transport::Writer<sage_msgs_msg_dds__TextQuery_> w(p, t::kTextQuery);
+  transport::Reader<sage_msgs_msg_dds__QueryEmbedding_> r(p, t::kQueryEmbedding);
+  const auto timeout = std::chrono::milliseconds(static_cast<int64_t>(o.timeout_s * 1e3));
+  if (!w.wait_for_readers(1, timeout)) {
+    std::cerr << "sage-mission: no CLIP server is listening on " << t::kTextQuery.name << " after "
+              << o.timeout_s << " s: start one on this domain that runs the "
+              << "map's model '" << memory->model_id() << "' (./sage clip server --help)\n";
+    return 1;
+  }
+  // Ids far from an explorer's (which count from 1), different per run.
+  const uint32_t base =
+      0x80000000u |
+      static_cast<uint32_t>((common::WallClock().now().nanoseconds() / 1000) & 0x3fffff00u);
+  std::map<uint32_t, std::string> pending;
+  const common::Time stamp = common::WallClock().now();
+  for (size_t k = 0; k < texts.size(); ++k) {
+    const transport::TextQuery q{base + static_cast<uint32_t>(k), stamp, texts[k]};
+    pending[q.query_id] = texts[k];
+    if (w.write(transport::borrow_msg(q)) != transport::WriteResult::kOk) {
+      std::cerr << "sage-mission: the query '" << texts[k] << "' could not be sent\n";
+      return 1;
+    }
+  }
+  std::map<std::string, clip::TextEmbedding> answers;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (answers.size() < texts.size() && std::chrono::steady_clock::now() < deadline) {
+    if (common::stop_requested()) return kExitInterrupted;
+    r.wait(std::chrono::milliseconds(200));
+    r.take([&](const sage_msgs_msg_dds__QueryEmbedding_& m, const dds_sample_info_t&) {
+      const auto it = pending.find(m.query_id);
+      if (it == pending.end() || transport::view_string(m.text) != it->second) return;
+      auto c = transport::from_msg(m);
+      if (!c.ok()) {
+        std::cerr << "sage-mission: the CLIP server's answer for '" << it->second
+                  << "' is refused: " << c.rejection.detail << "\n";
+        return;
+      }
+      answers[it->second] = std::move(c.value->embedding);
+    });
+  }
+  for (const auto& text : texts) {
+    if (!answers.count(text)) {
+      std::cerr << "sage-mission: no embedding of '" << text << "' from the CLIP server within "
+                << o.timeout_s << " s (its log says why; --timeout-s S waits longer)\n";
+      return 1;
+    }
+  }
+  const auto& mem = *memory;
+  if (!o.json) {
+    std::cout << "saved map " << o.map_dir;
+    if (!mission_id.empty()) std::cout << " (mission '" << mission_id << "')";
+    std::cout << ": " << mem.instances().size() << " object instances, model '" << mem.model_id()
+              << "', flown for";
+    for (size_t k = 0; k < mem.queries().size(); ++k) {
+      std::cout << (k ? ", '" : " '") << mem.queries()[k].text << "'";
+    }
+    std::cout << "\n";
+  }
+  for (const auto& text : texts) {
+    auto ranked = semantics::rank_instances(mem, answers.at(text));
+    if (!ranked.ok()) {
+      std::cerr << "sage-mission: '" << text << "': " << ranked.error().message << "\n";
+      return 1;
+    }
+    std::vector<const semantics::RankedInstance*> shown;
+    for (const auto& ri : ranked->ranked) {
+      if (o.top > 0 && shown.size() >= static_cast<size_t>(o.top)) break;
+      if (static_cast<double>(ri.normalized_similarity) < o.min_similarity) continue;
+      shown.push_back(&ri);
+    }
+    if (o.json) {
+      nlohmann::ordered_json j;
+      j["map"] = o.map_dir;
+      j["mission_id"] = mission_id;
+      j["model_id"] = mem.model_id();
+      j["query"] = text;
+      j["normalization"] = ranked->normalization == semantics::Normalization::kMissionRunningMax
+                               ? "mission_running_max"
+                           : ranked->normalization == semantics::Normalization::kBestInstance
+                               ? "best_instance"
+                               : "none";
+      j["reference"] = ranked->reference;
+      j["instances_total"] = ranked->ranked.size();
+      j["instances"] = nlohmann::ordered_json::array();
+      for (size_t k = 0; k < shown.size(); ++k) {
+        const auto& i = *shown[k]->instance;
+        nlohmann::ordered_json e;
+        e["rank"] = k + 1;
+        e["id"] = i.id;
+        e["centroid_m"] = {i.centroid_m.x(), i.centroid_m.y(), i.centroid_m.z()};
+        e["box_min_m"] = {i.box_m.min.x(), i.box_m.min.y(), i.box_m.min.z()};
+        e["box_max_m"] = {i.box_m.max.x(), i.box_m.max.y(), i.box_m.max.z()};
+        e["voxels"] = i.voxel_count();
+        e["similarity"] = shown[k]->similarity;
+        e["similarity_normalized"] = shown[k]->normalized_similarity;
+        e["first_seen_s"] = i.first_seen.seconds();
+        e["last_seen_s"] = i.last_seen.seconds();
+        e["observations"] = i.observations;
+        j["instances"].push_back(std::move(e));
+      }
+      std::cout << j.dump() << std::endl;
+      continue;
+    }
+    std::cout << std::fixed << std::setprecision(3) << "\nquery '" << text << "': normalised by "
+              << semantics::to_string(ranked->normalization);
+    if (ranked->normalization != semantics::Normalization::kNone) {
+      std::cout << " (" << ranked->reference << ")";
+    }
+    std::cout << "; the " << shown.size() << " best of " << ranked->ranked.size() << "\n"
+              << " rank    id  centroid (m)            size (m)             voxels  sim    "
+                 "norm    first(s) last(s)\n";
+    for (size_t k = 0; k < shown.size(); ++k) {
+      const auto& i = *shown[k]->instance;
+      const Eigen::Vector3d size = i.box_m.max - i.box_m.min;
+      std::cout << std::setw(5) << k + 1 << std::setw(6) << i.id << std::setprecision(2) << "  ("
+                << std::setw(5) << i.centroid_m.x() << "," << std::setw(5) << i.centroid_m.y()
+                << "," << std::setw(5) << i.centroid_m.z() << ")  (" << std::setw(4) << size.x()
+                << "," << std::setw(4) << size.y() << "," << std::setw(4) << size.z() << ")  "
+                << std::setw(6) << i.voxel_count() << std::setprecision(3) << "  " << std::setw(6)
+                << shown[k]->similarity << " " << std::setw(6) << shown[k]->normalized_similarity
+                << std::setprecision(1) << "  " << std::setw(7) << i.first_seen.seconds() << " "
+                << std::setw(7) << i.last_seen.seconds() << "\n";
+    }
+  }
+  return 0;
+}
+
 std::string status_line(const sage_msgs_msg_dds__MissionStatus_& m) {
   std::ostringstream os;
   os << std::fixed << std::setprecision(1) << "mission '" << transport::view_string(m.mission_id)
@@ -476,6 +646,11 @@ bool parse_flag(common::ArgCursor& a, Options& o, std::vector<std::string>& posi
     o.min_similarity = std::stod(a.value());
   } else if (a.is("--report")) {
     o.report_dir = a.value();
+  } else if (a.is("--map")) {
+    o.map_dir = a.value();
+  } else if (a.is("--top")) {
+    o.top = std::stoi(a.value());
+    if (o.top < 0) throw std::invalid_argument("--top takes N >= 0 (0 = every instance)");
   } else if (!a.current().empty() && a.current()[0] != '-') {
     positional.push_back(a.current());
   } else {
@@ -524,6 +699,19 @@ int run(std::vector<std::string> positional, Options& o, const transport::Domain
     transport::Participant p(dds);
     return watch(p, o, o.follow, "");
   } else if (verb == "objects") {
+    if (!o.map_dir.empty()) {
+      if (!o.report_dir.empty())
+        throw std::invalid_argument("--map and --report: one or the other");
+      if (r.queries.empty()) {
+        throw std::invalid_argument("objects --map DIR needs at least one --query TEXT");
+      }
+      return requery(o, dds);
+    }
+    if (!r.queries.empty()) {
+      throw std::invalid_argument(
+          "objects --query needs --map DIR (a saved map; the running mission's instances are "
+          "scored for its own queries)");
+    }
     transport::Participant p(dds);
     if (!o.report_dir.empty()) return found(p, o, true);
     return objects(p, o);

@@ -445,7 +445,9 @@ void ExplorerNode::publish_found(const FoundEvent& e, Time stamp) {
 
 void ExplorerNode::on_query_embedding(const sage_msgs_msg_dds__QueryEmbedding_& m) {
   const auto pending = query_ids_.find(m.query_id);
-  if (pending == query_ids_.end()) return;  // an older request's answer, or not ours
+  // An older request's answer, or not ours (another client of the CLIP server, e.g.
+  // `sage-mission objects --map`, whose id may collide: the text tells).
+  if (pending == query_ids_.end() || transport::view_string(m.text) != pending->second) return;
   query_ids_.erase(pending);
   auto c = transport::from_msg(m);
   if (!c.ok()) {

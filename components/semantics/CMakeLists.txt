@@ -1,6 +1,6 @@
 # SAGE's semantic layer (paper §3; docs/sage.md), all core (no DDS):
 #   sage_semantics_memory  object-based semantic memory on the TSDF (§3.2), region embeddings,
-#                          object frontiers for the SOP (§3.4)
+#                          object frontiers for the SOP (§3.4), a saved memory re-queried
 #   sage_semantics_cache   temporal observation cache and frontier embeddings e_F / c_F (§3.3)
 #   sage_semantics_policy  the unified semantic-geometric cost (§3.5) and the semantic-only
 #                          ablation as planning::CostPolicy
@@ -9,6 +9,7 @@ sage_library(NAME sage_semantics_memory CORE
   SOURCES
     semantic_memory.cc
     object_frontiers.cc
+    requery.cc
   DEPS
     sage_clip
     sage_mapping

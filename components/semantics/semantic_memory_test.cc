@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <random>
 #include <set>
 #include <vector>
@@ -11,6 +12,7 @@
 #include "components/common/config.h"
 #include "components/common/frames.h"
 #include "components/mapping/testing/reference_voxel_map.h"
+#include "components/semantics/requery.h"
 #include "components/semantics/testing/reference_semantic_memory.h"
 
 namespace sage::semantics {
@@ -874,6 +876,124 @@ TEST(SemanticMemoryQueries, SavedAndLoadedTheMemoryIsTheSame) {
     EXPECT_EQ(x.queries().size(), 1u);
     EXPECT_TRUE(x.instances().empty());
   }
+}
+
+// Asking a saved map (requery.h): the memory.bin an explorer writes is read back and ranked for
+// a query the mission flew with (normalised by its running max, the mission's own numbers)
+// and for a new one (normalised by the best stored instance), against a brute-force ranking.
+TEST(SavedMapRequery, RanksTheStoredInstancesForAnyQuery) {
+  VoxelFixture fx;
+  SemanticMemory mem = make_memory();
+  ASSERT_TRUE(mem.add_query("chair", unit(kDim, 0), "test-model", 1.0).ok());
+  // Three separated instances: a chair, something 0.6 like dimension 1 and 0.8 like 2, and one
+  // mostly along dimension 3.
+  const auto patches = make_patches(
+      1, 3, kDim, 30, 10, {unit(kDim, 0), mix(kDim, 1, 2, std::acos(0.6)), mix(kDim, 0, 3, 1.0)});
+  const auto pairs = concat(concat(pairs_for(0, fx.map, vbox({2, 2, 2}, {4, 4, 4})),
+                                   pairs_for(1, fx.map, vbox({12, 2, 2}, {14, 4, 4}))),
+                            pairs_for(2, fx.map, vbox({22, 2, 2}, {24, 4, 4})));
+  // The chair's gate (0.5 x 1) keeps patch 1 out; a second query lets it in.
+  ASSERT_TRUE(mem.add_query("door", unit(kDim, 1), "test-model", 1.0).ok());
+  ASSERT_TRUE(mem.integrate_patch_voxels(patches, pairs, fx.map, kT0).ok());
+  ASSERT_EQ(mem.instances().size(), 3u);
+  const auto dir = std::filesystem::temp_directory_path() / "sage-requery-test";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  common::ByteWriter w;
+  mem.save(w);
+  const std::string file = common::frame_file("SAGEMEM", 1, w.data());
+  ASSERT_TRUE(common::write_file_atomically((dir / "memory.bin").string(), file).ok());
+
+  auto back = load_saved_memory(dir.string());
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  expect_same_instances(mem, *back);
+  // A query of the mission: its running max, the instance's own similarity.
+  auto chair = rank_instances(*back, {"test-model", "chair", unit(kDim, 0)});
+  ASSERT_TRUE(chair.ok()) << chair.error().message;
+  EXPECT_EQ(chair->normalization, Normalization::kMissionRunningMax);
+  EXPECT_FLOAT_EQ(chair->reference, back->running_max(0));
+  ASSERT_EQ(chair->ranked.size(), 3u);
+  EXPECT_EQ(chair->ranked[0].instance->id, mem.instances()[0].id);
+  for (const auto& r : chair->ranked) {
+    EXPECT_NEAR(r.similarity, r.instance->similarities[0], 1e-6);
+    EXPECT_NEAR(r.normalized_similarity, r.instance->normalized_similarities[0], 1e-6);
+  }
+  // A new query (not scaled to unit length: the ranking normalises it), against brute force.
+  std::vector<float> plant = mix(kDim, 3, 2, 0.3);
+  for (float& x : plant) x *= 3.0f;
+  auto pr = rank_instances(*back, {"test-model", "plant", plant});
+  ASSERT_TRUE(pr.ok()) << pr.error().message;
+  EXPECT_EQ(pr->normalization, Normalization::kBestInstance);
+  const std::vector<float> pu = mix(kDim, 3, 2, 0.3);
+  std::vector<std::pair<float, uint64_t>> brute;
+  for (const auto& i : back->instances()) {
+    float d = 0.0f;
+    for (uint32_t k = 0; k < kDim; ++k) d += i.embedding[k] * pu[k];
+    brute.emplace_back(-d, i.id);
+  }
+  std::sort(brute.begin(), brute.end());
+  ASSERT_EQ(pr->ranked.size(), brute.size());
+  for (size_t k = 0; k < brute.size(); ++k) {
+    EXPECT_EQ(pr->ranked[k].instance->id, brute[k].second) << k;
+    EXPECT_NEAR(pr->ranked[k].similarity, -brute[k].first, 1e-6);
+    EXPECT_NEAR(pr->ranked[k].normalized_similarity, -brute[k].first / -brute[0].first, 1e-6);
+  }
+  EXPECT_EQ(pr->ranked[0].instance->id, mem.instances()[2].id) << "the instance along dim 3";
+  EXPECT_FLOAT_EQ(pr->ranked[0].normalized_similarity, 1.0f);
+  // A query that matches nothing (every similarity <= 0): no reference, values 0.
+  std::vector<float> none(kDim, 0.0f);
+  none[4] = -1.0f;
+  auto nr = rank_instances(*back, {"test-model", "nothing", none});
+  ASSERT_TRUE(nr.ok());
+  EXPECT_EQ(nr->normalization, Normalization::kNone);
+  for (const auto& r : nr->ranked) EXPECT_EQ(r.normalized_similarity, 0.0f);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SavedMapRequery, BadFilesAndForeignQueriesAreRefused) {
+  VoxelFixture fx;
+  SemanticMemory mem = make_memory();
+  ASSERT_TRUE(mem.set_query(unit(kDim, 0), "test-model").ok());
+  const auto patches = make_patches(1, 1, kDim, 10, 10, {unit(kDim, 0)});
+  ASSERT_TRUE(mem.integrate_patch_voxels(patches, pairs_for(0, fx.map, vbox({2, 2, 2}, {4, 4, 4})),
+                                         fx.map, kT0)
+                  .ok());
+  const auto dir = std::filesystem::temp_directory_path() / "sage-requery-bad-test";
+  std::filesystem::remove_all(dir);
+  auto missing = load_saved_memory(dir.string());
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("no such directory"), std::string::npos);
+  std::filesystem::create_directories(dir);
+  auto empty = load_saved_memory(dir.string());
+  ASSERT_FALSE(empty.ok());
+  EXPECT_NE(empty.error().message.find("without semantics"), std::string::npos)
+      << empty.error().message;
+  common::ByteWriter w;
+  mem.save(w);
+  const std::string good = common::frame_file("SAGEMEM", 1, w.data());
+  const std::string path = (dir / "memory.bin").string();
+  // Truncated anywhere, another kind of file, one flipped byte: refused, naming the file.
+  for (const std::string& bad : {good.substr(0, good.size() / 2), good.substr(0, 9),
+                                 common::frame_file("SAGEMAP", 1, w.data()),
+                                 std::string(good).replace(good.size() - 20, 1, "\x7f")}) {
+    ASSERT_TRUE(common::write_file_atomically(path, bad).ok());
+    auto r = load_saved_memory(dir.string());
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.error().message.find("memory.bin"), std::string::npos) << r.error().message;
+  }
+  ASSERT_TRUE(common::write_file_atomically(path, good).ok());
+  auto m = load_saved_memory(dir.string());
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  auto other_model = rank_instances(*m, {"ViT-B/32@openai", "tv", unit(kDim, 1)});
+  ASSERT_FALSE(other_model.ok());
+  EXPECT_NE(other_model.error().message.find("not comparable"), std::string::npos);
+  EXPECT_FALSE(rank_instances(*m, {"test-model", "tv", unit(kDim + 1, 1)}).ok());
+  std::vector<float> nan = unit(kDim, 1);
+  nan[0] = std::nanf("");
+  EXPECT_FALSE(rank_instances(*m, {"test-model", "tv", nan}).ok());
+  EXPECT_FALSE(rank_instances(*m, {"test-model", "tv", std::vector<float>(kDim, 0.0f)}).ok());
+  EXPECT_FALSE(rank_instances(*m, {"test-model", "tv", {}}).ok());
+  std::filesystem::remove_all(dir);
 }
 
 TEST(SemanticMemoryQueries, BadQueriesAreRefusedAndChangeNothing) {

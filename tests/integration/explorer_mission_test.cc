@@ -325,7 +325,8 @@ TEST(ExplorerProcess, QueriesAreAddedAndRemovedWhileItFliesInLockstep) {
 // Found-object reports from a lockstep SAGE search for a bed on the builtin house (simulator,
 // CLIP oracle and explorer in lockstep): the explorer publishes the sighting and the reaches
 // with a JPEG crop of the colour frame, `sage-mission found` prints them, and
-// `sage-mission objects --report DIR` writes the page, the JSON and the pictures.
+// `sage-mission objects --report DIR` writes the page, the JSON and the pictures; the map it
+// saved at the end is then asked offline (`sage-mission objects --map DIR --query ...`).
 TEST(ExplorerProcess, FoundObjectsAreReportedWithTheirPictures) {
   ProcessGroup g(DdsTestEnv::make_private(test_name()));
   const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
@@ -342,8 +343,10 @@ TEST(ExplorerProcess, FoundObjectsAreReportedWithTheirPictures) {
                    "--require", "sage-explorer", "--require", "sage-clip-server", "--max-mission-s",
                    "60", "--color-every-n", "3", "--result-out", (dir / "run.json").string()});
   auto& clip = g.start("sage-clip-server", {"--backend", "oracle", "--lockstep"});
-  auto& ex = g.start("sage-explorer", {"--lockstep", "--start", "--box", box.str(), "--planner",
-                                       "sage", "--query", "bed", "--mode", "search", "--id", "f1"});
+  const auto snap = (dir / "snap").string();
+  auto& ex = g.start("sage-explorer",
+                     {"--lockstep", "--start", "--box", box.str(), "--planner", "sage", "--query",
+                      "bed", "--mode", "search", "--id", "f1", "--save-dir", snap});
   auto sr = simp.wait(std::chrono::minutes(4));
   ASSERT_TRUE(sr.has_value()) << simp.stderr_text();
   ASSERT_TRUE(ex.wait_for_output("FINISHED", std::chrono::seconds(30))) << ex.stderr_text();
@@ -388,6 +391,53 @@ TEST(ExplorerProcess, FoundObjectsAreReportedWithTheirPictures) {
   const auto doc = nlohmann::json::parse(jf);
   EXPECT_EQ(doc["mission_id"], "f1");
   EXPECT_GE(doc["events"].size(), 2u);
+
+  // The saved map asked offline (docs/missions.md "Asking a saved map"), the text embeddings
+  // from the running CLIP server: the flown query ranks an instance on a bed first, normalised
+  // by the mission's running max; a new query is normalised by its best instance.
+  ASSERT_TRUE(ex.wait_for_output("final save", std::chrono::seconds(30))) << ex.stderr_text();
+  auto& rq = g.start("sage-mission", {"objects", "--map", snap, "--query", "bed", "--query",
+                                      "toilet", "--json", "--top", "0", "--timeout-s", "20"});
+  auto rqr = rq.wait(std::chrono::seconds(60));
+  ASSERT_TRUE(rqr && rqr->exit_code == 0) << rq.stderr_text();
+  std::istringstream rq_lines(rq.stdout_text());
+  std::vector<nlohmann::json> asked;
+  for (std::string line; std::getline(rq_lines, line);)
+    asked.push_back(nlohmann::json::parse(line));
+  ASSERT_EQ(asked.size(), 2u) << rq.stdout_text();
+  const auto& bed = asked[0];
+  EXPECT_EQ(bed["query"], "bed");
+  EXPECT_EQ(bed["mission_id"], "f1");
+  EXPECT_EQ(bed["model_id"], "oracle-v1");
+  EXPECT_EQ(bed["normalization"], "mission_running_max");
+  ASSERT_GE(bed["instances"].size(), 1u);
+  EXPECT_EQ(bed["instances"].size(), bed["instances_total"]) << "--top 0 shows every instance";
+  double previous = 2.0;
+  for (const auto& i : bed["instances"]) {
+    EXPECT_LE(i["similarity"].get<double>(), previous) << "not ranked";
+    previous = i["similarity"].get<double>();
+  }
+  const auto& c = bed["instances"][0]["centroid_m"];
+  const Eigen::Vector3d best(c[0].get<double>(), c[1].get<double>(), c[2].get<double>());
+  double to_bed = 1e9;
+  for (const auto& o : loaded->objects) {
+    if (o.category != "Bed") continue;
+    const Eigen::Vector3d local = o.bounds.R_world_box.transpose() * (best - o.bounds.center);
+    to_bed = std::min(
+        to_bed,
+        (local - local.cwiseMax(-o.bounds.half_extents).cwiseMin(o.bounds.half_extents)).norm());
+  }
+  EXPECT_LT(to_bed, 0.3) << "the best 'bed' instance is not on a bed: " << bed["instances"][0];
+  EXPECT_EQ(asked[1]["query"], "toilet");
+  EXPECT_EQ(asked[1]["normalization"], "best_instance");
+  EXPECT_FLOAT_EQ(asked[1]["instances"][0]["similarity_normalized"].get<float>(), 1.0f);
+  // A map that is not there: exit 1, saying so.
+  auto& bad = g.start("sage-mission", {"objects", "--map", (dir / "nothing").string(), "--query",
+                                       "bed", "--timeout-s", "5"});
+  auto br = bad.wait(std::chrono::seconds(30));
+  ASSERT_TRUE(br.has_value());
+  EXPECT_EQ(br->exit_code, 1);
+  EXPECT_NE(bad.stderr_text().find("no such directory"), std::string::npos) << bad.stderr_text();
   (void)clip;
   std::filesystem::remove_all(dir);
 }
