@@ -101,7 +101,27 @@ build() {
   cmake --build "$BUILD" -j "$JOBS" || die "build failed (see the errors above)"
 }
 
-setup() { install_packages; build "$@"; }
+# Test tools from the npm registry (as apt installs packages): Foxglove's @mcap/core, an
+# independent reader of our recordings, into build/node from tools/record/package-lock.json.
+# Without node / npm / the registry the MCAP cross-check test skips, saying why.
+install_node_tools() {
+  local dir="$BUILD/node"
+  mkdir -p "$dir"
+  cp "$ROOT/tools/record/package.json" "$ROOT/tools/record/package-lock.json" \
+    "$ROOT/tools/record/mcap_check.mjs" "$dir/"
+  command -v node >/dev/null && command -v npm >/dev/null || return 0
+  if [ ! -f "$dir/node_modules/@mcap/core/package.json" ] ||
+     ! cmp -s "$dir/package-lock.json" "$dir/node_modules/.package-lock.json.sage"; then
+    say "installing the MCAP cross-check (npm ci: @mcap/core) into $dir"
+    if (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error >/tmp/sage-npm.log 2>&1); then
+      cp "$dir/package-lock.json" "$dir/node_modules/.package-lock.json.sage"
+    else
+      say "npm ci failed (log: /tmp/sage-npm.log): the @mcap/core cross-check will skip"
+    fi
+  fi
+}
+
+setup() { install_packages; build "$@"; install_node_tools; }
 
 # Run a project binary from the build, building first when it is missing.
 need_bin() {

@@ -18,4 +18,7 @@ add_subdirectory(clip_node)
 if(SAGE_BUILD_SIM)
   add_subdirectory(detector_node)  # its only backend is the simulation oracle
 endif()
+if(NOT SAGE_DRONE_ONLY)
+  add_subdirectory(record)  # MCAP recording: a workstation tool (libzstd is not in the sysroot)
+endif()
 add_subdirectory(cli)

@@ -470,7 +470,71 @@ BANNER_END = "// NOLINTEND\n"
 
 
 def cxx_string(s):
-    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+
+
+# IDL primitive spelling -> ROS 2 .msg type
+ROS2_PRIMITIVES = {
+    "boolean": "bool", "char": "char", "octet": "byte", "int8": "int8", "uint8": "uint8",
+    "int16": "int16", "short": "int16", "uint16": "uint16", "unsigned short": "uint16",
+    "int32": "int32", "long": "int32", "uint32": "uint32", "unsigned long": "uint32",
+    "int64": "int64", "long long": "int64", "uint64": "uint64", "unsigned long long": "uint64",
+    "float": "float32", "double": "float64",
+}
+
+
+def ros2_short_name(s):
+    """pkg/Type of a struct: the first module, the name without the DDS mangling (dds_, _)."""
+    name = s.name[:-1] if "dds_" in s.scope and s.name.endswith("_") else s.name
+    return f"{s.scope[0]}/{name}"
+
+
+def ros2_name(s):
+    pkg, name = ros2_short_name(s).split("/")
+    return f"{pkg}/msg/{name}"
+
+
+def ros2_type(t):
+    if t.kind == "prim":
+        return ROS2_PRIMITIVES[t.name]
+    if t.kind == "string":
+        return "string" if t.bound is None else f"string<={t.bound}"
+    if t.kind == "struct":
+        return ros2_short_name(t.struct)
+    return ros2_type(t.elem) + ("[]" if t.bound is None else f"[<={t.bound}]")
+
+
+def ros2_definition(s):
+    lines = []
+    for m in s.members:
+        typ = ros2_type(m.type)
+        if m.dims:
+            if m.type.kind == "sequence":
+                raise IdlError(f"{m.token.where()}: arrays of sequences have no ROS 2 .msg form")
+            n = 1
+            for d in m.dims:
+                n *= d
+            typ += f"[{n}]"
+        lines.append(f"{typ} {m.name}")
+    return "\n".join(lines) + "\n"
+
+
+def ros2msg(s):
+    """The ros2msg schema text: s, then every struct it depends on (depth first, once)."""
+    deps, seen = [], {s.scoped}
+
+    def walk(st):
+        for m in st.members:
+            t = m.type.elem if m.type.kind == "sequence" else m.type
+            if t.kind == "struct" and t.struct.scoped not in seen:
+                seen.add(t.struct.scoped)
+                deps.append(t.struct)
+                walk(t.struct)
+    walk(s)
+    text = ros2_definition(s)
+    for d in deps:
+        text += "=" * 80 + "\nMSG: " + ros2_short_name(d) + "\n" + ros2_definition(d)
+    return text
 
 
 def emit_traits(p, headers):
@@ -562,6 +626,12 @@ struct TypeInfo {
   const dds_topic_descriptor_t* descriptor;  // idlc topic descriptor
   size_t sample_size;                        // sizeof the C struct
   void (*visit)(const void* sample, Visitor& v);
+  // The ROS 2 interface name ("std_msgs/msg/Header") and its .msg definition with every
+  // dependency appended (MCAP's ros2msg schema encoding: the top-level definition, then per
+  // dependency a line of 80 '=', "MSG: pkg/Type" and its definition). Constants are left out
+  // (they do not change the wire format).
+  std::string_view ros2_name;
+  std::string_view ros2msg;
 };
 
 // Type by DDS type name; nullptr if unknown.
@@ -651,7 +721,8 @@ def emit_reflection_cc(p, headers, header_prefix):
     out.append(f"\nconst std::array<TypeInfo, {len(ordered)}> kTypes = {{{{\n")
     for s in ordered:
         out.append(f"    {{{cxx_string(s.scoped)}, &{s.desc}, sizeof({s.c_name}), "
-                   f"&visit_erased_{s.c_name}}},\n")
+                   f"&visit_erased_{s.c_name}, {cxx_string(ros2_name(s))},\n"
+                   f"     {cxx_string(ros2msg(s))}}},\n")
     out.append("}};\n\n}  // namespace\n")
     out.append("""
 std::string_view prim_name(Prim p) {

@@ -1,0 +1,79 @@
+// An independent reader of SAGE's MCAP recordings: Foxglove's own @mcap/core (indexed reader
+// through the summary and chunk indexes, and the streaming reader over every record, both
+// with CRC validation), zstd by fzstd. Prints one JSON object; exit 1 when either reader
+// refuses the file. Used by the record tests (components/record); installed by ./sage setup.
+//   node mcap_check.mjs FILE.mcap
+import { McapIndexedReader, McapStreamReader } from "@mcap/core";
+import { decompress } from "fzstd";
+import { open, readFile } from "node:fs/promises";
+
+const path = process.argv[2];
+if (!path) {
+  console.error("usage: node mcap_check.mjs FILE.mcap");
+  process.exit(2);
+}
+const decompressHandlers = {
+  zstd: (buffer, size) => decompress(buffer, new Uint8Array(Number(size))),
+};
+
+async function indexed() {
+  const fh = await open(path, "r");
+  const { size } = await fh.stat();
+  const readable = {
+    size: async () => BigInt(size),
+    read: async (offset, length) => {
+      const buf = new Uint8Array(Number(length));
+      await fh.read(buf, 0, Number(length), Number(offset));
+      return buf;
+    },
+  };
+  try {
+    const r = await McapIndexedReader.Initialize({ readable, decompressHandlers });
+    const topics = {};
+    let messages = 0, bytes = 0;
+    for await (const m of r.readMessages({ validateCrcs: true })) {
+      const t = r.channelsById.get(m.channelId).topic;
+      topics[t] = (topics[t] ?? 0) + 1;
+      messages += 1;
+      bytes += m.data.byteLength;
+    }
+    const schemas = [...r.schemasById.values()].map((s) => ({ name: s.name, encoding: s.encoding }));
+    const channels = [...r.channelsById.values()].map((c) => ({
+      topic: c.topic, encoding: c.messageEncoding, metadata: Object.fromEntries(c.metadata) }));
+    return { profile: r.header.profile, library: r.header.library, messages, bytes, topics,
+             chunks: r.chunkIndexes.length, statistics_messages: Number(r.statistics?.messageCount ?? -1),
+             schemas, channels };
+  } finally {
+    await fh.close();
+  }
+}
+
+async function stream() {
+  const reader = new McapStreamReader({ decompressHandlers, validateCrcs: true });
+  reader.append(await readFile(path));
+  const topics = {}, channels = new Map();
+  let messages = 0, footer = false;
+  for (let rec; (rec = reader.nextRecord());) {
+    if (rec.type === "Channel") channels.set(rec.id, rec.topic);
+    if (rec.type === "Message") {
+      const t = channels.get(rec.channelId);
+      topics[t] = (topics[t] ?? 0) + 1;
+      messages += 1;
+    }
+    if (rec.type === "Footer") footer = true;
+  }
+  return { messages, topics, footer, done: reader.done() };
+}
+
+const out = {};
+let failed = false;
+for (const [name, f] of [["indexed", indexed], ["stream", stream]]) {
+  try {
+    out[name] = await f();
+  } catch (e) {
+    out[name] = { error: String(e?.message ?? e) };
+    failed = true;
+  }
+}
+console.log(JSON.stringify(out));
+process.exit(failed ? 1 : 0);
