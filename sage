@@ -33,6 +33,8 @@ usage: ./sage <verb> [options]        ./sage <verb> --help for details
   objects    the object instances of the running mission; --report DIR: its found objects
              as a page with their pictures; --map DIR --query TEXT: a saved map's instances
              ranked for a new query without flying (sage-mission objects --help)
+  record     record the DDS topics into MCAP (rosbag2's format; Foxglove reads it);
+             --info FILE: what a recording holds (sage-record --help)
   tsp        solve a TSPLIB ATSP file (FULL_MATRIX): tour length as JSON
   sop        solve a TSPLIB sequential-ordering (.sop) file: cost as JSON
   topic      list the project's DDS topics, echo one (like 'ros2 topic echo')
@@ -435,6 +437,7 @@ case "$verb" in
   topic) cmd_topic "$@";;
   mission) cmd_solver sage-mission "$@";;
   objects) cmd_solver sage-mission objects "$@";;
+  record) cmd_solver sage-record "$@";;
   explorer) cmd_solver sage-explorer "$@";;
   sim) cmd_sim "$@";;
   voxl) cmd_voxl "$@";;

@@ -43,6 +43,14 @@ if(SAGE_BUILD_SIM)
   add_dependencies(sim_eval_multiprocess_test sage-eval sage-sim sage-scripted-planner
     sage-explorer sage-clip-server sage-detector)
 
+  sage_test(NAME record_multiprocess_test
+    SOURCES integration/record_test.cc
+    DEPS sage_testing sage_record nlohmann_json::nlohmann_json
+    LABELS integration)
+  target_compile_definitions(record_multiprocess_test PRIVATE
+    SAGE_MCAP_CHECK="${PROJECT_BINARY_DIR}/node/mcap_check.mjs")
+  add_dependencies(record_multiprocess_test sage-record sage-sim sage-explorer)
+
   sage_test(NAME explorer_multiprocess_test
     SOURCES integration/explorer_mission_test.cc
     DEPS sage_testing sage_mapping sage_sim_scene nlohmann_json::nlohmann_json

@@ -91,6 +91,25 @@ class ParserTest(unittest.TestCase):
         self.assert_error("module a { @final struct X_ { int32 x; };", "end of file")
         self.assert_error("module a { @final struct X_ { double m[0]; }; };", "positive")
 
+    def test_ros2msg_definitions(self):
+        p = self.parse("""
+            module a { module msg { module dds_ {
+              @final struct T_ { int32 sec; uint32 nanosec; };
+              @final struct X_ { T_ t; string name; string<8> short_name; sequence<uint8> data;
+                                 sequence<T_, 4> few; double m[3][3]; boolean ok; octet b; };
+              @final struct Y_ { X_ x; sequence<X_> xs; T_ t; };
+            }; }; };""")
+        _, x, y = p.struct_order
+        self.assertEqual(g.ros2_name(y), "a/msg/Y")
+        self.assertEqual(g.ros2_definition(x),
+                         "a/T t\nstring name\nstring<=8 short_name\nuint8[] data\n"
+                         "a/T[<=4] few\nfloat64[9] m\nbool ok\nbyte b\n")
+        # Dependencies once each, depth first, after the top-level definition (rosbag2's form).
+        bar = "=" * 80 + "\n"
+        self.assertEqual(g.ros2msg(y),
+                         "a/X x\na/X[] xs\na/T t\n" + bar + "MSG: a/X\n" + g.ros2_definition(x)
+                         + bar + "MSG: a/T\nint32 sec\nuint32 nanosec\n")
+
     def test_repository_idl_generates(self):
         idl_dir = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "idl")
         files = sorted(os.path.join(idl_dir, f) for f in os.listdir(idl_dir) if f.endswith(".idl"))

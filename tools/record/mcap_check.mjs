@@ -1,9 +1,13 @@
 // An independent reader of SAGE's MCAP recordings: Foxglove's own @mcap/core (indexed reader
 // through the summary and chunk indexes, and the streaming reader over every record, both
-// with CRC validation), zstd by fzstd. Prints one JSON object; exit 1 when either reader
-// refuses the file. Used by the record tests (components/record); installed by ./sage setup.
+// with CRC validation), zstd by fzstd, and every message decoded from its channel's ros2msg
+// schema by Foxglove's ROS 2 CDR decoder (what the Foxglove app does). Prints one JSON
+// object; exit 1 when a reader refuses the file or a message does not decode. Used by the
+// record tests (components/record); installed by ./sage setup.
 //   node mcap_check.mjs FILE.mcap
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
+import { parse } from "@foxglove/rosmsg";
+import { MessageReader } from "@foxglove/rosmsg2-serialization";
 import { decompress } from "fzstd";
 import { open, readFile } from "node:fs/promises";
 
@@ -15,6 +19,18 @@ if (!path) {
 const decompressHandlers = {
   zstd: (buffer, size) => decompress(buffer, new Uint8Array(Number(size))),
 };
+
+// A decoded message with long arrays replaced by their length (for a readable JSON line).
+function summarize(v) {
+  if (ArrayBuffer.isView(v) || Array.isArray(v)) {
+    return v.length > 8 ? { length: v.length } : Array.from(v, summarize);
+  }
+  if (typeof v === "bigint") return Number(v);
+  if (v && typeof v === "object") {
+    return Object.fromEntries(Object.entries(v).map(([k, x]) => [k, summarize(x)]));
+  }
+  return v;
+}
 
 async function indexed() {
   const fh = await open(path, "r");
@@ -29,18 +45,37 @@ async function indexed() {
   };
   try {
     const r = await McapIndexedReader.Initialize({ readable, decompressHandlers });
-    const topics = {};
-    let messages = 0, bytes = 0;
+    const topics = {}, first = {}, decoders = new Map();
+    let messages = 0, bytes = 0, decoded = 0, trailing = 0;
+    const decodeErrors = [];
     for await (const m of r.readMessages({ validateCrcs: true })) {
-      const t = r.channelsById.get(m.channelId).topic;
+      const ch = r.channelsById.get(m.channelId);
+      const t = ch.topic;
       topics[t] = (topics[t] ?? 0) + 1;
       messages += 1;
       bytes += m.data.byteLength;
+      const schema = r.schemasById.get(ch.schemaId);
+      if (!schema || schema.encoding !== "ros2msg") continue;
+      try {
+        if (!decoders.has(ch.id)) {
+          const text = new TextDecoder().decode(schema.data);
+          decoders.set(ch.id, new MessageReader(parse(text, { ros2: true })));
+        }
+        const reader = decoders.get(ch.id);
+        const msg = reader.readMessage(m.data);
+        decoded += 1;
+        if (reader.lastReadHadTrailingBytes()) trailing += 1;
+        if (!(t in first)) first[t] = summarize(msg);
+      } catch (e) {
+        if (decodeErrors.length < 5) decodeErrors.push(`${t}: ${e?.message ?? e}`);
+      }
     }
+    if (decodeErrors.length) throw new Error("decode: " + decodeErrors.join("; "));
     const schemas = [...r.schemasById.values()].map((s) => ({ name: s.name, encoding: s.encoding }));
     const channels = [...r.channelsById.values()].map((c) => ({
       topic: c.topic, encoding: c.messageEncoding, metadata: Object.fromEntries(c.metadata) }));
-    return { profile: r.header.profile, library: r.header.library, messages, bytes, topics,
+    return { profile: r.header.profile, library: r.header.library, messages, bytes, decoded,
+             trailing, first, topics,
              chunks: r.chunkIndexes.length, statistics_messages: Number(r.statistics?.messageCount ?? -1),
              schemas, channels };
   } finally {
