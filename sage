@@ -35,6 +35,7 @@ usage: ./sage <verb> [options]        ./sage <verb> --help for details
              ranked for a new query without flying (sage-mission objects --help)
   record     record the DDS topics into MCAP (rosbag2's format; Foxglove reads it);
              --info FILE: what a recording holds (sage-record --help)
+  replay     republish a recording on its DDS topics, as recorded (sage-replay --help)
   tsp        solve a TSPLIB ATSP file (FULL_MATRIX): tour length as JSON
   sop        solve a TSPLIB sequential-ordering (.sop) file: cost as JSON
   topic      list the project's DDS topics, echo one (like 'ros2 topic echo')
@@ -438,6 +439,7 @@ case "$verb" in
   mission) cmd_solver sage-mission "$@";;
   objects) cmd_solver sage-mission objects "$@";;
   record) cmd_solver sage-record "$@";;
+  replay) cmd_solver sage-replay "$@";;
   explorer) cmd_solver sage-explorer "$@";;
   sim) cmd_sim "$@";;
   voxl) cmd_voxl "$@";;

@@ -45,11 +45,12 @@ if(SAGE_BUILD_SIM)
 
   sage_test(NAME record_multiprocess_test
     SOURCES integration/record_test.cc
-    DEPS sage_testing sage_record nlohmann_json::nlohmann_json
+    DEPS sage_testing sage_record sage_mapping nlohmann_json::nlohmann_json
     LABELS integration)
   target_compile_definitions(record_multiprocess_test PRIVATE
     SAGE_MCAP_CHECK="${PROJECT_BINARY_DIR}/node/mcap_check.mjs")
-  add_dependencies(record_multiprocess_test sage-record sage-sim sage-explorer)
+  add_dependencies(record_multiprocess_test sage-record sage-replay sage-sim sage-explorer
+    sage-mission)
 
   sage_test(NAME explorer_multiprocess_test
     SOURCES integration/explorer_mission_test.cc

@@ -7,13 +7,17 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "components/mapping/octomap_io.h"
+#include "components/mapping/voxel_map.h"
 #include "components/record/mcap.h"
 #include "tests/harness/process_group.h"
 
@@ -139,6 +143,118 @@ TEST(RecordProcess, AKilledRecorderLeavesAReadableFile) {
   ASSERT_TRUE((*r)->read_messages([&](const record::McapMessageView&) { return ++n, true; }).ok());
   EXPECT_TRUE((*r)->truncated());
   EXPECT_GE(n, 60u) << "about 3 s of clock and odometry were flushed (1 s flushes)";
+  std::filesystem::remove_all(dir);
+}
+
+// Every message of `file` on `topic`, as bytes, in order.
+std::vector<std::vector<uint8_t>> messages_of(const std::string& file, const std::string& topic) {
+  std::vector<std::vector<uint8_t>> out;
+  auto r = record::McapReader::open(file);
+  EXPECT_TRUE(r.ok()) << file;
+  if (!r.ok()) return out;
+  auto s = (*r)->read_messages([&](const record::McapMessageView& m) {
+    if ((*r)->channels().at(m.channel_id).topic == topic)
+      out.emplace_back(m.data.begin(), m.data.end());
+    return true;
+  });
+  EXPECT_TRUE(s.ok()) << s.error().message;
+  return out;
+}
+
+// The explorer's map of a mission saved by `sage-mission save DIR` (DIR/map.bt).
+mapping::VoxelMap saved_map(const std::string& dir) {
+  mapping::VoxelMapConfig mc;
+  mc.box_min_m = Eigen::Vector3d(0, 0, 0);
+  mc.box_max_m = Eigen::Vector3d(11.2, 10, 2.6);
+  auto m = mapping::VoxelMap::create(mc);
+  EXPECT_TRUE(m.ok());
+  auto st = mapping::load_bt(dir + "/map.bt", *m);
+  EXPECT_TRUE(st.ok()) << st.error().message;
+  return std::move(*m);
+}
+
+// Replay through the same binaries: a lockstep FALCON mission is recorded (its sensor
+// streams: clock, depth, depth intrinsics, odometry); the recording is replayed into a fresh
+// explorer on another domain, which maps from it as it would from the vehicle (it plans too,
+// into the void). The two explorers' maps agree voxel by voxel, and the replayed streams,
+// recorded again, are the recorded bytes exactly.
+TEST(ReplayProcess, AReplayedFlightRebuildsItsMap) {
+  const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string topics =
+      "rt/clock,rt/sage/camera/depth,rt/sage/camera/depth/camera_info,rt/sage/odometry";
+  const auto flown = (dir / "flown.mcap").string(), again = (dir / "again.mcap").string();
+  const auto map_a = (dir / "a").string(), map_b = (dir / "b").string();
+  {
+    ProcessGroup g(DdsTestEnv::make_private(test_name() + "_fly"));
+    auto& rec = g.start("sage-record", {"--out", flown, "--topics", topics});
+    ASSERT_TRUE(rec.wait_for_output("recording 4 topics", std::chrono::seconds(30)));
+    auto& ex = g.start("sage-explorer", {"--lockstep", "--start", "--box", "0,0,0,11.2,10,2.6",
+                                         "--planner", "falcon", "--id", "fly"});
+    auto& sim =
+        g.start("sage-sim", {"--scene", "builtin:apartment", "--planner", "falcon", "--lockstep",
+                             "--require", "sage-explorer", "--max-mission-s", "10"});
+    auto sr = sim.wait(std::chrono::minutes(3));
+    ASSERT_TRUE(sr && sr->exit_code == 0) << sim.stderr_text();
+    std::this_thread::sleep_for(std::chrono::seconds(2));
+    auto& save = g.start("sage-mission", {"save", map_a, "--timeout-s", "10"});
+    ASSERT_TRUE(save.wait(std::chrono::seconds(30)).has_value());
+    ASSERT_TRUE(ex.wait_for_output("into " + map_a, std::chrono::seconds(30))) << ex.stderr_text();
+    ::kill(rec.pid(), SIGTERM);
+    auto rr = rec.wait(std::chrono::seconds(30));
+    ASSERT_TRUE(rr && rr->exit_code == 0) << rec.stderr_text();
+  }
+  {
+    ProcessGroup g(DdsTestEnv::make_private(test_name() + "_replay"));
+    auto& ex = g.start("sage-explorer", {"--start", "--box", "0,0,0,11.2,10,2.6", "--planner",
+                                         "falcon", "--id", "replayed"});
+    ASSERT_TRUE(ex.wait_for_output("starts at the first odometry", std::chrono::seconds(30)));
+    auto& rec = g.start("sage-record", {"--out", again, "--topics", topics});
+    ASSERT_TRUE(rec.wait_for_output("recording 4 topics", std::chrono::seconds(30)));
+    auto& rp = g.start("sage-replay", {flown});
+    auto rpr = rp.wait(std::chrono::minutes(2));
+    ASSERT_TRUE(rpr && rpr->exit_code == 0) << rp.stderr_text();
+    EXPECT_NE(rp.stderr_text().find("0 refused, 0 dropped"), std::string::npos) << rp.stderr_text();
+    std::this_thread::sleep_for(std::chrono::seconds(2));
+    auto& save = g.start("sage-mission", {"save", map_b, "--timeout-s", "10"});
+    ASSERT_TRUE(save.wait(std::chrono::seconds(30)).has_value());
+    ASSERT_TRUE(ex.wait_for_output("into " + map_b, std::chrono::seconds(30))) << ex.stderr_text();
+    ::kill(rec.pid(), SIGTERM);
+    auto rr = rec.wait(std::chrono::seconds(30));
+    ASSERT_TRUE(rr && rr->exit_code == 0) << rec.stderr_text();
+  }
+  // The replayed bytes are the recorded bytes.
+  for (const char* t : {"/sage/camera/depth", "/sage/odometry", "/clock"}) {
+    const auto a = messages_of(flown, t), b = messages_of(again, t);
+    EXPECT_GT(a.size(), 10u) << t;
+    EXPECT_EQ(a.size(), b.size()) << t;
+    size_t same = 0;
+    for (size_t k = 0; k < std::min(a.size(), b.size()); ++k) same += a[k] == b[k];
+    EXPECT_EQ(same, a.size()) << t << ": replayed messages differ from the recording";
+  }
+  // The maps: of the voxels either explorer knows, the share both know in the same state.
+  const auto a = saved_map(map_a), b = saved_map(map_b);
+  size_t either = 0, agree = 0;
+  const auto& d = a.dims();
+  for (int k = 0; k < d.z(); ++k) {
+    for (int j = 0; j < d.y(); ++j) {
+      for (int i = 0; i < d.x(); ++i) {
+        const Eigen::Vector3i v(i, j, k);
+        const auto sa = a.state(v), sb = b.state(v);
+        const bool ka = sa != mapping::VoxelState::kUnknown,
+                   kb = sb != mapping::VoxelState::kUnknown;
+        if (!ka && !kb) continue;
+        ++either;
+        agree += sa == sb;
+      }
+    }
+  }
+  ASSERT_GT(either, 20000u);
+  const double agreement = static_cast<double>(agree) / static_cast<double>(either);
+  std::cout << "replayed map: " << agree << " of " << either
+            << " known voxels agree with the flown map (" << 100.0 * agreement << " %)\n";
+  EXPECT_GT(agreement, 0.99);
   std::filesystem::remove_all(dir);
 }
 
