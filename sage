@@ -346,6 +346,7 @@ BENCH_SUITES=(
   "planning|sage-bench-planning||frontier, decomposition, graph update and activation times per frame along a scripted tour (p50/p95/max) vs from-scratch recomputation, then the replanning latency per stage over a whole FALCON mission (in-process lockstep) vs the 30 ms budget, and the FTU baseline's cycle (oracle detector in-process) vs FALCON's from the same run"
   "tsp|sage-bench-solvers|--suite tsp|ATSP solver on TSPLIB instances (gap to the optimum, time) and exploration-size instances vs the exact solver"
   "sop|sage-bench-solvers|--suite sop|SOP solver on TSPLIB instances vs best-known costs"
+  "record|sage-bench-record||MCAP recording: sage-record's CPU share in a real-time SAGE mission (beside the explorer's) and its write throughput (zstd, uncompressed) on that mission's messages vs cp of the same bytes on the same disk"
   "clip|sage-bench-clip||CLIP ViT-B/32 (random weights, full size) images/s and texts/s of the server's LibTorch encoder vs PyTorch running the same module"
 )
 

@@ -51,3 +51,12 @@ if(SAGE_BUILD_SIM)
   sage_executable(NAME sage-bench-render SOURCES bench_render_main.cc
     DEPS sage_sim_render sage_sim_render_testing sage_common)
 endif()
+
+# ./sage bench record: the recorder's CPU share in a real-time mission and its write
+# throughput vs cp on the same disk.
+if(SAGE_BUILD_SIM)
+  sage_executable(NAME sage-bench-record SOURCES bench_record_main.cc
+    DEPS sage_record sage_process)
+  target_compile_definitions(sage-bench-record PRIVATE SAGE_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  add_dependencies(sage-bench-record sage-record sage-sim sage-explorer sage-clip-server)
+endif()
