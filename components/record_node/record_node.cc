@@ -69,45 +69,25 @@ RecordNode::RecordNode(const transport::Participant& p, Recorder& recorder,
   }
 }
 
-size_t RecordNode::on_data(Topic& t) {
+void RecordNode::on_data(Topic& t) {
   constexpr uint32_t kBatch = 32;
   struct ddsi_serdata* samples[kBatch];
   dds_sample_info_t infos[kBatch];
-  std::vector<uint8_t> bytes;
-  size_t recorded = 0;
   while (true) {
     const dds_return_t n = dds_takecdr(t.reader->get(), samples, kBatch, infos, DDS_ANY_STATE);
     if (n <= 0) break;
-    const common::Time received = clock_.now();
     for (dds_return_t k = 0; k < n; ++k) {
-      if (infos[k].valid_data && t.channel == 0 && !write_failed_) {
-        auto ch = recorder_.add_topic({std::string(t.info->name), std::string(t.type->ros2_name),
-                                       std::string(t.type->ros2msg), qos_yaml(t.info->qos)});
-        if (ch.ok()) {
-          t.channel = *ch;
-        } else {
-          log_->error("{}", ch.error().message);
-          write_failed_ = true;
-        }
-      }
-      if (infos[k].valid_data && t.channel != 0) {
+      if (infos[k].valid_data) {
         const uint32_t size = ddsi_serdata_size(samples[k]);
-        bytes.resize(size);
-        ddsi_serdata_to_ser(samples[k], 0, size, bytes.data());
-        const auto published = common::Time::from_nanoseconds(infos[k].source_timestamp);
-        if (auto s = recorder_.on_sample(t.channel, received, published, bytes); s.ok()) {
-          ++recorded;
-        } else if (!t.warned) {
-          log_->warn("{} (further problems on this topic are counted, not logged)",
-                     s.error().message);
-          t.warned = true;
-        }
+        Pending p{&t, common::Time::from_nanoseconds(infos[k].source_timestamp),
+                  std::vector<uint8_t>(size)};
+        ddsi_serdata_to_ser(samples[k], 0, size, p.cdr.data());
+        pending_.push_back(std::move(p));
       }
       ddsi_serdata_unref(samples[k]);
     }
     if (n < static_cast<dds_return_t>(kBatch)) break;
   }
-  return recorded;
 }
 
 size_t RecordNode::spin_once(std::chrono::milliseconds timeout) {
@@ -115,10 +95,34 @@ size_t RecordNode::spin_once(std::chrono::milliseconds timeout) {
   const dds_return_t n =
       dds_waitset_wait(waitset_.get(), triggered, 64, DDS_MSECS(timeout.count()));
   transport::check(n, "dds_waitset_wait");
-  size_t recorded = 0;
   // Every topic, not only the triggered ones (more than 64 may be ready): a take on an
   // empty reader costs little.
-  for (auto& t : topics_) recorded += on_data(t);
+  pending_.clear();
+  for (auto& t : topics_) on_data(t);
+  std::stable_sort(pending_.begin(), pending_.end(),
+                   [](const Pending& a, const Pending& b) { return a.published < b.published; });
+  const common::Time received = clock_.now();
+  size_t recorded = 0;
+  for (auto& p : pending_) {
+    Topic& t = *p.topic;
+    if (t.channel == 0 && !write_failed_) {
+      auto ch = recorder_.add_topic({std::string(t.info->name), std::string(t.type->ros2_name),
+                                     std::string(t.type->ros2msg), qos_yaml(t.info->qos)});
+      if (ch.ok()) {
+        t.channel = *ch;
+      } else {
+        log_->error("{}", ch.error().message);
+        write_failed_ = true;
+      }
+    }
+    if (t.channel == 0) continue;
+    if (auto s = recorder_.on_sample(t.channel, received, p.published, p.cdr); s.ok()) {
+      ++recorded;
+    } else if (!t.warned) {
+      log_->warn("{} (further problems on this topic are counted, not logged)", s.error().message);
+      t.warned = true;
+    }
+  }
   if (auto s = recorder_.tick(clock_.now()); !s.ok() && !write_failed_) {
     log_->error("{}", s.error().message);
     write_failed_ = true;

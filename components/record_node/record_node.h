@@ -32,8 +32,11 @@ class RecordNode {
   RecordNode(const transport::Participant& p, Recorder& recorder,
              const std::vector<const transport::TopicInfo*>& topics, const common::Clock& clock,
              std::shared_ptr<spdlog::logger> log);
-  // Waits up to `timeout` for data, then takes every sample that is there (all topics) and
-  // lets the recorder flush when its time has come. Returns the samples recorded.
+  // Waits up to `timeout` for data, then takes every sample that is there (all topics),
+  // writes them in the order of their source timestamps (so that a replay publishes, say, the
+  // odometry a depth frame needs before the frame, as the vehicle did) with the time of the
+  // pass as their log time, and lets the recorder flush when its time has come. Returns the
+  // samples recorded.
   size_t spin_once(std::chrono::milliseconds timeout);
 
  private:
@@ -44,13 +47,19 @@ class RecordNode {
     uint16_t channel = 0;  // 0 until the first sample: a silent topic gets no channel
     bool warned = false;
   };
-  size_t on_data(Topic& t);  // the one input: samples of a topic
+  struct Pending {
+    Topic* topic;
+    common::Time published;
+    std::vector<uint8_t> cdr;
+  };
+  void on_data(Topic& t);  // the one input: samples of a topic (into pending_)
 
   Recorder& recorder_;
   const common::Clock& clock_;
   std::shared_ptr<spdlog::logger> log_;
   std::vector<Topic> topics_;
   transport::Entity waitset_;
+  std::vector<Pending> pending_;  // one pass over the readers, written in source-time order
   bool write_failed_ = false;
 };
 

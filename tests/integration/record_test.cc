@@ -235,7 +235,8 @@ TEST(ReplayProcess, AReplayedFlightRebuildsItsMap) {
   }
   // The maps: of the voxels either explorer knows, the share both know in the same state.
   const auto a = saved_map(map_a), b = saved_map(map_b);
-  size_t either = 0, agree = 0;
+  size_t either = 0, agree = 0, only_a = 0, only_b = 0, flipped = 0;
+  Eigen::Vector3i diff_lo = Eigen::Vector3i::Constant(1 << 30), diff_hi = -diff_lo;
   const auto& d = a.dims();
   for (int k = 0; k < d.z(); ++k) {
     for (int j = 0; j < d.y(); ++j) {
@@ -247,13 +248,26 @@ TEST(ReplayProcess, AReplayedFlightRebuildsItsMap) {
         if (!ka && !kb) continue;
         ++either;
         agree += sa == sb;
+        if (sa != sb) {
+          diff_lo = diff_lo.cwiseMin(v);
+          diff_hi = diff_hi.cwiseMax(v);
+        }
+        only_a += ka && !kb;
+        only_b += kb && !ka;
+        flipped += ka && kb && sa != sb;
       }
     }
   }
   ASSERT_GT(either, 20000u);
   const double agreement = static_cast<double>(agree) / static_cast<double>(either);
   std::cout << "replayed map: " << agree << " of " << either
-            << " known voxels agree with the flown map (" << 100.0 * agreement << " %)\n";
+            << " known voxels agree with the flown map (" << 100.0 * agreement << " %; known only "
+            << "to the flown explorer " << only_a << ", only to the replayed one " << only_b
+            << ", free in one and occupied in the other " << flipped << ")\n";
+  if (agree < either) {
+    std::cout << "  the differing voxels lie in [" << a.center_of(diff_lo).transpose() << "] - ["
+              << a.center_of(diff_hi).transpose() << "] m\n";
+  }
   EXPECT_GT(agreement, 0.99);
   std::filesystem::remove_all(dir);
 }
