@@ -105,13 +105,13 @@ build() {
 }
 
 # Test tools from the npm registry (as apt installs packages): Foxglove's @mcap/core, an
-# independent reader of our recordings, into build/node from tools/record/package-lock.json.
+# independent reader of our recordings, into build/node from tools/node/package-lock.json.
 # Without node / npm / the registry the MCAP cross-check test skips, saying why.
 install_node_tools() {
   local dir="$BUILD/node"
   mkdir -p "$dir"
-  cp "$ROOT/tools/record/package.json" "$ROOT/tools/record/package-lock.json" \
-    "$ROOT/tools/record/mcap_check.mjs" "$dir/"
+  cp "$ROOT/tools/node/package.json" "$ROOT/tools/node/package-lock.json" \
+    "$ROOT/tools/node/mcap_check.mjs" "$dir/"
   command -v node >/dev/null && command -v npm >/dev/null || return 0
   if [ ! -f "$dir/node_modules/@mcap/core/package.json" ] ||
      ! cmp -s "$dir/package-lock.json" "$dir/node_modules/.package-lock.json.sage"; then

@@ -52,6 +52,14 @@ if(SAGE_BUILD_SIM)
   add_dependencies(record_multiprocess_test sage-record sage-replay sage-sim sage-explorer
     sage-mission)
 
+  sage_test(NAME view_multiprocess_test
+    SOURCES integration/view_test.cc
+    DEPS sage_testing nlohmann_json::nlohmann_json
+    LABELS integration)
+  target_compile_definitions(view_multiprocess_test PRIVATE
+    SAGE_NODE_TOOLS="${PROJECT_BINARY_DIR}/node")
+  add_dependencies(view_multiprocess_test sage-view sage-sim sage-explorer sage-clip-server)
+
   sage_test(NAME explorer_multiprocess_test
     SOURCES integration/explorer_mission_test.cc
     DEPS sage_testing sage_mapping sage_sim_scene nlohmann_json::nlohmann_json
