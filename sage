@@ -36,6 +36,8 @@ usage: ./sage <verb> [options]        ./sage <verb> --help for details
   record     record the DDS topics into MCAP (rosbag2's format; Foxglove reads it);
              --info FILE: what a recording holds (sage-record --help)
   replay     republish a recording on its DDS topics, as recorded (sage-replay --help)
+  view       the live console in a browser and a Foxglove WebSocket server, one port
+             (sage-view --help; ./sage demo --view starts it beside the demo)
   tsp        solve a TSPLIB ATSP file (FULL_MATRIX): tour length as JSON
   sop        solve a TSPLIB sequential-ordering (.sop) file: cost as JSON
   topic      list the project's DDS topics, echo one (like 'ros2 topic echo')
@@ -104,22 +106,23 @@ build() {
   cmake --build "$BUILD" -j "$JOBS" || die "build failed (see the errors above)"
 }
 
-# Test tools from the npm registry (as apt installs packages): Foxglove's @mcap/core, an
-# independent reader of our recordings, into build/node from tools/node/package-lock.json.
-# Without node / npm / the registry the MCAP cross-check test skips, saying why.
+# Test tools from the npm registry (as apt installs packages), into build/node from
+# tools/node/package-lock.json: Foxglove's @mcap/core, ROS 2 CDR decoder and WebSocket client
+# (independent checks of our recordings and of sage-view) and playwright-core (drives Debian's
+# chromium in the console test). Without node / npm / the registry those checks skip, saying why.
 install_node_tools() {
   local dir="$BUILD/node"
   mkdir -p "$dir"
   cp "$ROOT/tools/node/package.json" "$ROOT/tools/node/package-lock.json" \
-    "$ROOT/tools/node/mcap_check.mjs" "$dir/"
+    "$ROOT"/tools/node/*.mjs "$dir/"
   command -v node >/dev/null && command -v npm >/dev/null || return 0
   if [ ! -f "$dir/node_modules/@mcap/core/package.json" ] ||
      ! cmp -s "$dir/package-lock.json" "$dir/node_modules/.package-lock.json.sage"; then
-    say "installing the MCAP cross-check (npm ci: @mcap/core) into $dir"
+    say "installing the test tools (npm ci: @mcap/core, @foxglove/*, playwright-core) into $dir"
     if (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error >/tmp/sage-npm.log 2>&1); then
       cp "$dir/package-lock.json" "$dir/node_modules/.package-lock.json.sage"
     else
-      say "npm ci failed (log: /tmp/sage-npm.log): the @mcap/core cross-check will skip"
+      say "npm ci failed (log: /tmp/sage-npm.log): the MCAP / Foxglove / browser checks will skip"
     fi
   fi
 }
@@ -245,7 +248,8 @@ EOF
 cmd_demo() {
   case "${1:-}" in -h|--help)
     cat <<EOF
-usage: ./sage demo [--scene SPEC] [--query Q] [--planner P] [--seed K] [--transport]
+usage: ./sage demo [--scene SPEC] [--query Q] [--planner P] [--seed K] [--view [--port P]]
+                   [--transport]
 Builds if needed, then runs one simulated SAGE mission as separate processes
 over DDS on a private domain, in lockstep: sage-sim renders the house and flies
 the vehicle, sage-clip-server embeds its colour frames with the oracle encoder
@@ -260,12 +264,18 @@ and writes a top-down picture with them (build/demo/run_pictures/*.png).
                  rules docs/sage.md "Beyond the paper" adds) | falcon (geometric, ignores
                  the query) | semantics (the paper's similarity-only ablation) | scripted
                  (a seeded room tour, the evaluator's test driver)
+  --view         also start sage-view, the live console (3-D map, trajectory, markers,
+                 camera, status, found objects, a query box; docs/viewer.md), and print its
+                 URL (http://127.0.0.1:8765/, or --port P); open it in a browser, or connect
+                 the Foxglove app to ws://127.0.0.1:8765. It comes up 5 s before the mission
+                 and stays up 120 s after it (Ctrl-C ends it).
   --transport    instead, the transport demo: synthetic depth + odometry between
                  processes, checked bit-exact, malformed inputs rejected, topic echo
 EOF
     return;;
   esac
-  local scene="builtin:apartment" query="chair" seed=1 transport=0 planner=sage
+  local scene="builtin:apartment" query="chair" seed=1 transport=0 planner=sage view=()
+  local port=8765
   while [ $# -gt 0 ]; do
     case "$1" in
       --scene) scene="${2:?--scene needs a value}"; shift 2;;
@@ -273,6 +283,8 @@ EOF
       --query) query="${2:?--query needs a value}"; shift 2;;
       --seed) seed="${2:?--seed needs a value}"; shift 2;;
       --transport) transport=1; shift;;
+      --view) view=(--view-port "$port"); shift;;
+      --port) port="${2:?--port needs a value}"; [ ${#view[@]} -gt 0 ] && view=(--view-port "$port"); shift 2;;
       *) die "demo: unknown option '$1' (see ./sage demo --help)";;
     esac
   done
@@ -282,8 +294,9 @@ EOF
   say "demo: sage-sim, the planner (and for sage / semantics sage-clip-server) run as separate"
   say "demo: processes over DDS on a private domain"
   rm -rf "$BUILD/demo"
+  [ ${#view[@]} -gt 0 ] && need_bin sage-view
   "$BIN/sage-eval" --scene "$scene" --query "$query" --planner "$planner" --trials 1 --seed "$seed" \
-    --out "$BUILD/demo/run.json"
+    --out "$BUILD/demo/run.json" "${view[@]}"
   local pic objects
   pic="$(ls "$BUILD"/demo/run_pictures/*.png 2>/dev/null | head -1)"
   objects="$(ls "$BUILD"/demo/run_pictures/*_objects.md 2>/dev/null | head -1)"
@@ -441,6 +454,7 @@ case "$verb" in
   objects) cmd_solver sage-mission objects "$@";;
   record) cmd_solver sage-record "$@";;
   replay) cmd_solver sage-replay "$@";;
+  view) cmd_solver sage-view "$@";;
   explorer) cmd_solver sage-explorer "$@";;
   sim) cmd_sim "$@";;
   voxl) cmd_voxl "$@";;

@@ -138,8 +138,16 @@ void ViewNode::on_client_message(uint64_t c, bool binary, const std::string& pay
     const auto* data = reinterpret_cast<const uint8_t*>(payload.data());
     r = binary ? hub_.on_binary(c, {data, payload.size()}) : hub_.on_text(c, payload);
     errors = hub_.errors(c);
-    // A new subscription to a console channel gets its latest value at once.
+    // A new subscription to a console channel gets its latest value at once (the found
+    // events: all of them, as the explorer's transient-local writer gives late joiners).
     for (const auto& [sub, ch] : r.subscribed) {
+      if (ch == console_["/console/found"]) {
+        for (const auto& e : found_) {
+          const auto* b = reinterpret_cast<const uint8_t*>(e.data());
+          latched.push_back(message_data_frame(sub, 0, {b, e.size()}));
+        }
+        continue;
+      }
       const auto it = latest_.find(ch);
       if (it == latest_.end()) continue;
       const auto* b = reinterpret_cast<const uint8_t*>(it->second.data());
@@ -172,11 +180,12 @@ void ViewNode::on_client_message(uint64_t c, bool binary, const std::string& pay
   server_->send_text(c, status_json(StatusLevel::kInfo, what + " sent"));
 }
 
-void ViewNode::publish(uint32_t channel, uint64_t stamp_ns, const std::string& payload, bool keep) {
+void ViewNode::publish(uint32_t channel, uint64_t stamp_ns, const std::string& payload, Keep keep) {
   std::vector<std::pair<uint64_t, std::string>> frames;
   {
     std::lock_guard lk(mu_);
-    if (keep) latest_[channel] = payload;
+    if (keep == Keep::kLatest) latest_[channel] = payload;
+    if (keep == Keep::kAll && found_.size() < 256) found_.push_back(payload);
     frames = hub_.frames(channel, stamp_ns,
                          {reinterpret_cast<const uint8_t*>(payload.data()), payload.size()});
   }
@@ -190,13 +199,14 @@ void ViewNode::console(const Topic& tp, const void* sample, uint64_t stamp_ns) {
   const std::string_view name = tp.info->name;
   const auto now = std::chrono::steady_clock::now();
   if (name == t::kMissionStatus.name) {
-    publish(console_["/console/status"], stamp_ns, msgs::to_json(*tp.type, sample), true);
+    publish(console_["/console/status"], stamp_ns, msgs::to_json(*tp.type, sample), Keep::kLatest);
   } else if (name == t::kMarkers.name) {
     msgs::PrintOptions po;
     po.max_array_elements = 1u << 20;
-    publish(console_["/console/markers"], stamp_ns, msgs::to_json(*tp.type, sample, po), true);
+    publish(console_["/console/markers"], stamp_ns, msgs::to_json(*tp.type, sample, po),
+            Keep::kLatest);
   } else if (name == t::kObjects.name) {
-    publish(console_["/console/objects"], stamp_ns, msgs::to_json(*tp.type, sample), true);
+    publish(console_["/console/objects"], stamp_ns, msgs::to_json(*tp.type, sample), Keep::kLatest);
   } else if (name == t::kOctomap.name) {
     const auto& m = *static_cast<const octomap_msgs_msg_dds__Octomap_*>(sample);
     const auto d = transport::view(m.data);
@@ -206,7 +216,7 @@ void ViewNode::console(const Topic& tp, const void* sample, uint64_t stamp_ns) {
       log_->warn("octomap: {}", leaves.error().message);
       return;
     }
-    publish(console_["/console/map"], stamp_ns, map_json(*leaves, m.resolution), true);
+    publish(console_["/console/map"], stamp_ns, map_json(*leaves, m.resolution), Keep::kLatest);
   } else if (name == t::kOdometry.name) {
     if (now - last_pose_ < std::chrono::duration<double>(1.0 / o_.pose_rate_hz)) return;
     last_pose_ = now;
@@ -217,7 +227,7 @@ void ViewNode::console(const Topic& tp, const void* sample, uint64_t stamp_ns) {
     const auto& pp = m.pose.pose.position;
     publish(console_["/console/pose"], stamp_ns,
             pose_json(transport::from_msg(m.header.stamp).seconds(), {pp.x, pp.y, pp.z}, yaw),
-            true);
+            Keep::kLatest);
   } else if (name == t::kFound.name) {
     const auto& m = *static_cast<const sage_msgs_msg_dds__FoundObject_*>(sample);
     static const char* const kKinds[] = {"sighted", "reached 1.5 m", "reached 1 m"};
@@ -231,7 +241,7 @@ void ViewNode::console(const Topic& tp, const void* sample, uint64_t stamp_ns) {
            {"similarity", m.similarity},
            {"similarity_normalized", m.similarity_normalized},
            {"jpeg", base64({crop.data(), crop.size()})}};
-    publish(console_["/console/found"], stamp_ns, j.dump(), false);
+    publish(console_["/console/found"], stamp_ns, j.dump(), Keep::kAll);
   } else if (name == t::kColor.name || name == t::kColorCompressed.name) {
     if (now - last_image_ < std::chrono::duration<double>(1.0 / o_.image_rate_hz)) return;
     std::vector<uint8_t> jpeg;
@@ -247,7 +257,8 @@ void ViewNode::console(const Topic& tp, const void* sample, uint64_t stamp_ns) {
       jpeg = std::move(*enc);
     }
     last_image_ = now;
-    publish(console_["/console/image"], stamp_ns, json{{"jpeg", base64(jpeg)}}.dump(), true);
+    publish(console_["/console/image"], stamp_ns, json{{"jpeg", base64(jpeg)}}.dump(),
+            Keep::kLatest);
   }
 }
 
@@ -257,7 +268,7 @@ void ViewNode::on_sample(Topic& tp, uint64_t stamp_ns, const std::vector<uint8_t
     std::lock_guard lk(mu_);
     wanted = hub_.subscribed(tp.channel);
   }
-  if (wanted) publish(tp.channel, stamp_ns, std::string(cdr.begin(), cdr.end()), false);
+  if (wanted) publish(tp.channel, stamp_ns, std::string(cdr.begin(), cdr.end()), Keep::kNone);
   const std::string_view name = tp.info->name;
   const bool for_console = name == t::kMissionStatus.name || name == t::kMarkers.name ||
                            name == t::kObjects.name || name == t::kOctomap.name ||

@@ -62,7 +62,8 @@ class ViewNode {
   bool on_http(const std::string& path, std::string& body, std::string& type);
   // Console channels from decoded samples.
   void console(const Topic& t, const void* sample, uint64_t stamp_ns);
-  void publish(uint32_t channel, uint64_t stamp_ns, const std::string& payload, bool keep);
+  enum class Keep { kNone, kLatest, kAll };
+  void publish(uint32_t channel, uint64_t stamp_ns, const std::string& payload, Keep keep);
   void send_replies(uint64_t c, const Hub::Reply& r);
 
   ViewNodeOptions o_;
@@ -71,6 +72,7 @@ class ViewNode {
   Hub hub_{"sage-view"};
   std::map<std::string, uint32_t> console_;  // console topic -> channel
   std::map<uint32_t, std::string> latest_;   // channel -> last payload (console ones)
+  std::vector<std::string> found_;           // every found event (at most 256)
   std::vector<Topic> topics_;
   transport::Entity waitset_;
   transport::Writer<sage_msgs_msg_dds__MissionCommand_> command_w_;

@@ -81,6 +81,9 @@ headings, through the real processes over DDS, and scores them as the paper does
                    same arguments; only the missing missions fly
   --report-only    with --resume: fly nothing, tabulate the results there are (and say how
                    many missions are missing)
+  --view-port P    start sage-view (the live console, docs/viewer.md) beside each mission on
+                   port P of localhost, print its URL, wait 5 s before the mission starts and
+                   keep it up 120 s after it ends (use with --jobs 1)
 Determinism: the same arguments give the same JSON except wall-clock fields (wall_s, replan_ms),
 unless --realtime.
 )";
@@ -190,6 +193,7 @@ struct Options {
   // Mission options for every explorer mission (--mode, --count, --keep-out, --budget-s),
   // validated up front, passed on as sage-explorer --start flags (mission_option_flags).
   sage::mission::MissionRequest mission;
+  int view_port = -1;  // --view-port: a sage-view beside each mission (the demo's --view)
 };
 
 // Everything after the flags: the checks before anything flies, the missions, the report.
@@ -198,7 +202,7 @@ int run(Options& o) {
   auto log = common::logger("sage-eval");
   auto& [scenes, queries, planners, targets, out, max_mission_s, explorer_config, color_every_n,
          compare, oracle_profile, realtime, multi_query, trials, jobs_n, resume, report_only, seed,
-         mission] = o;
+         mission, view_port] = o;
   if (scenes.empty()) scenes.push_back("builtin:apartment");
   if (queries.empty()) queries.push_back("chair");
   if (planners.empty()) planners.push_back("falcon");
@@ -446,11 +450,30 @@ int run(Options& o) {
       planp = &group.start(bin + "/" + pp.binary, pargs);
       std::this_thread::sleep_for(std::chrono::seconds(3));
     }
+    if (view_port >= 0) {
+      auto& view = group.start(bin + "/sage-view", {"--port", std::to_string(view_port)});
+      if (view.wait_for_output("console: http://", std::chrono::seconds(20))) {
+        const std::string vlog = view.stderr_text();
+        const auto at = vlog.find("console: ");
+        std::cout << "sage-view: " << vlog.substr(at, vlog.find('\n', at) - at)
+                  << "\n(the mission starts in 5 s)" << std::endl;
+        std::this_thread::sleep_for(std::chrono::seconds(5));
+      } else {
+        log->warn("sage-view did not start: {}", view.stderr_text());
+      }
+    }
     auto& simp = group.start(bin + "/sage-sim", sim_args);
     if (!realtime) planp = &group.start(bin + "/" + pp.binary, pargs);
     auto& plan = *planp;
     const auto t0 = std::chrono::steady_clock::now();
     auto r = simp.wait(std::chrono::seconds(static_cast<int>(std::stod(max_mission_s)) * 3 + 120));
+    if (view_port >= 0) {
+      // The console keeps the final map, status and found objects: leave it up a while.
+      std::cout << "sage-view: the mission has ended; the console stays up for 120 s (Ctrl-C "
+                   "ends it)"
+                << std::endl;
+      std::this_thread::sleep_for(std::chrono::seconds(120));
+    }
     plan.terminate();
     {
       // Every process's log beside the mission's pictures (what went wrong, afterwards).
@@ -603,7 +626,7 @@ int main(int argc, char** argv) {
   Options o;
   auto& [scenes, queries, planners, targets, out, max_mission_s, explorer_config, color_every_n,
          compare, oracle_profile, realtime, multi_query, trials, jobs_n, resume, report_only, seed,
-         mission] = o;
+         mission, view_port] = o;
   return common::tool_main(
       argc, argv,
       {"sage-eval", kHelp, common::kExitUsage, common::kExitUsage,
@@ -645,6 +668,11 @@ int main(int argc, char** argv) {
           resume = true;
         } else if (a.is("--report-only")) {
           report_only = true;
+        } else if (a.is("--view-port")) {
+          view_port = std::stoi(a.value());
+          if (view_port < 0 || view_port > 65535) {
+            throw std::invalid_argument("--view-port must be in 0..65535");
+          }
         } else if (a.is("--jobs")) {
           jobs_n = std::stoi(a.value());
         } else if (a.is("--seed")) {

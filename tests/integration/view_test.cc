@@ -213,6 +213,32 @@ TEST(ViewProcess, TheConsoleShowsALockstepMissionAndItsQueryReachesTheExplorer) 
       std::filesystem::copy_file(shot, keep, std::filesystem::copy_options::overwrite_existing);
     }
   }
+  // Foxglove's own protocol client (what the Foxglove app runs) subscribes and decodes every
+  // message of the ROS 2 streams from their ros2msg schemas, and the console's JSON.
+  const std::filesystem::path fox =
+      std::filesystem::path(SAGE_NODE_TOOLS) / "foxglove_client_check.mjs";
+  if (std::filesystem::exists(std::filesystem::path(SAGE_NODE_TOOLS) / "node_modules" /
+                              "@foxglove" / "ws-protocol")) {
+    const auto out = dir / "foxglove.json";
+    const std::string cmd =
+        "node '" + fox.string() + "' ws://127.0.0.1:" + std::to_string(port) +
+        " /sage/odometry,/sage/mission/status,/sage/camera/depth,/console/status"
+        " 60 > '" +
+        out.string() + "' 2>&1";
+    const int rc = std::system(cmd.c_str());
+    std::ifstream f(out);
+    std::stringstream text;
+    text << f.rdbuf();
+    ASSERT_EQ(rc, 0) << text.str();
+    const auto j = nlohmann::json::parse(text.str());
+    EXPECT_EQ(j["server"]["name"], "sage-view");
+    EXPECT_EQ(j["topics"]["/sage/camera/depth"]["first"]["encoding"], "16UC1") << j.dump();
+    EXPECT_EQ(j["topics"]["/sage/mission/status"]["first"]["mission_id"], "v1");
+    EXPECT_GT(j["topics"]["/sage/odometry"]["decoded"].get<int>(), 0);
+  } else {
+    std::cerr << "skipped the Foxglove client check: no @foxglove/ws-protocol in "
+              << SAGE_NODE_TOOLS << " (./sage setup installs it)\n";
+  }
   // The mission went on through all this: the simulator is still flying it.
   EXPECT_FALSE(sim.wait(std::chrono::milliseconds(100)).has_value()) << sim.stderr_text();
   EXPECT_TRUE(view.wait_for_output("client", std::chrono::seconds(1)));
