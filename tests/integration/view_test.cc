@@ -63,10 +63,14 @@ class RawClient {
     f += static_cast<char>(0x80 | opcode);
     if (payload.size() < 126) {
       f += static_cast<char>(0x80 | payload.size());
-    } else {
+    } else if (payload.size() < 65536) {
       f += static_cast<char>(0x80 | 126);
       f += static_cast<char>(payload.size() >> 8);
       f += static_cast<char>(payload.size() & 0xff);
+    } else {
+      f += static_cast<char>(0x80 | 127);
+      for (int b = 7; b >= 0; --b)
+        f += static_cast<char>((uint64_t{payload.size()} >> (8 * b)) & 0xff);
     }
     const char mask[4] = {0x11, 0x22, 0x33, 0x44};
     f.append(mask, 4);
@@ -166,6 +170,19 @@ TEST(ViewProcess, TheConsoleShowsALockstepMissionAndItsQueryReachesTheExplorer) 
       closed = !f || f->first == 8;
     }
     EXPECT_TRUE(closed) << "a client that keeps sending garbage is closed";
+  }
+  // A frame larger than 1 MiB: closed.
+  {
+    RawClient c(port, true);
+    ASSERT_TRUE(c.upgraded());
+    ASSERT_TRUE(c.read_text_containing("\"serverInfo\""));
+    c.send(1, std::string(2u << 20, 'x'));
+    bool closed = false;
+    for (int i = 0; i < 200 && !closed; ++i) {
+      auto f = c.read();
+      closed = !f || f->first == 8;
+    }
+    EXPECT_TRUE(closed) << "a 2 MiB frame closes the connection";
   }
   // A slow reader: subscribes to the depth stream and never reads while the rest goes on.
   RawClient slow(port, true);
