@@ -30,6 +30,8 @@ common::Result<std::vector<const transport::TopicInfo*>> select_topics(const std
 
 namespace {
 
+constexpr int32_t kReaderDepth = 256;
+
 std::string qos_yaml(transport::QosProfile profile) {
   const transport::Qos q = transport::make_qos(profile);
   dds_reliability_kind_t rel = DDS_RELIABILITY_RELIABLE;
@@ -59,7 +61,9 @@ RecordNode::RecordNode(const transport::Participant& p, Recorder& recorder,
     Topic t;
     t.info = info;
     t.type = type;
-    t.reader = std::make_unique<transport::RawReader>(p, type->descriptor, info->name, info->qos);
+    // A deep reader history: a busy recorder must not lose what DDS already delivered.
+    t.reader = std::make_unique<transport::RawReader>(p, type->descriptor, info->name, info->qos,
+                                                      kReaderDepth);
     const dds_entity_t cond = transport::check(
         dds_create_readcondition(t.reader->get(), DDS_ANY_STATE), "dds_create_readcondition");
     transport::check(

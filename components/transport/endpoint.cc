@@ -51,14 +51,24 @@ bool RawWriter::wait_for_readers(uint32_t n, std::chrono::milliseconds timeout) 
 
 RawReader::RawReader(const Participant& p, const dds_topic_descriptor_t* desc,
                      std::string_view name, QosProfile qos)
+    : RawReader(p, desc, name, qos, 0) {}
+
+RawReader::RawReader(const Participant& p, const dds_topic_descriptor_t* desc,
+                     std::string_view name, QosProfile qos, int32_t min_depth)
     : name_(name) {
   dds_entity_t topic = make_topic(p, desc, name, qos);
   Qos q = make_qos(qos);
+  dds_history_kind_t kind = DDS_HISTORY_KEEP_LAST;
+  int32_t depth = 1;
+  if (dds_qget_history(q.get(), &kind, &depth) && kind == DDS_HISTORY_KEEP_LAST &&
+      depth < min_depth) {
+    dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, min_depth);
+  }
   reader_ = Entity(check(dds_create_reader(p.get(), topic, q.get(), nullptr),
                          "dds_create_reader(" + name_ + ")"));
   waitset_ = Entity(check(dds_create_waitset(p.get()), "dds_create_waitset"));
-  dds_entity_t cond = check(dds_create_readcondition(reader_.get(), DDS_ANY_STATE),
-                            "dds_create_readcondition");
+  dds_entity_t cond =
+      check(dds_create_readcondition(reader_.get(), DDS_ANY_STATE), "dds_create_readcondition");
   check(dds_waitset_attach(waitset_.get(), cond, 0), "dds_waitset_attach");
 }
 

@@ -10,10 +10,11 @@
 #include <thread>
 #include <vector>
 
+#include "sage_msgs/traits.h"
+
 #include "components/transport/dds.h"
 #include "components/transport/participant.h"
 #include "components/transport/topics.h"
-#include "sage_msgs/traits.h"
 
 namespace sage::transport {
 
@@ -52,6 +53,10 @@ class RawReader {
  public:
   RawReader(const Participant& p, const dds_topic_descriptor_t* desc, std::string_view name,
             QosProfile qos);
+  // The profile's QoS with a reader history of at least `min_depth` samples (keep-last): for
+  // readers that must not lose a sample while they are busy (the recorder).
+  RawReader(const Participant& p, const dds_topic_descriptor_t* desc, std::string_view name,
+            QosProfile qos, int32_t min_depth);
   // Takes up to max_samples; calls f(const void* sample, const dds_sample_info_t&)
   // for each sample with valid data (dispose/unregister notifications are skipped).
   // Returns the number of valid samples handled.
@@ -95,9 +100,7 @@ class Reader {
   template <class F>
   size_t take(F&& f, size_t max_samples = 16) {
     return raw_.take(
-        [&](const void* s, const dds_sample_info_t& info) {
-          f(*static_cast<const T*>(s), info);
-        },
+        [&](const void* s, const dds_sample_info_t& info) { f(*static_cast<const T*>(s), info); },
         max_samples);
   }
   bool wait(std::chrono::nanoseconds timeout) const { return raw_.wait(timeout); }
