@@ -1,5 +1,5 @@
 // sage-view as a person and as bad clients meet it, against a running lockstep SAGE mission
-// (simulator, CLIP oracle server, explorer): headless chromium opens the console, sees the map,
+// on the builtin house (simulator, CLIP oracle server, explorer): headless chromium opens the console, sees the map,
 // the markers, the trajectory and the status, and a query typed into its box reaches the
 // explorer; raw WebSocket clients that send garbage, unknown ops or never read are answered,
 // closed or throttled while the mission and the page go on.
@@ -139,10 +139,10 @@ TEST(ViewProcess, TheConsoleShowsALockstepMissionAndItsQueryReachesTheExplorer) 
   const std::string url = m[1];
   const auto port = static_cast<uint16_t>(std::stoi(m[2]));
   auto& clip = g.start("sage-clip-server", {"--backend", "oracle", "--lockstep"});
-  auto& ex = g.start("sage-explorer", {"--lockstep", "--start", "--box", "0,0,0,11.2,10,2.6",
+  auto& ex = g.start("sage-explorer", {"--lockstep", "--start", "--box", "0,0,0,12,9.5,2.7",
                                        "--planner", "sage", "--query", "chair", "--id", "v1"});
   auto& sim =
-      g.start("sage-sim", {"--scene", "builtin:apartment", "--planner", "sage", "--query", "chair",
+      g.start("sage-sim", {"--scene", "builtin:house", "--planner", "sage", "--query", "chair",
                            "--lockstep", "--require", "sage-explorer", "--require",
                            "sage-clip-server", "--max-mission-s", "120", "--color-every-n", "3"});
   (void)clip;
