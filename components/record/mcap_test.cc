@@ -323,7 +323,8 @@ TEST(Mcap, FoxglovesReaderReadsOurFiles) {
     }
     const auto out = temp("foxglove.json");
     const std::string cmd =
-        "node '" + check.string() + "' '" + path.string() + "' > '" + out.string() + "' 2>&1";
+        "node '" + check.string() + "' '" + path.string() + "' --no-decode > '" + out.string() +
+        "' 2>&1";  // synthetic payloads: read, not decoded (the record test decodes real ones)
     const int rc = std::system(cmd.c_str());
     const std::string text = slurp(out);
     ASSERT_EQ(rc, 0) << text;

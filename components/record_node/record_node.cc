@@ -73,25 +73,33 @@ RecordNode::RecordNode(const transport::Participant& p, Recorder& recorder,
   }
 }
 
-void RecordNode::on_data(Topic& t) {
+void take_serialized(dds_entity_t reader,
+                     const std::function<void(std::span<const uint8_t>, int64_t)>& f) {
   constexpr uint32_t kBatch = 32;
   struct ddsi_serdata* samples[kBatch];
   dds_sample_info_t infos[kBatch];
+  std::vector<uint8_t> bytes;
   while (true) {
-    const dds_return_t n = dds_takecdr(t.reader->get(), samples, kBatch, infos, DDS_ANY_STATE);
+    const dds_return_t n = dds_takecdr(reader, samples, kBatch, infos, DDS_ANY_STATE);
     if (n <= 0) break;
     for (dds_return_t k = 0; k < n; ++k) {
       if (infos[k].valid_data) {
         const uint32_t size = ddsi_serdata_size(samples[k]);
-        Pending p{&t, common::Time::from_nanoseconds(infos[k].source_timestamp),
-                  std::vector<uint8_t>(size)};
-        ddsi_serdata_to_ser(samples[k], 0, size, p.cdr.data());
-        pending_.push_back(std::move(p));
+        bytes.resize(size);
+        ddsi_serdata_to_ser(samples[k], 0, size, bytes.data());
+        f(bytes, infos[k].source_timestamp);
       }
       ddsi_serdata_unref(samples[k]);
     }
     if (n < static_cast<dds_return_t>(kBatch)) break;
   }
+}
+
+void RecordNode::on_data(Topic& t) {
+  take_serialized(t.reader->get(), [&](std::span<const uint8_t> cdr, int64_t source_ns) {
+    pending_.push_back({&t, common::Time::from_nanoseconds(source_ns),
+                        std::vector<uint8_t>(cdr.begin(), cdr.end())});
+  });
 }
 
 size_t RecordNode::spin_once(std::chrono::milliseconds timeout) {

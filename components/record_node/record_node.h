@@ -7,7 +7,9 @@
 #pragma once
 
 #include <chrono>
+#include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -22,6 +24,12 @@
 #include "components/transport/topics.h"
 
 namespace sage::record {
+
+// Takes every sample waiting in `reader` as the CDR that arrived (dds_takecdr; dispose and
+// unregister notifications skipped): f(bytes, the writer's source timestamp in ns) for each.
+// The bytes are valid during the call.
+void take_serialized(dds_entity_t reader,
+                     const std::function<void(std::span<const uint8_t>, int64_t)>& f);
 
 // The topics `spec` names: empty = every topic of the table; else a comma-separated list of
 // DDS ("rt/sage/odometry") or ROS ("/sage/odometry") names. Errors name an unknown topic.

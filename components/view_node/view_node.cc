@@ -13,6 +13,7 @@
 #include "components/codec/image_codec.h"
 #include "components/mapping/octomap_io.h"
 #include "components/record/recorder.h"
+#include "components/record_node/record_node.h"
 #include "components/record_node/replay_node.h"
 #include "components/transport/convert.h"
 #include "components/transport/sequence.h"
@@ -262,7 +263,7 @@ void ViewNode::console(const Topic& tp, const void* sample, uint64_t stamp_ns) {
   }
 }
 
-void ViewNode::on_sample(Topic& tp, uint64_t stamp_ns, const std::vector<uint8_t>& cdr) {
+void ViewNode::on_sample(Topic& tp, uint64_t stamp_ns, std::span<const uint8_t> cdr) {
   bool wanted = false;
   {
     std::lock_guard lk(mu_);
@@ -286,26 +287,10 @@ void ViewNode::spin_once(std::chrono::milliseconds timeout) {
   dds_attach_t triggered[64];
   transport::check(dds_waitset_wait(waitset_.get(), triggered, 64, DDS_MSECS(timeout.count())),
                    "dds_waitset_wait");
-  constexpr uint32_t kBatch = 16;
-  struct ddsi_serdata* samples[kBatch];
-  dds_sample_info_t infos[kBatch];
-  std::vector<uint8_t> cdr;
   for (auto& tp : topics_) {
-    while (true) {
-      const dds_return_t n = dds_takecdr(tp.reader->get(), samples, kBatch, infos, DDS_ANY_STATE);
-      if (n <= 0) break;
-      for (dds_return_t k = 0; k < n; ++k) {
-        if (infos[k].valid_data) {
-          const uint32_t size = ddsi_serdata_size(samples[k]);
-          cdr.resize(size);
-          ddsi_serdata_to_ser(samples[k], 0, size, cdr.data());
-          on_sample(tp, static_cast<uint64_t>(std::max<int64_t>(infos[k].source_timestamp, 0)),
-                    cdr);
-        }
-        ddsi_serdata_unref(samples[k]);
-      }
-      if (n < static_cast<dds_return_t>(kBatch)) break;
-    }
+    record::take_serialized(tp.reader->get(), [&](std::span<const uint8_t> cdr, int64_t source_ns) {
+      on_sample(tp, static_cast<uint64_t>(std::max<int64_t>(source_ns, 0)), cdr);
+    });
   }
 }
 

@@ -13,6 +13,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -55,7 +56,7 @@ class ViewNode {
     uint32_t channel = 0;  // its cdr channel
   };
   // Inputs.
-  void on_sample(Topic& t, uint64_t stamp_ns, const std::vector<uint8_t>& cdr);
+  void on_sample(Topic& t, uint64_t stamp_ns, std::span<const uint8_t> cdr);
   void on_client_open(uint64_t c);
   void on_client_close(uint64_t c);
   void on_client_message(uint64_t c, bool binary, const std::string& payload);

@@ -4,7 +4,7 @@
 // schema by Foxglove's ROS 2 CDR decoder (what the Foxglove app does). Prints one JSON
 // object; exit 1 when a reader refuses the file or a message does not decode. Used by the
 // record tests (components/record); installed by ./sage setup.
-//   node mcap_check.mjs FILE.mcap
+//   node mcap_check.mjs FILE.mcap [--no-decode]   (--no-decode: synthetic payloads, read only)
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
 import { parse } from "@foxglove/rosmsg";
 import { MessageReader } from "@foxglove/rosmsg2-serialization";
@@ -12,8 +12,9 @@ import { decompress } from "fzstd";
 import { open, readFile } from "node:fs/promises";
 
 const path = process.argv[2];
+const decode = !process.argv.includes("--no-decode");
 if (!path) {
-  console.error("usage: node mcap_check.mjs FILE.mcap");
+  console.error("usage: node mcap_check.mjs FILE.mcap [--no-decode]");
   process.exit(2);
 }
 const decompressHandlers = {
@@ -55,7 +56,7 @@ async function indexed() {
       messages += 1;
       bytes += m.data.byteLength;
       const schema = r.schemasById.get(ch.schemaId);
-      if (!schema || schema.encoding !== "ros2msg") continue;
+      if (!decode || !schema || schema.encoding !== "ros2msg") continue;
       try {
         if (!decoders.has(ch.id)) {
           const text = new TextDecoder().decode(schema.data);
