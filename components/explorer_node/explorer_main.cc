@@ -47,7 +47,10 @@ REMOVE_QUERY change the queries while it flies (./sage mission query / add / rem
   --map-out FILE.bt  write the occupancy map as an OctoMap .bt when the mission ends
   --setpoint-rate-hz R  also publish sampled setpoints of the current trajectory on
                      rt/sage/planner/setpoint at up to R Hz (default 0 = off; trajectories
-                     are always published)
+                     are always published, but with --map-only)
+  --map-only         map and plan, but publish no trajectory or setpoint: for replaying a
+                     recorded flight into the explorer (./sage replay, docs/recording.md), safe
+                     on a domain where a vehicle listens
   --domain/--tag/--dds-config   DDS settings (else SAGE_DDS_* environment)
 )";
 }  // namespace
@@ -89,6 +92,8 @@ int main(int argc, char** argv) {
           o.lockstep = true;
         } else if (a.is("--exit-when-done")) {
           o.exit_when_done = true;
+        } else if (a.is("--map-only")) {
+          o.map_only = true;
         } else if (a.is("--map-out")) {
           o.map_out = a.value();
         } else if (a.is("--setpoint-rate-hz")) {

@@ -218,8 +218,9 @@ void ExplorerNode::publish_status(Time stamp) {
 }
 
 void ExplorerNode::publish_trajectory(const trajectory::PolyTrajectory& tr) {
-  traj_w_.write(transport::PolyTrajectoryMsg(tr, kWorld).get());
   last_traj_id_ = tr.id;
+  if (o_.map_only) return;  // plans, never commands
+  traj_w_.write(transport::PolyTrajectoryMsg(tr, kWorld).get());
 }
 
 void ExplorerNode::request_query(const std::string& text, Time stamp) {
@@ -337,7 +338,7 @@ void ExplorerNode::on_end(Time stamp) {
 }
 
 void ExplorerNode::publish_setpoint() {
-  if (!setpoint_w_ || !ex_->current_trajectory() || !now_) return;
+  if (o_.map_only || !setpoint_w_ || !ex_->current_trajectory() || !now_) return;
   if (last_setpoint_ && (*now_ - *last_setpoint_).seconds() < 1.0 / o_.setpoint_rate_hz) return;
   const auto& tr = *ex_->current_trajectory();
   const trajectory::Setpoint sp = tr.sample(*now_);
@@ -778,6 +779,9 @@ int run_explorer_node(const ExplorerNodeOptions& o, const transport::DomainOptio
   if (!node.ok()) {
     log->error("{}", node.error().message);
     return 2;
+  }
+  if (o.map_only) {
+    log->info("map-only: the explorer maps and plans but publishes no trajectory or setpoint");
   }
   log->info("{}; lockstep {}; {}", dds.describe(), o.lockstep,
             !o.resume_dir.empty()

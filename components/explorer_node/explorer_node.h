@@ -51,6 +51,9 @@ struct ExplorerNodeOptions {
   // that take setpoints rather than polynomials (0 = off). Stamped on the input time line,
   // at most once per input tick.
   double setpoint_rate_hz = 0.0;
+  // Map and plan, never command: no trajectory or setpoint is published (replaying a
+  // recorded flight into the explorer, docs/recording.md; safe on a domain with a vehicle).
+  bool map_only = false;
 };
 
 class ExplorerNode {

@@ -175,9 +175,9 @@ mapping::VoxelMap saved_map(const std::string& dir) {
 
 // Replay through the same binaries: a lockstep FALCON mission is recorded (its sensor
 // streams: clock, depth, depth intrinsics, odometry); the recording is replayed into a fresh
-// explorer on another domain, which maps from it as it would from the vehicle (it plans too,
-// into the void). The two explorers' maps agree voxel by voxel, and the replayed streams,
-// recorded again, are the recorded bytes exactly.
+// explorer on another domain in map-only mode, which maps from it as it would from the vehicle
+// (and plans, but publishes no trajectory). The two explorers' maps agree voxel by voxel, and the
+// replayed streams, recorded again, are the recorded bytes exactly.
 TEST(ReplayProcess, AReplayedFlightRebuildsItsMap) {
   const auto dir = std::filesystem::temp_directory_path() / ("sage-" + test_name());
   std::filesystem::remove_all(dir);
@@ -208,10 +208,12 @@ TEST(ReplayProcess, AReplayedFlightRebuildsItsMap) {
   {
     ProcessGroup g(DdsTestEnv::make_private(test_name() + "_replay"));
     auto& ex = g.start("sage-explorer", {"--start", "--box", "0,0,0,11.2,10,2.6", "--planner",
-                                         "falcon", "--id", "replayed"});
+                                         "falcon", "--id", "replayed", "--map-only"});
     ASSERT_TRUE(ex.wait_for_output("starts at the first odometry", std::chrono::seconds(30)));
-    auto& rec = g.start("sage-record", {"--out", again, "--topics", topics});
-    ASSERT_TRUE(rec.wait_for_output("recording 4 topics", std::chrono::seconds(30)));
+    EXPECT_NE(ex.stderr_text().find("map-only"), std::string::npos);
+    auto& rec = g.start("sage-record",
+                        {"--out", again, "--topics", topics + ",rt/sage/planner/trajectory"});
+    ASSERT_TRUE(rec.wait_for_output("recording 5 topics", std::chrono::seconds(30)));
     auto& rp = g.start("sage-replay", {flown});
     auto rpr = rp.wait(std::chrono::minutes(2));
     ASSERT_TRUE(rpr && rpr->exit_code == 0) << rp.stderr_text();
@@ -224,6 +226,8 @@ TEST(ReplayProcess, AReplayedFlightRebuildsItsMap) {
     auto rr = rec.wait(std::chrono::seconds(30));
     ASSERT_TRUE(rr && rr->exit_code == 0) << rec.stderr_text();
   }
+  // The map-only explorer commanded nothing.
+  EXPECT_TRUE(messages_of(again, "/sage/planner/trajectory").empty());
   // The replayed bytes are the recorded bytes.
   for (const char* t : {"/sage/camera/depth", "/sage/odometry", "/clock"}) {
     const auto a = messages_of(flown, t), b = messages_of(again, t);
