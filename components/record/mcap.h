@@ -100,7 +100,6 @@ class McapWriter {
 
  private:
   McapWriter() = default;
-  struct ChunkIndexRecord;
   common::Status put(std::string_view bytes);  // to the file, counted, into the data CRC
   common::Status write_chunk();
 

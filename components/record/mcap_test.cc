@@ -83,7 +83,7 @@ std::vector<Sent> write_file(const fs::path& path, McapWriterOptions o, size_t n
   return sent;
 }
 
-std::vector<Sent> read_all(const fs::path& path, McapReader** keep = nullptr) {
+std::vector<Sent> read_all(const fs::path& path) {
   auto r = McapReader::open(path.string());
   EXPECT_TRUE(r.ok()) << r.error().message;
   std::vector<Sent> got;
@@ -93,7 +93,6 @@ std::vector<Sent> read_all(const fs::path& path, McapReader** keep = nullptr) {
     return true;
   });
   EXPECT_TRUE(s.ok()) << s.error().message;
-  (void)keep;
   return got;
 }
 
